@@ -1,0 +1,184 @@
+"""Exploration: random objects placed on a growing compound until it collapses, written as a
+resumable, deterministic dataset (format: :mod:`mogan_sym.data.format`).
+
+An episode samples a set of objects from the mode's set, spawns them in the inventory area,
+photographs them where they lie (their crops are stored once per episode), then places them in
+a random order with random actions of the mode until the compound collapses, the object falls,
+or the set is used up -- the paper's exploration cycle.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+import multiprocessing
+
+import numpy as np
+from tqdm import tqdm
+
+from mogan_sym.data.format import (FORMAT_VERSION, EpisodeRecord, load_dataset, pack_chunk, read_manifest,
+                                   write_chunk, write_manifest)
+from mogan_sym.errors import DatasetError
+from mogan_sym.inventory import DEFAULT_INVENTORY, Inventory, load_inventory
+from mogan_sym.perception import crop_objects, segment_by_mask
+from mogan_sym.world import Scene
+
+CHUNK_EPISODES = 8
+
+
+def run_episode(inventory: Inventory, mode: str, seed: int, episode: int) -> EpisodeRecord:
+    """Episode ``episode`` of the dataset seeded ``seed`` (a pure function of its arguments)."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, episode]))
+    pool = inventory.instances(inventory.mode(mode).set)
+    n = int(rng.integers(2, len(pool) + 1))
+    chosen = [pool[i].name for i in sorted(rng.choice(len(pool), size=n, replace=False))]
+    actions = inventory.actions(mode)
+    cam = inventory.camera
+    points: dict[str, list] = {k: [] for k in ("pt_k", "pt_new", "pt_action", "pt_release", "pt_e3", "pt_fell",
+                                               "pt_new_pos", "pt_new_quat", "pt_new_aabb")}
+    rows: dict[str, list] = {k: [] for k in ("cp_obj", "cp_action", "cp_pos", "cp_quat", "cp_aabb",
+                                             "cp_aabb_after", "e1", "e2", "e2_hit")}
+    with Scene(inventory, chosen, seed=int(rng.integers(2**31))) as scene:
+        frame = scene.render()
+        crops = crop_objects(frame, segment_by_mask(frame), cam.crop_window, cam.crop_size)
+        index = {name: i for i, name in enumerate(chosen)}
+        objects = {
+            "obj_name": np.array(chosen, dtype="<U32"),
+            "obj_crop": np.stack([crops[nm].image for nm in chosen]).astype(np.float32),
+            "obj_depth": np.array([[crops[nm].depth_min, crops[nm].depth_max] for nm in chosen], dtype=np.float32),
+            "obj_home": np.array([scene.state(nm).position for nm in chosen]),
+        }
+        placed_actions: list[int] = []
+        for name in rng.permutation(chosen):
+            a = int(rng.integers(len(actions)))
+            pl = scene.place(str(name), actions[a])
+            k = len(pl.before.names)
+            if k >= 1:
+                new = pl.after.states[-1]
+                for key, val in (("pt_k", k), ("pt_new", index[pl.name]), ("pt_action", a),
+                                 ("pt_release", pl.release), ("pt_e3", pl.e3), ("pt_fell", pl.fell),
+                                 ("pt_new_pos", new.position), ("pt_new_quat", new.orientation),
+                                 ("pt_new_aabb", new.aabb)):
+                    points[key].append(val)
+                for i, nm in enumerate(pl.before.names):
+                    b = pl.before.states[i]
+                    for key, val in (("cp_obj", index[nm]), ("cp_action", placed_actions[i]), ("cp_pos", b.position),
+                                     ("cp_quat", b.orientation), ("cp_aabb", b.aabb),
+                                     ("cp_aabb_after", pl.after.states[i].aabb), ("e1", pl.e1[i]),
+                                     ("e2", pl.e2[i]), ("e2_hit", pl.e2_hit[i])):
+                        rows[key].append(val)
+            placed_actions.append(a)
+            if pl.e3:
+                break
+    dtypes = {"pt_k": np.int64, "pt_new": np.int64, "pt_action": np.int64, "pt_e3": bool, "pt_fell": bool,
+              "cp_obj": np.int64, "cp_action": np.int64, "e2_hit": bool}
+    shapes = {"pt_release": (0, 3), "pt_new_pos": (0, 3), "pt_new_quat": (0, 4), "pt_new_aabb": (0, 6),
+              "cp_pos": (0, 3), "cp_quat": (0, 4), "cp_aabb": (0, 6), "cp_aabb_after": (0, 6), "e1": (0, 2),
+              "e2": (0, 4), "e2_hit": (0, 4)}
+
+    def arr(key: str, vals: list) -> np.ndarray:
+        dt = dtypes.get(key, np.float64)
+        return np.array(vals, dtype=dt) if vals else np.zeros(shapes.get(key, (0,)), dtype=dt)
+
+    return EpisodeRecord(episode, objects, {k: arr(k, v) for k, v in points.items()},
+                         {k: arr(k, v) for k, v in rows.items()})
+
+
+_WORKER_INVENTORY: dict[str, Inventory] = {}
+
+
+def _chunk_job(inventory_path: str, mode: str, seed: int, chunk: int, chunk_episodes: int) -> dict[str, np.ndarray]:
+    inv = _WORKER_INVENTORY.get(inventory_path)
+    if inv is None:
+        inv = _WORKER_INVENTORY[inventory_path] = load_inventory(inventory_path)
+    eps = [run_episode(inv, mode, seed, e) for e in range(chunk * chunk_episodes, (chunk + 1) * chunk_episodes)]
+    return pack_chunk(eps)
+
+
+@dataclass(frozen=True)
+class CollectResult:
+    points: int
+    sha256: str
+    chunks_run: int  # chunks simulated by this call (0 when everything was already on disk)
+
+
+def _check_config(folder: Path, manifest: dict, config: dict) -> None:
+    for key, want in config.items():
+        if manifest.get(key) != want:
+            raise DatasetError(str(folder / "manifest.json"),
+                               f"{key}: this folder was collected with {key}={manifest.get(key)!r}, not {want!r} "
+                               f"(use another --out)")
+
+
+def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", workers: int | None = None,
+            inventory_path: str | Path = DEFAULT_INVENTORY, chunk_episodes: int = CHUNK_EPISODES,
+            progress: bool = True) -> CollectResult:
+    """Collect (or finish collecting) ``points`` data points into ``out``; resumable and deterministic."""
+    if points < 1:
+        raise DatasetError("--points", "must be at least 1")
+    inventory = load_inventory(inventory_path)
+    inventory.mode(mode)
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    config = {"version": FORMAT_VERSION, "mode": mode, "seed": seed, "inventory_digest": inventory.digest,
+              "chunk_episodes": chunk_episodes}
+    manifest = read_manifest(folder)
+    if manifest is None:
+        manifest = {**config, "points": points, "chunks": {}, "inventory": str(inventory_path),
+                    "actions": [str(a) for a in inventory.actions(mode)]}
+    else:
+        _check_config(folder, manifest, config)
+    manifest["points"] = points
+    done: dict[str, dict] = manifest["chunks"]
+
+    def prefix_points() -> int:
+        total, c = 0, 0
+        while str(c) in done:
+            total += int(done[str(c)]["points"])
+            c += 1
+        return total
+
+    workers = workers or os.cpu_count() or 1
+    bar = tqdm(total=points, desc=f"collect {mode}", unit="pt", disable=not progress)
+    bar.update(min(points, prefix_points()))
+    runs = 0
+    ctx = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        pending: dict[Future, int] = {}
+        next_chunk = 0
+        while prefix_points() < points or pending:
+            mean = (sum(int(v["points"]) for v in done.values()) / len(done)) if done else 30.0
+            missing = points - prefix_points()
+            while (prefix_points() < points and len(pending) < 2 * workers
+                   and len(pending) * max(mean, 1.0) < missing + mean * workers):
+                while str(next_chunk) in done:
+                    next_chunk += 1
+                pending[pool.submit(_chunk_job, str(inventory_path), mode, seed, next_chunk, chunk_episodes)] = next_chunk
+                next_chunk += 1
+            if not pending:
+                break
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                cid = pending.pop(fut)
+                arrays = fut.result()
+                name = f"chunk-{cid:05d}.npz"
+                sha = write_chunk(folder / name, arrays)
+                before = prefix_points()
+                done[str(cid)] = {"file": name, "points": int(len(arrays["pt_k"])),
+                                  "episodes": int(len(arrays["ep_id"])), "sha256": sha}
+                write_manifest(folder, manifest)
+                runs += 1
+                bar.update(max(0, min(points, prefix_points()) - min(points, before)))
+            if prefix_points() >= points:
+                for fut in pending:
+                    fut.cancel()
+                # results of chunks already running are kept: they cost nothing more to store
+                for fut in list(pending):
+                    if fut.cancelled():
+                        pending.pop(fut)
+    bar.close()
+    write_manifest(folder, manifest)
+    ds = load_dataset(folder)
+    return CollectResult(len(ds), ds.sha256(), runs)

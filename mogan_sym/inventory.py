@@ -1,0 +1,343 @@
+"""The object inventory: ``domains/inventory.yaml`` read, validated and expanded into instances.
+
+The file holds the paper's Table I (linear set) and the bridge set, the physical constants the
+world uses (time step, friction, settle thresholds, the thinnest part that does not tunnel), the
+camera, the scene areas, the x-slots and the collection modes. Everything is in metres,
+kilograms and seconds. A user adds an object in YAML alone; an object the builder cannot make
+(a ring whose hole does not pass the pole's rod, a wall so thin it tunnels, a cup too narrow for
+a ball) is an :class:`~mogan_sym.errors.InventoryError` naming the file and the key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from mogan_sym.actions import Action, Orientation, Slot, action_grid
+from mogan_sym.errors import InventoryError
+
+DEFAULT_INVENTORY = Path(__file__).resolve().parent.parent / "domains" / "inventory.yaml"
+
+Positive = Annotated[float, Field(gt=0)]
+Colour = tuple[float, float, float, float]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Physics(_Strict):
+    timestep: Positive = 1.0 / 240.0
+    solver_iterations: Annotated[int, Field(ge=1)] = 20
+    gravity: Positive = 9.81
+    release_height: Positive = 0.15
+    placement_noise: Annotated[float, Field(ge=0)] = 0.003
+    settle_linear_speed: Positive = 0.005
+    settle_angular_speed: Positive = 0.05
+    settle_steps: Annotated[int, Field(ge=1)] = 5
+    settle_max_seconds: Positive = 2.0
+    min_wall: Positive = 0.006
+    min_base: Positive = 0.010
+    clearance: Annotated[float, Field(ge=0)] = 0.004
+    segments: Annotated[int, Field(ge=6, le=15)] = 12
+    lateral_friction: Annotated[float, Field(ge=0)] = 0.6
+    rolling_friction: Annotated[float, Field(ge=0)] = 0.0
+    spinning_friction: Annotated[float, Field(ge=0)] = 0.0
+    table_lateral_friction: Annotated[float, Field(ge=0)] = 0.6
+
+
+class Effects(_Strict):
+    collapse_drift: Positive = 0.20
+    collapse_tilt_deg: Positive = 60.0
+
+
+class Camera(_Strict):
+    height: Positive = 1.0
+    target: tuple[float, float] = (0.3, 0.0)
+    fov_deg: Annotated[float, Field(gt=0, lt=180)] = 60.0
+    image_size: tuple[Annotated[int, Field(ge=16)], Annotated[int, Field(ge=16)]] = (480, 480)
+    near: Positive = 0.05
+    far: Positive = 2.0
+    crop_window: Positive = 0.18
+    crop_size: Annotated[int, Field(ge=8)] = 32
+
+
+class Area(_Strict):
+    x: tuple[float, float]
+    y: tuple[float, float]
+
+
+class Scene(_Strict):
+    table_size: tuple[Positive, Positive] = (1.5, 1.0)
+    inventory_area: Area
+    spawn_cell: Positive = 0.17
+
+
+class SlotSpec(_Strict):
+    name: str
+    x: float
+
+
+class Mode(_Strict):
+    set: str
+    slots: str
+    orientations: tuple[Orientation, ...] = (Orientation.UP,)
+
+
+class _ObjectBase(_Strict):
+    name: Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
+    height: Positive
+    width: Positive
+    depth: Positive
+    count: Annotated[int, Field(ge=1)] = 1
+    colour: Colour = (0.6, 0.6, 0.6, 1.0)
+    mass: Positive
+    lateral_friction: Annotated[float, Field(ge=0)] | None = None
+    rolling_friction: Annotated[float, Field(ge=0)] | None = None
+    spinning_friction: Annotated[float, Field(ge=0)] | None = None
+
+
+class PoleSpec(_ObjectBase):
+    """A square base plate with a round rod standing in its centre."""
+
+    kind: Literal["pole"]
+    rod_diameter: Positive
+    base_height: Positive
+
+
+class RingSpec(_ObjectBase):
+    """An annulus (built from box segments) that passes over a pole's rod."""
+
+    kind: Literal["ring"]
+    hole_diameter: Positive
+
+
+class CupSpec(_ObjectBase):
+    """A tapered cup: a round base and box wall segments leaning out by ``taper`` (radius/height)."""
+
+    kind: Literal["cup"]
+    wall: Positive
+    base: Positive
+    taper: Annotated[float, Field(ge=0, le=0.3)] = 0.0
+
+
+class BallSpec(_ObjectBase):
+    kind: Literal["ball"]
+
+
+class CubeSpec(_ObjectBase):
+    """A box (a cube when height = width = depth)."""
+
+    kind: Literal["cube"]
+
+
+ObjectSpec = Annotated[
+    Union[PoleSpec, RingSpec, CupSpec, BallSpec, CubeSpec], Field(discriminator="kind")
+]
+
+
+class InventoryFile(_Strict):
+    physics: Physics = Physics()
+    effects: Effects = Effects()
+    camera: Camera = Camera()
+    scene: Scene
+    slots: dict[str, tuple[SlotSpec, ...]]
+    modes: dict[str, Mode]
+    objects: tuple[ObjectSpec, ...]
+    sets: dict[str, tuple[str, ...]]
+
+    @model_validator(mode="after")
+    def _references(self) -> "InventoryFile":
+        names = [o.name for o in self.objects]
+        seen: set[str] = set()
+        for i, name in enumerate(names):
+            if name in seen:
+                raise ValueError(f"objects[{i}].name: duplicate object name {name!r}")
+            seen.add(name)
+        for set_name, members in self.sets.items():
+            for j, member in enumerate(members):
+                if member not in seen:
+                    raise ValueError(f"sets.{set_name}[{j}]: unknown object {member!r}")
+        for mode_name, mode in self.modes.items():
+            if mode.set not in self.sets:
+                raise ValueError(f"modes.{mode_name}.set: unknown set {mode.set!r}")
+            if mode.slots not in self.slots:
+                raise ValueError(f"modes.{mode_name}.slots: unknown slot list {mode.slots!r}")
+        return self
+
+
+@dataclass(frozen=True)
+class Instance:
+    """One physical object: ``ball_3`` is the third instance of the ``ball`` spec."""
+
+    name: str
+    spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec
+
+    @property
+    def kind(self) -> str:
+        return self.spec.kind
+
+
+@dataclass(frozen=True)
+class Inventory:
+    """The validated inventory with its instances; ``source`` names the file it came from."""
+
+    data: InventoryFile
+    source: str
+    digest: str
+
+    @property
+    def physics(self) -> Physics:
+        return self.data.physics
+
+    @property
+    def effects(self) -> Effects:
+        return self.data.effects
+
+    @property
+    def camera(self) -> Camera:
+        return self.data.camera
+
+    @property
+    def scene(self) -> Scene:
+        return self.data.scene
+
+    def spec(self, name: str) -> PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec:
+        for o in self.data.objects:
+            if o.name == name:
+                return o
+        raise InventoryError(self.source, f"objects: no object named {name!r}")
+
+    def instances(self, set_name: str | None = None) -> tuple[Instance, ...]:
+        """Every instance of a named set (or of all objects), in file order."""
+        if set_name is None:
+            specs = self.data.objects
+        else:
+            if set_name not in self.data.sets:
+                raise InventoryError(self.source, f"sets: no set named {set_name!r}")
+            specs = tuple(self.spec(n) for n in self.data.sets[set_name])
+        out: list[Instance] = []
+        for s in specs:
+            if s.count == 1:
+                out.append(Instance(s.name, s))
+            else:
+                out.extend(Instance(f"{s.name}_{i}", s) for i in range(1, s.count + 1))
+        return tuple(out)
+
+    def instance(self, name: str) -> Instance:
+        """The instance called ``name`` (``ball_2``, ``pole``)."""
+        for inst in self.instances():
+            if inst.name == name:
+                return inst
+        raise InventoryError(self.source, f"objects: no object instance named {name!r}")
+
+    def mode(self, name: str) -> Mode:
+        if name not in self.data.modes:
+            known = ", ".join(sorted(self.data.modes))
+            raise InventoryError(self.source, f"modes: no mode named {name!r} (known: {known})")
+        return self.data.modes[name]
+
+    def slots(self, mode: str) -> tuple[Slot, ...]:
+        return tuple(Slot(s.name, s.x) for s in self.data.slots[self.mode(mode).slots])
+
+    def actions(self, mode: str) -> tuple[Action, ...]:
+        """The mode's action list; an action's position in it is its dataset index."""
+        return action_grid(self.slots(mode), self.mode(mode).orientations)
+
+
+def _check_buildable(inv: InventoryFile) -> None:
+    """Refuse dimensions the builder would turn into a silently wrong or tunnelling shape."""
+    ph = inv.physics
+    rods = [o.rod_diameter for o in inv.objects if isinstance(o, PoleSpec)]
+    balls = [o.width for o in inv.objects if isinstance(o, BallSpec)]
+    for i, o in enumerate(inv.objects):
+        at = f"objects[{i}] ({o.name})"
+        if isinstance(o, BallSpec) and not (o.height == o.width == o.depth):
+            raise ValueError(f"{at}.height: a ball needs height = width = depth")
+        if isinstance(o, (PoleSpec, RingSpec, CupSpec)) and not math.isclose(o.width, o.depth):
+            raise ValueError(f"{at}.depth: a {o.kind} is round; width and depth must be equal")
+        if isinstance(o, PoleSpec):
+            if o.base_height < ph.min_base:
+                raise ValueError(f"{at}.base_height: {o.base_height} m is thinner than physics.min_base "
+                                 f"({ph.min_base} m); falling objects tunnel through it")
+            if o.base_height >= o.height:
+                raise ValueError(f"{at}.base_height: the base must be lower than the pole")
+            if not (ph.min_wall <= o.rod_diameter < o.width):
+                raise ValueError(f"{at}.rod_diameter: must lie in [physics.min_wall, width)")
+        if isinstance(o, RingSpec):
+            wall = (o.width - o.hole_diameter) / 2
+            if wall < ph.min_wall:
+                raise ValueError(f"{at}.hole_diameter: leaves a {wall:.4f} m wall, thinner than "
+                                 f"physics.min_wall ({ph.min_wall} m)")
+            # the hole is a polygon: its narrowest span is the apothem of the segments' inner faces
+            for rod in rods:
+                if o.hole_diameter < rod + 2 * ph.clearance:
+                    raise ValueError(f"{at}.hole_diameter: {o.hole_diameter} m does not pass over a "
+                                     f"{rod} m pole rod with {ph.clearance} m clearance each side")
+            if o.height < ph.min_base:
+                raise ValueError(f"{at}.height: a ring thinner than physics.min_base tunnels")
+        if isinstance(o, CupSpec):
+            if o.wall < ph.min_wall:
+                raise ValueError(f"{at}.wall: {o.wall} m is thinner than physics.min_wall ({ph.min_wall} m)")
+            if o.base < ph.min_base:
+                raise ValueError(f"{at}.base: {o.base} m is thinner than physics.min_base "
+                                 f"({ph.min_base} m); nested cups fall through it")
+            if o.base >= o.height:
+                raise ValueError(f"{at}.base: the base must be lower than the cup")
+            bottom_outer = o.width - 2 * o.taper * o.height
+            if bottom_outer - 2 * o.wall <= 0:
+                raise ValueError(f"{at}.taper: the cup closes before it reaches its base")
+            inner_top = o.width - 2 * o.wall
+            for b in balls:
+                if inner_top < b + 2 * ph.clearance:
+                    raise ValueError(f"{at}.width: the opening ({inner_top:.4f} m) cannot take a "
+                                     f"{b} m ball with {ph.clearance} m clearance each side")
+
+
+def _one_line(err: ValidationError) -> str:
+    first = err.errors()[0]
+    loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in first["loc"])
+    loc = loc.replace(".[", "[")
+    msg = first["msg"]
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif first["type"] == "union_tag_invalid":
+        msg = f"unknown kind {first.get('input')!r} (known: pole, ring, cup, ball, cube)"
+    return f"{loc}: {msg}" if loc else msg
+
+
+def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:
+    """The validated inventory from ``path``; any problem is one :class:`InventoryError` line."""
+    path = Path(path)
+    where = str(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise InventoryError(where, f"cannot read ({e.strerror})") from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        line = f"line {mark.line + 1}: " if mark is not None else ""
+        raise InventoryError(where, f"{line}not valid YAML") from None
+    if not isinstance(raw, dict):
+        raise InventoryError(where, "the inventory must be a mapping")
+    try:
+        data = InventoryFile.model_validate(raw)
+    except ValidationError as e:
+        first = e.errors()[0]
+        if first["type"] == "value_error" and not first["loc"]:
+            raise InventoryError(where, str(first["ctx"]["error"])) from None
+        raise InventoryError(where, _one_line(e)) from None
+    try:
+        _check_buildable(data)
+    except ValueError as e:
+        raise InventoryError(where, str(e)) from None
+    digest = hashlib.sha256(data.model_dump_json().encode()).hexdigest()
+    return Inventory(data, where, digest)

@@ -1,0 +1,339 @@
+"""The simulated table: objects waiting in the inventory area, a top-down depth camera, and
+the kinematic "magic gripper" place action with its measured effects.
+
+A :class:`Scene` is one PyBullet DIRECT client. Identically built scenes give bit-identical
+results, so every exploration episode builds its own scene from (inventory, objects, seed).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from mogan_sym.actions import Action, Orientation
+from mogan_sym.inventory import BallSpec, Instance, Inventory
+from mogan_sym.perception.camera import CameraModel, DepthFrame
+from mogan_sym.world import effects as fx
+from mogan_sym.world.shapes import Shape, build_shape
+
+_UP = (0.0, 0.0, 0.0, 1.0)
+_DOWN = (1.0, 0.0, 0.0, 0.0)  # half turn about x
+_ALL = 0x7FFFFFFF
+_RAY = 1.0  # half length of the E2 rays (m)
+
+
+@dataclass(frozen=True)
+class ObjectState:
+    """A measured pose: centre-of-mass position, orientation quaternion (x, y, z, w), AABB."""
+
+    position: np.ndarray
+    orientation: np.ndarray
+    aabb: np.ndarray  # (xmin, ymin, zmin, xmax, ymax, zmax)
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The compound as measured: placed object names in order with their states and actions."""
+
+    names: tuple[str, ...]
+    states: tuple[ObjectState, ...]
+    actions: tuple[Action, ...]
+
+    @property
+    def top(self) -> float:
+        """The compound's height over the table (0 when empty)."""
+        return max((float(s.aabb[5]) for s in self.states), default=0.0)
+
+
+@dataclass(frozen=True)
+class Placement:
+    """One place action and everything measured about it."""
+
+    name: str
+    action: Action
+    release: np.ndarray  # (x, y, z) of the centre of mass at release
+    before: Snapshot  # the compound (k objects) just before
+    after: Snapshot  # the compound with the new object last (k + 1)
+    e1: np.ndarray  # (k, 2)
+    e2: np.ndarray  # (k, 4)
+    e2_hit: np.ndarray  # (k, 4) bool
+    e3: bool
+    fell: bool  # the new object came to rest on the table beside the compound
+    settled: bool  # False when the cap was reached before everything was still
+    steps: int
+
+
+@dataclass
+class _Body:
+    instance: Instance
+    shape: Shape
+    uid: int  # -1 while parked (removed from the simulation until it is picked)
+    group: int
+    home: tuple[float, float, float]
+    collision: int
+    visual: int
+
+
+def _quiet_client() -> BulletClient:
+    """A DIRECT client; PyBullet's C side prints 'argv[0]=' on connect, which would garble
+    a script's output, so stdout is muted at the file-descriptor level while it connects."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            return BulletClient(connection_mode=pybullet.DIRECT)
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+class Scene:
+    """A table with ``objects`` (instance names) spawned in the inventory area at seeded places."""
+
+    def __init__(self, inventory: Inventory, objects: Sequence[str], seed: int = 0) -> None:
+        self.inventory = inventory
+        self.rng = np.random.default_rng(seed)
+        self.client = _quiet_client()
+        self._bodies: dict[str, _Body] = {}
+        self._placed: list[str] = []
+        self._actions: list[Action] = []
+        cam = inventory.camera
+        self.camera = CameraModel.from_fov(cam.image_size[0], cam.image_size[1], cam.fov_deg,
+                                           cam.target, cam.height)
+        self._build([inventory.instance(n) for n in objects])
+
+    # ------------------------------------------------------------------ building
+    def _build(self, instances: list[Instance]) -> None:
+        if len(instances) > 30:
+            raise ValueError("a scene holds at most 30 objects (one collision-filter bit each)")
+        c, ph = self.client, self.inventory.physics
+        c.resetSimulation()
+        c.setGravity(0, 0, -ph.gravity)
+        c.setPhysicsEngineParameter(fixedTimeStep=ph.timestep, numSolverIterations=ph.solver_iterations,
+                                    deterministicOverlappingPairs=1)
+        sx, sy = self.inventory.scene.table_size
+        area = self.inventory.scene.inventory_area
+        cx = (min(area.x[0], -0.2) + max(area.x[1], 0.2)) / 2
+        half = (sx / 2, sy / 2, 0.02)
+        col = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+        vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=(0.85, 0.8, 0.7, 1))
+        self.table = c.createMultiBody(0, col, vis, basePosition=(cx, 0, -0.02))
+        c.setCollisionFilterGroupMask(self.table, -1, 1, _ALL)
+        c.changeDynamics(self.table, -1, lateralFriction=ph.table_lateral_friction)
+        homes = self._spawn_places(instances)
+        for i, (inst, home) in enumerate(zip(instances, homes)):
+            self._bodies[inst.name] = self._create(inst, home, 1 << (i + 1))
+
+    def _create(self, inst: Instance, xy: tuple[float, float], group: int) -> _Body:
+        c, ph = self.client, self.inventory.physics
+        shape = build_shape(inst.spec, ph.segments)
+        kw_col: dict[str, list] = {"shapeTypes": [], "radii": [], "halfExtents": [], "lengths": [],
+                                   "collisionFramePositions": [], "collisionFrameOrientations": []}
+        vis_frames = []
+        for pc in shape.pieces:
+            geom = {"box": pybullet.GEOM_BOX, "cylinder": pybullet.GEOM_CYLINDER,
+                    "sphere": pybullet.GEOM_SPHERE}[pc.geom]
+            kw_col["shapeTypes"].append(geom)
+            kw_col["radii"].append(pc.size[0] if pc.geom != "box" else 0.0)
+            kw_col["halfExtents"].append(list(pc.size) if pc.geom == "box" else [0.0, 0.0, 0.0])
+            kw_col["lengths"].append(pc.size[1] if pc.geom == "cylinder" else 0.0)
+            pos = [pc.position[0] - shape.com[0], pc.position[1] - shape.com[1], pc.position[2] - shape.com[2]]
+            kw_col["collisionFramePositions"].append(pos)
+            kw_col["collisionFrameOrientations"].append(list(pc.orientation))
+            vis_frames.append(pos)
+        col = c.createCollisionShapeArray(**kw_col)
+        vis = c.createVisualShapeArray(
+            shapeTypes=kw_col["shapeTypes"], radii=kw_col["radii"], halfExtents=kw_col["halfExtents"],
+            lengths=kw_col["lengths"], rgbaColors=[list(inst.spec.colour)] * len(shape.pieces),
+            visualFramePositions=vis_frames, visualFrameOrientations=kw_col["collisionFrameOrientations"])
+        home = (xy[0], xy[1], shape.com[2])
+        body = _Body(inst, shape, -1, group, home, col, vis)
+        self._instantiate(body, home, _UP)
+        return body
+
+    def _instantiate(self, body: _Body, position: Sequence[float], orientation: Sequence[float]) -> None:
+        c, ph, spec = self.client, self.inventory.physics, body.instance.spec
+        body.uid = c.createMultiBody(spec.mass, body.collision, body.visual, basePosition=list(position),
+                                     baseOrientation=list(orientation))
+        c.setCollisionFilterGroupMask(body.uid, -1, body.group, _ALL)
+        def pick(own: float | None, default: float) -> float:
+            return default if own is None else own
+
+        c.changeDynamics(body.uid, -1, lateralFriction=pick(spec.lateral_friction, ph.lateral_friction),
+                         rollingFriction=pick(spec.rolling_friction, ph.rolling_friction),
+                         spinningFriction=pick(spec.spinning_friction, ph.spinning_friction), restitution=0.0)
+
+    def _park_waiting(self) -> None:
+        """Take the waiting objects out of the simulation: resting bodies cost solver time and
+        nothing placed reaches the inventory area before the episode ends. A parked object
+        comes back when the gripper picks it."""
+        for name in self.waiting:
+            body = self._bodies[name]
+            if body.uid >= 0:
+                self.client.removeBody(body.uid)
+                body.uid = -1
+
+    def _spawn_places(self, instances: list[Instance]) -> list[tuple[float, float]]:
+        area, cell = self.inventory.scene.inventory_area, self.inventory.scene.spawn_cell
+        nx = int((area.x[1] - area.x[0]) / cell + 1e-9)
+        ny = int((area.y[1] - area.y[0]) / cell + 1e-9)
+        if nx * ny < len(instances):
+            raise ValueError(f"the inventory area holds {nx * ny} objects, {len(instances)} asked")
+        cells = self.rng.permutation(nx * ny)[: len(instances)]
+        out = []
+        for inst, k in zip(instances, cells):
+            i, j = divmod(int(k), ny)
+            cx = area.x[0] + (i + 0.5) * cell
+            cy = area.y[0] + (j + 0.5) * cell
+            slack = max(0.0, (cell - max(inst.spec.width, inst.spec.depth) * 1.04) / 2 - 0.01)
+            jx, jy = self.rng.uniform(-slack, slack, size=2)
+            out.append((float(cx + jx), float(cy + jy)))
+        return out
+
+    # ------------------------------------------------------------------ observing
+    @property
+    def placed(self) -> tuple[str, ...]:
+        return tuple(self._placed)
+
+    @property
+    def waiting(self) -> tuple[str, ...]:
+        """Objects still in the inventory area, in spawn order."""
+        return tuple(n for n in self._bodies if n not in self._placed)
+
+    def shape(self, name: str) -> Shape:
+        return self._bodies[name].shape
+
+    def state(self, name: str) -> ObjectState:
+        c, uid = self.client, self._bodies[name].uid
+        pos, orn = c.getBasePositionAndOrientation(uid)
+        lo, hi = c.getAABB(uid)
+        return ObjectState(np.array(pos), np.array(orn), np.array([*lo, *hi]))
+
+    def snapshot(self) -> Snapshot:
+        return Snapshot(tuple(self._placed), tuple(self.state(n) for n in self._placed), tuple(self._actions))
+
+    def render(self) -> DepthFrame:
+        """A depth frame (metres along the axis) with the simulator's mask labelled by object name."""
+        cam, c = self.inventory.camera, self.client
+        tx, ty = cam.target
+        view = c.computeViewMatrix((tx, ty, cam.height), (tx, ty, 0.0), (0.0, 1.0, 0.0))
+        proj = c.computeProjectionMatrixFOV(cam.fov_deg, cam.image_size[0] / cam.image_size[1], cam.near, cam.far)
+        w, h = cam.image_size
+        _, _, rgb, zbuf, seg = c.getCameraImage(w, h, view, proj, renderer=pybullet.ER_TINY_RENDERER)
+        zbuf = np.reshape(np.asarray(zbuf, dtype=np.float64), (h, w))
+        depth = cam.far * cam.near / (cam.far - (cam.far - cam.near) * zbuf)
+        labels = {b.uid: n for n, b in self._bodies.items() if b.uid >= 0}
+        frame = DepthFrame(depth=depth, camera=self.camera, mask=np.reshape(np.asarray(seg), (h, w)), labels=labels)
+        frame.rgb = np.reshape(np.asarray(rgb, dtype=np.uint8), (h, w, 4))[..., :3]  # type: ignore[attr-defined]
+        return frame
+
+    def touching_table(self, name: str) -> bool:
+        return len(self.client.getContactPoints(self._bodies[name].uid, self.table)) > 0
+
+    # ------------------------------------------------------------------ acting
+    def place(self, name: str, action: Action) -> Placement:
+        """Release ``name`` 15 cm above the compound's top at the action's slot, settle, measure."""
+        if name not in self._bodies:
+            raise KeyError(f"{name!r} is not in this scene")
+        if name in self._placed:
+            raise ValueError(f"{name!r} is already placed")
+        c, ph = self.client, self.inventory.physics
+        body = self._bodies[name]
+        before = self.snapshot()
+        noise = np.clip(self.rng.normal(0.0, ph.placement_noise, size=2),
+                        -2 * ph.placement_noise, 2 * ph.placement_noise)
+        flipped = action.orientation is Orientation.DOWN
+        lift = body.shape.top_from_com if flipped else -body.shape.bottom_from_com
+        release = np.array([action.slot.x + noise[0], noise[1], before.top + ph.release_height + lift])
+        self._park_waiting()
+        self._instantiate(body, release.tolist(), _DOWN if flipped else _UP)
+        self._placed.append(name)
+        self._actions.append(action)
+        steps, settled = self._settle([self._bodies[n].uid for n in self._placed])
+        after = self.snapshot()
+        return self._measure(name, action, release, before, after, steps, settled)
+
+    def _settle(self, uids: list[int]) -> tuple[int, bool]:
+        c, ph = self.client, self.inventory.physics
+        cap = int(round(ph.settle_max_seconds / ph.timestep))
+        lin2, ang2 = ph.settle_linear_speed ** 2, ph.settle_angular_speed ** 2
+        still = 0
+        for step in range(1, cap + 1):
+            c.stepSimulation()
+            moving = False
+            for uid in uids:
+                v, w = c.getBaseVelocity(uid)
+                if v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > lin2 or w[0] * w[0] + w[1] * w[1] + w[2] * w[2] > ang2:
+                    moving = True
+                    break
+            still = 0 if moving else still + 1
+            if still >= ph.settle_steps:
+                return step, True
+        return cap, False
+
+    def _faces(self, centre: np.ndarray, group: int) -> tuple[np.ndarray, np.ndarray]:
+        """Entry points (x+, x-, y+, y-) of the four rays through ``centre`` on one body."""
+        x, y, z = centre
+        starts = [(x + _RAY, y, z), (x - _RAY, y, z), (x, y + _RAY, z), (x, y - _RAY, z)]
+        ends = [(x - _RAY, y, z), (x + _RAY, y, z), (x, y - _RAY, z), (x, y + _RAY, z)]
+        res = self.client.rayTestBatch(starts, ends, collisionFilterMask=group)
+        faces = np.zeros(4)
+        hits = np.zeros(4, dtype=bool)
+        for j, r in enumerate(res):
+            if r[0] >= 0:
+                hits[j] = True
+                faces[j] = r[3][0] if j < 2 else r[3][1]
+        return faces, hits
+
+    def _measure(self, name: str, action: Action, release: np.ndarray, before: Snapshot, after: Snapshot,
+                 steps: int, settled: bool) -> Placement:
+        eff = self.inventory.effects
+        k = len(before.names)
+        new_state = after.states[-1]
+        aabbs = np.array([s.aabb for s in after.states[:k]]).reshape(k, 6)
+        e1 = fx.e1(new_state.aabb, aabbs)
+        centre = (new_state.aabb[:3] + new_state.aabb[3:]) / 2
+        new_faces, new_hits = self._faces(centre, self._bodies[name].group)
+        faces = np.zeros((k, 4))
+        hits = np.zeros((k, 4), dtype=bool)
+        for i, n in enumerate(before.names):
+            faces[i], hits[i] = self._faces(centre, self._bodies[n].group)
+        e2, e2_hit = fx.e2_from_faces(new_faces, faces, hits, new_hits)
+        collapse = False
+        for i, n in enumerate(before.names):
+            b, a = before.states[i], after.states[i]
+            if np.hypot(*(a.position[:2] - b.position[:2])) >= eff.collapse_drift:
+                collapse = True
+            if not isinstance(self._bodies[n].instance.spec, BallSpec):
+                if fx.tilt_deg(a.orientation, before.actions[i].orientation.sign) >= eff.collapse_tilt_deg:
+                    collapse = True
+        fell = False
+        if not isinstance(self._bodies[name].instance.spec, BallSpec):
+            fell = fx.tilt_deg(new_state.orientation, action.orientation.sign) >= eff.collapse_tilt_deg
+        if np.hypot(*(new_state.position[:2] - release[:2])) >= eff.collapse_drift:
+            fell = True
+        supported = any(fx.footprint_contains(s.aabb, release[:2]) for s in before.states)
+        if supported and self.touching_table(name):
+            inside = any(fx.footprint_contains(s.aabb, new_state.position[:2]) for s in after.states[:k])
+            fell = fell or not inside
+        return Placement(name, action, release, before, after, e1, e2, e2_hit, bool(collapse or fell), fell,
+                         settled, steps)
+
+    def close(self) -> None:
+        try:
+            self.client.disconnect()
+        except pybullet.error:
+            pass
+
+    def __enter__(self) -> "Scene":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
