@@ -20,8 +20,8 @@ physics:
   segments: 10                        # box segments per ring / cup wall (<= 15: 16 pieces per shape);
                                       # 12 was 25 % slower and gave the same outcomes
   lateral_friction: 0.6
-  rolling_friction: 0.0005            # a little for every object, else rattling rings never settle
-  spinning_friction: 0.001
+  rolling_friction: 0.0               # only balls roll (their own value below); rolling and spinning
+  spinning_friction: 0.0              # friction on every object cost 30 % of the step time here
   table_lateral_friction: 0.6
 
 effects:

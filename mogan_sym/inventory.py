@@ -300,16 +300,36 @@ def _check_buildable(inv: InventoryFile) -> None:
                                      f"{b} m ball with {ph.clearance} m clearance each side")
 
 
-def _one_line(err: ValidationError) -> str:
+_KINDS = ("pole", "ring", "cup", "ball", "cube")
+
+
+def _one_line(err: ValidationError, raw: dict) -> str:
+    """The first validation error as ``objects[2] (cube).colour_name: unknown key``."""
     first = err.errors()[0]
-    loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in first["loc"])
-    loc = loc.replace(".[", "[")
+    parts: list[str] = []
+    loc = list(first["loc"])
+    for i, p in enumerate(loc):
+        if isinstance(p, int):
+            parts.append(f"[{p}]")
+            if i >= 1 and loc[i - 1] == "objects":
+                try:
+                    parts.append(f" ({raw['objects'][p]['name']})")
+                except (KeyError, IndexError, TypeError):
+                    pass
+        elif i >= 2 and loc[i - 2] == "objects" and p in _KINDS:
+            continue  # the discriminated union puts the kind tag into the location
+        else:
+            parts.append(("." if parts else "") + str(p))
+    where = "".join(parts)
     msg = first["msg"]
     if first["type"] == "extra_forbidden":
         msg = "unknown key"
     elif first["type"] == "union_tag_invalid":
-        msg = f"unknown kind {first.get('input')!r} (known: pole, ring, cup, ball, cube)"
-    return f"{loc}: {msg}" if loc else msg
+        msg = f"unknown kind {first.get('ctx', {}).get('tag')!r} (known: {', '.join(_KINDS)})"
+        where += ".kind"
+    elif first["type"] == "union_tag_not_found":
+        msg = "missing key 'kind'"
+    return f"{where}: {msg}" if where else msg
 
 
 def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:
@@ -334,7 +354,7 @@ def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:
         first = e.errors()[0]
         if first["type"] == "value_error" and not first["loc"]:
             raise InventoryError(where, str(first["ctx"]["error"])) from None
-        raise InventoryError(where, _one_line(e)) from None
+        raise InventoryError(where, _one_line(e, raw)) from None
     try:
         _check_buildable(data)
     except ValueError as e:

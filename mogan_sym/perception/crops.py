@@ -4,7 +4,7 @@ The depth image is re-projected to table coordinates before cropping, so a crop 
 height map of one object: the same object gives the same crop wherever it lies on the table
 (a perspective crop would show a tall pole's side at the image edge and not at its centre).
 
-Normalisation (the paper's): over the object's own pixels, ``depth_min`` and ``depth_max`` are
+Normalisation (the paper's): over the object's own pixels (those at least 4 mm above the table), ``depth_min`` and ``depth_max`` are
 kept as features and each occupied cell holds ``(depth_max - d) / (depth_max - depth_min)`` --
 1 at the object's nearest point, 0 at its farthest; cells the object does not cover are 0.
 
@@ -25,6 +25,7 @@ from scipy import ndimage
 from mogan_sym.perception.camera import DepthFrame
 
 _EIGHT = np.ones((3, 3), dtype=bool)
+MIN_HEIGHT = 0.004  # pixels lower than this over the table cannot be told from it by depth alone
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,7 @@ def segment_by_mask(frame: DepthFrame) -> dict[str, np.ndarray]:
     return out
 
 
-def segment_by_depth(frame: DepthFrame, min_height: float = 0.004, cell: float = 0.004,
+def segment_by_depth(frame: DepthFrame, min_height: float = MIN_HEIGHT, cell: float = 0.004,
                      min_cells: int = 8) -> dict[int, np.ndarray]:
     """Pixel masks of the object groups found from depth alone, keyed 0, 1, ... by image order.
 
@@ -91,7 +92,12 @@ def segment_by_depth(frame: DepthFrame, min_height: float = 0.004, cell: float =
 
 
 def crop_one(frame: DepthFrame, mask: np.ndarray, window: float, size: int, key: Hashable = None) -> ObjectCrop:
-    """The crop of the pixels in ``mask``: a ``window``-metre square around their footprint centre."""
+    """The crop of the pixels in ``mask``: a ``window``-metre square around their footprint centre.
+
+    Pixels within ``MIN_HEIGHT`` of the table are left out, with a mask as without one, so the
+    two segmentations give the same crop and depth range.
+    """
+    mask = mask & (frame.points[..., 2] >= MIN_HEIGHT)
     pts = frame.points[mask]
     d = frame.depth[mask]
     cell = window / size

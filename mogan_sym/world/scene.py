@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import sys
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 import pybullet
@@ -122,9 +122,12 @@ class Scene:
         area = self.inventory.scene.inventory_area
         cx = (min(area.x[0], -0.2) + max(area.x[1], 0.2)) / 2
         half = (sx / 2, sy / 2, 0.02)
-        col = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-        vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=(0.85, 0.8, 0.7, 1))
-        self.table = c.createMultiBody(0, col, vis, basePosition=(cx, 0, -0.02))
+        # the table collides as a plane (plane-convex contacts cost half of box-convex ones here)
+        # and looks like a box of table_size to the camera
+        col = c.createCollisionShape(pybullet.GEOM_PLANE)
+        vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=(0.85, 0.8, 0.7, 1),
+                                  visualFramePosition=(cx, 0, -0.02))
+        self.table = c.createMultiBody(0, col, vis, basePosition=(0, 0, 0))
         c.setCollisionFilterGroupMask(self.table, -1, 1, _ALL)
         c.changeDynamics(self.table, -1, lateralFriction=ph.table_lateral_friction)
         homes = self._spawn_places(instances)
@@ -256,13 +259,36 @@ class Scene:
         self._instantiate(body, release.tolist(), _DOWN if flipped else _UP)
         self._placed.append(name)
         self._actions.append(action)
-        steps, settled = self._settle([self._bodies[n].uid for n in self._placed])
+        steps, settled = self._settle([self._bodies[n].uid for n in self._placed],
+                                      lambda: any(self._moved_too_far(before, self.snapshot(), release)))
         after = self.snapshot()
         return self._measure(name, action, release, before, after, steps, settled)
 
-    def _settle(self, uids: list[int]) -> tuple[int, bool]:
+    def _moved_too_far(self, before: Snapshot, after: Snapshot, release: np.ndarray) -> tuple[bool, bool]:
+        """(a compound object drifted or tilted past the thresholds, the new object did)."""
+        eff = self.inventory.effects
+
+        def gone(name: str, was: np.ndarray, now: ObjectState, up: float) -> bool:
+            if np.hypot(now.position[0] - was[0], now.position[1] - was[1]) >= eff.collapse_drift:
+                return True
+            ball = isinstance(self._bodies[name].instance.spec, BallSpec)  # rolling is not a tilt
+            return not ball and fx.tilt_deg(now.orientation, up) >= eff.collapse_tilt_deg
+
+        k = len(before.names)
+        compound = any(gone(n, before.states[i].position, after.states[i], before.actions[i].orientation.sign)
+                       for i, n in enumerate(before.names))
+        new = gone(after.names[k], release, after.states[k], after.actions[k].orientation.sign)
+        return compound, new
+
+    def _settle(self, uids: list[int], collapsed: Callable[[], bool]) -> tuple[int, bool]:
+        """Step until every body is still (``settled``) or the cap; stop early once ``collapsed()``.
+
+        A drift of 20 cm or a tilt of 60 degrees does not undo itself, so once one is seen the
+        outcome (E3 = 1) is known and simulating the tumble to rest would only cost time.
+        """
         c, ph = self.client, self.inventory.physics
         cap = int(round(ph.settle_max_seconds / ph.timestep))
+        check_every = max(1, int(round(0.05 / ph.timestep)))
         lin2, ang2 = ph.settle_linear_speed ** 2, ph.settle_angular_speed ** 2
         still = 0
         for step in range(1, cap + 1):
@@ -276,6 +302,8 @@ class Scene:
             still = 0 if moving else still + 1
             if still >= ph.settle_steps:
                 return step, True
+            if step % check_every == 0 and collapsed():
+                return step, False
         return cap, False
 
     def _faces(self, centre: np.ndarray, group: int) -> tuple[np.ndarray, np.ndarray]:
@@ -294,7 +322,6 @@ class Scene:
 
     def _measure(self, name: str, action: Action, release: np.ndarray, before: Snapshot, after: Snapshot,
                  steps: int, settled: bool) -> Placement:
-        eff = self.inventory.effects
         k = len(before.names)
         new_state = after.states[-1]
         aabbs = np.array([s.aabb for s in after.states[:k]]).reshape(k, 6)
@@ -306,19 +333,7 @@ class Scene:
         for i, n in enumerate(before.names):
             faces[i], hits[i] = self._faces(centre, self._bodies[n].group)
         e2, e2_hit = fx.e2_from_faces(new_faces, faces, hits, new_hits)
-        collapse = False
-        for i, n in enumerate(before.names):
-            b, a = before.states[i], after.states[i]
-            if np.hypot(*(a.position[:2] - b.position[:2])) >= eff.collapse_drift:
-                collapse = True
-            if not isinstance(self._bodies[n].instance.spec, BallSpec):
-                if fx.tilt_deg(a.orientation, before.actions[i].orientation.sign) >= eff.collapse_tilt_deg:
-                    collapse = True
-        fell = False
-        if not isinstance(self._bodies[name].instance.spec, BallSpec):
-            fell = fx.tilt_deg(new_state.orientation, action.orientation.sign) >= eff.collapse_tilt_deg
-        if np.hypot(*(new_state.position[:2] - release[:2])) >= eff.collapse_drift:
-            fell = True
+        collapse, fell = self._moved_too_far(before, after, release)
         supported = any(fx.footprint_contains(s.aabb, release[:2]) for s in before.states)
         if supported and self.touching_table(name):
             inside = any(fx.footprint_contains(s.aabb, new_state.position[:2]) for s in after.states[:k])

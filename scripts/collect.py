@@ -1,0 +1,35 @@
+#!/usr/bin/env python
+"""Collect exploration data: python scripts/collect.py --points 5000 --seed 0 --out data/linear
+
+Re-running the same command after an interruption resumes; the run ends with
+``dataset <N> points sha256 <hex>``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from mogan_sym.cli import run_main
+from mogan_sym.collect import collect
+from mogan_sym.inventory import DEFAULT_INVENTORY
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--points", type=int, default=5000, help="data points to collect (default 5000)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", required=True, help="dataset folder (created; resumed if it exists)")
+    ap.add_argument("--mode", default="linear", help="linear (one slot, upright) or nonlinear (3 slots x 2 "
+                                                     "orientations, the bridge set)")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY))
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    a = ap.parse_args()
+    r = collect(a.out, a.points, seed=a.seed, mode=a.mode, workers=a.workers, inventory_path=a.inventory,
+                progress=not a.quiet)
+    print(f"dataset {r.points} points sha256 {r.sha256}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(main)

@@ -1,0 +1,33 @@
+#!/usr/bin/env python
+"""Print a dataset's statistics: python scripts/dataset_stats.py data/linear [--json]"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from mogan_sym.cli import run_main
+from mogan_sym.data import load_dataset
+from mogan_sym.data.stats import dataset_stats
+from mogan_sym.inventory import load_inventory
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("folder")
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args()
+    ds = load_dataset(a.folder)
+    s = dataset_stats(ds, load_inventory(ds.manifest["inventory"]))
+    if a.json:
+        print(json.dumps(s))
+        return 0
+    print(f"{s['points']} points ({s['mode']}), largest compound {s['largest_compound']}, "
+          f"collapse rate {s['collapse_rate']:.3f}")
+    print("points per compound size: " + ", ".join(f"{k}: {v}" for k, v in s["points_per_size"].items()))
+    print("placed object kinds: " + ", ".join(f"{k} {v:.1%}" for k, v in s["placed_kind_share"].items()))
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(main)
