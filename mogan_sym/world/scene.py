@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import sys
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Callable, Collection, Sequence
 
 import numpy as np
 import pybullet
@@ -95,10 +95,13 @@ def _quiet_client() -> BulletClient:
 
 
 class Scene:
-    """A table with ``objects`` (instance names) spawned in the inventory area at seeded places."""
+    """A table with ``objects`` (instance names) spawned in the inventory area at seeded places
+    (upright, or upside-down for the names in ``upside_down``)."""
 
-    def __init__(self, inventory: Inventory, objects: Sequence[str], seed: int = 0) -> None:
+    def __init__(self, inventory: Inventory, objects: Sequence[str], seed: int = 0,
+                 upside_down: Collection[str] = ()) -> None:
         self.inventory = inventory
+        self._upside_down = frozenset(upside_down)
         self.rng = np.random.default_rng(seed)
         self.client = _quiet_client()
         self._bodies: dict[str, _Body] = {}
@@ -156,9 +159,10 @@ class Scene:
             shapeTypes=kw_col["shapeTypes"], radii=kw_col["radii"], halfExtents=kw_col["halfExtents"],
             lengths=kw_col["lengths"], rgbaColors=[list(inst.spec.colour)] * len(shape.pieces),
             visualFramePositions=vis_frames, visualFrameOrientations=kw_col["collisionFrameOrientations"])
-        home = (xy[0], xy[1], shape.com[2])
+        flipped = inst.name in self._upside_down
+        home = (xy[0], xy[1], shape.top_from_com if flipped else shape.com[2])
         body = _Body(inst, shape, -1, group, home, col, vis)
-        self._instantiate(body, home, _UP)
+        self._instantiate(body, home, _DOWN if flipped else _UP)
         return body
 
     def _instantiate(self, body: _Body, position: Sequence[float], orientation: Sequence[float]) -> None:

@@ -1,0 +1,69 @@
+"""Training and evaluating effect models from a collected dataset (behind scripts/train.py and
+scripts/evaluate.py): features from the shipped autoencoder, the shared loop, cards."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from mogan_sym.data import load_dataset
+from mogan_sym.inventory import load_inventory
+from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
+from mogan_sym.models.checkpoint import load_autoencoder, load_model, save_model
+from mogan_sym.models.features import dataset_graphs, feature_dim
+from mogan_sym.models.metrics import errors_by_size, overall
+from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
+
+LEARNED = Path(__file__).resolve().parent.parent / "learned"
+AE_PATH = LEARNED / "autoencoder.pt"
+
+
+def dataset_splits(data: str | Path, ae: AutoEncoder, edges: str, seed: int = 42):
+    """(train, val, test) graphs of a dataset folder, and the dataset with its action list."""
+    ds = load_dataset(data)
+    inv = load_inventory(ds.manifest["inventory"])
+    actions = inv.actions(ds.mode)
+    graphs = dataset_graphs(ds, ae, actions, edges)
+    return split_by_episode(graphs, seed), ds, actions
+
+
+def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "chain:prev",
+                   ae_path: str | Path = AE_PATH, cfg: TrainConfig = TrainConfig(), measure_batch1: bool = False,
+                   progress: bool = True) -> dict:
+    """Train ``model`` on ``data``, write ``out`` (.pt) and its card; returns the card."""
+    ae = load_autoencoder(ae_path)
+    (train, val, test), ds, actions = dataset_splits(data, ae, edges, cfg.seed)
+    cfg = replace(cfg, model=model, edges=edges)
+    net, info = train_model(train, val, feature_dim(actions), cfg, progress=progress)
+    table = errors_by_size(net, test)
+    if measure_batch1:
+        b1 = batch1_seconds_per_epoch(net, train)
+        info["batch1_seconds_per_epoch"] = b1
+        info["speedup_per_epoch_vs_batch1"] = b1 / info["seconds_per_epoch"]
+    card = {
+        "data": {"folder": str(data), "seed": ds.manifest["seed"], "mode": ds.mode, "points": len(ds),
+                 "sha256": ds.sha256(), "split": {"train": len(train), "val": len(val), "test": len(test)}},
+        "train": info,
+        "metrics": {"test": overall(table), "test_by_size": {str(k): v for k, v in table.items()}},
+        "command": "python " + " ".join(shlex.quote(a) for a in sys.argv) if sys.argv and sys.argv[0] else "",
+    }
+    save_model(out, net, edges=edges, actions=[str(a) for a in actions], ae_sha256=state_sha256(ae), card=card)
+    return card
+
+
+def prediction_table(data: str | Path, models: list[str | Path], ae_path: str | Path = AE_PATH,
+                     seed: int = 42) -> dict[str, dict[int, dict[str, float]]]:
+    """{model name: {tower size: errors}} on the dataset's test episodes, per shipped checkpoint."""
+    ae = load_autoencoder(ae_path)
+    sha = state_sha256(ae)
+    out: dict[str, dict[int, dict[str, float]]] = {}
+    cache: dict[str, list] = {}
+    for path in models:
+        net, meta = load_model(path, sha)
+        if meta["edges"] not in cache:
+            (_, _, test), _, _ = dataset_splits(data, ae, meta["edges"], seed)
+            cache[meta["edges"]] = test
+        out[net.name] = errors_by_size(net, cache[meta["edges"]])
+    return out

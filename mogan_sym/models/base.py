@@ -1,0 +1,77 @@
+"""What every effect model shares: input normalisation, the output contract, a parameter count.
+
+A model maps a batch of compound graphs to, per compound node i (the queried object),
+``e1`` (N, 2) and ``e2`` (N, 4) in decimetres and ``hit`` (N, 4) logits of the E2 ray masks,
+and per graph ``e3`` (B,) collapse logits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+from torch_geometric.data import Batch
+from torch_geometric.utils import scatter
+
+
+@dataclass
+class Prediction:
+    e1: torch.Tensor
+    e2: torch.Tensor
+    hit: torch.Tensor
+    e3: torch.Tensor
+
+
+class EffectModel(nn.Module):
+    """Base: holds the feature statistics (buffers, saved with the weights)."""
+
+    name = "base"
+
+    def __init__(self, feat_dim: int, **config) -> None:
+        super().__init__()
+        self.feat_dim = feat_dim
+        self.config = {"feat_dim": feat_dim, **config}
+        self.register_buffer("x_mean", torch.zeros(feat_dim))
+        self.register_buffer("x_std", torch.ones(feat_dim))
+
+    def set_stats(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        self.x_mean.copy_(mean)
+        self.x_std.copy_(std.clamp_min(1e-3))
+
+    def normed(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
+        return (batch.x - self.x_mean) / self.x_std, (batch.new - self.x_mean) / self.x_std
+
+    def parameter_count(self) -> int:
+        return sum(p.numel() for p in self.parameters())
+
+
+class ThreeNetModel(EffectModel):
+    """The paper's arrangement: one network per effect (E1; E2 with its hit mask; E3).
+
+    Each network outputs per queried node; E3 per placement is the mean of its per-node
+    logits (every node votes on whether the placement collapses the compound).
+    """
+
+    def make_net(self, out_dim: int) -> nn.Module:  # pragma: no cover - subclasses define it
+        raise NotImplementedError
+
+    def build(self) -> None:
+        self.net_e1 = self.make_net(2)
+        self.net_e2 = self.make_net(8)
+        self.net_e3 = self.make_net(1)
+
+    def forward(self, batch: Batch) -> Prediction:
+        x, new = self.normed(batch)
+        e2 = self.net_e2(x, new, batch)
+        e3_nodes = self.net_e3(x, new, batch)[:, 0]
+        e3 = scatter(e3_nodes, batch.batch, dim=0, dim_size=batch.num_graphs, reduce="mean")
+        return Prediction(self.net_e1(x, new, batch), e2[:, :4], e2[:, 4:], e3)
+
+
+def mlp(sizes: list[int]) -> nn.Sequential:
+    """Linear layers with LeakyReLU between them (none after the last)."""
+    layers: list[nn.Module] = []
+    for a, b in zip(sizes, sizes[1:]):
+        layers += [nn.Linear(a, b), nn.LeakyReLU()]
+    return nn.Sequential(*layers[:-1])

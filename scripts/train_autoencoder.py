@@ -1,0 +1,36 @@
+#!/usr/bin/env python
+"""Train the single-object autoencoder: python scripts/train_autoencoder.py --crops data/crops.npz"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+
+import numpy as np
+
+from mogan_sym.cli import run_main
+from mogan_sym.learn import AE_PATH
+from mogan_sym.models.autoencoder import train_autoencoder
+from mogan_sym.models.checkpoint import save_autoencoder
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--crops", default="data/crops.npz")
+    ap.add_argument("--out", default=str(AE_PATH))
+    ap.add_argument("--epochs", type=int, default=150)
+    ap.add_argument("--seed", type=int, default=42)
+    a = ap.parse_args()
+    with np.load(a.crops) as z:
+        crops = z["crop"]
+    ae, metrics = train_autoencoder(crops, seed=a.seed, epochs=a.epochs)
+    card = {"data": {"crops": a.crops, "n": int(len(crops))}, "metrics": metrics, "seed": a.seed,
+            "command": "python " + " ".join(shlex.quote(x) for x in sys.argv)}
+    sha = save_autoencoder(a.out, ae, card)
+    print(f"autoencoder val mse {metrics['val_mse']:.5f} sha256 {sha[:12]} -> {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(main)
