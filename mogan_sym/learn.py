@@ -9,7 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from mogan_sym.data import load_dataset
-from mogan_sym.inventory import load_inventory
+from mogan_sym.data.format import dataset_inventory
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder, load_model, save_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
@@ -23,7 +23,7 @@ AE_PATH = LEARNED / "autoencoder.pt"
 def dataset_splits(data: str | Path, ae: AutoEncoder, edges: str, seed: int = 42):
     """(train, val, test) graphs of a dataset folder, and the dataset with its action list."""
     ds = load_dataset(data)
-    inv = load_inventory(ds.manifest["inventory"])
+    inv = dataset_inventory(ds)
     actions = inv.actions(ds.mode)
     graphs = dataset_graphs(ds, ae, actions, edges)
     return split_by_episode(graphs, seed), ds, actions
@@ -31,7 +31,7 @@ def dataset_splits(data: str | Path, ae: AutoEncoder, edges: str, seed: int = 42
 
 def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "chain:prev",
                    ae_path: str | Path = AE_PATH, cfg: TrainConfig = TrainConfig(), measure_batch1: bool = False,
-                   progress: bool = True) -> dict:
+                   progress: bool = True, command: str | None = None) -> dict:
     """Train ``model`` on ``data``, write ``out`` (.pt) and its card; returns the card."""
     ae = load_autoencoder(ae_path)
     (train, val, test), ds, actions = dataset_splits(data, ae, edges, cfg.seed)
@@ -47,10 +47,10 @@ def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "
                  "sha256": ds.sha256(), "split": {"train": len(train), "val": len(val), "test": len(test)}},
         "train": info,
         "metrics": {"test": overall(table), "test_by_size": {str(k): v for k, v in table.items()}},
-        "command": "python " + " ".join(shlex.quote(a) for a in sys.argv) if sys.argv and sys.argv[0] else "",
+        "command": command or "python " + " ".join(shlex.quote(a) for a in sys.argv),
     }
     save_model(out, net, edges=edges, actions=[str(a) for a in actions], ae_sha256=state_sha256(ae), card=card)
-    return card
+    return {**card, "parameters": net.parameter_count()}
 
 
 def prediction_table(data: str | Path, models: list[str | Path], ae_path: str | Path = AE_PATH,
@@ -67,3 +67,25 @@ def prediction_table(data: str | Path, models: list[str | Path], ae_path: str | 
             cache[meta["edges"]] = test
         out[net.name] = errors_by_size(net, cache[meta["edges"]])
     return out
+
+
+def fixture_metrics(model_path: str | Path, fixture: str | Path, ae_path: str | Path = AE_PATH) -> dict[str, float]:
+    """Overall errors of a checkpoint on a small dataset folder (all of it, no split)."""
+    ae = load_autoencoder(ae_path)
+    net, meta = load_model(model_path, state_sha256(ae))
+    ds = load_dataset(fixture)
+    inv = dataset_inventory(ds)
+    graphs = dataset_graphs(ds, ae, inv.actions(ds.mode), meta["edges"])
+    return overall(errors_by_size(net, graphs))
+
+
+def record_fixture(model_path: str | Path, fixture: str | Path, ae_path: str | Path = AE_PATH) -> dict[str, float]:
+    """Write the checkpoint's errors on ``fixture`` into its card (tests check them)."""
+    import json
+
+    m = fixture_metrics(model_path, fixture, ae_path)
+    card_path = Path(model_path).with_suffix(".json")
+    card = json.loads(card_path.read_text())
+    card["metrics"]["fixture"] = {"folder": str(fixture), **m}
+    card_path.write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
+    return m

@@ -9,7 +9,7 @@ import json
 from mogan_sym.cli import run_main
 from mogan_sym.data import load_dataset
 from mogan_sym.data.stats import dataset_stats
-from mogan_sym.inventory import load_inventory
+from mogan_sym.data.format import dataset_inventory
 
 
 def main() -> int:
@@ -18,7 +18,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
     ds = load_dataset(a.folder)
-    s = dataset_stats(ds, load_inventory(ds.manifest["inventory"]))
+    s = dataset_stats(ds, dataset_inventory(ds))
     if a.json:
         print(json.dumps(s))
         return 0

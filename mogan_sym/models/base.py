@@ -45,6 +45,11 @@ class EffectModel(nn.Module):
     def parameter_count(self) -> int:
         return sum(p.numel() for p in self.parameters())
 
+    def stopping_groups(self) -> dict[str, tuple[str, ...]]:
+        """Weight-name prefix -> the loss parts that judge it: each group is early-stopped on
+        its own validation loss (one group, all parts, for a single network)."""
+        return {"": ("e1", "e2", "hit", "e3")}
+
 
 class ThreeNetModel(EffectModel):
     """The paper's arrangement: one network per effect (E1; E2 with its hit mask; E3).
@@ -55,6 +60,10 @@ class ThreeNetModel(EffectModel):
 
     def make_net(self, out_dim: int) -> nn.Module:  # pragma: no cover - subclasses define it
         raise NotImplementedError
+
+    def stopping_groups(self) -> dict[str, tuple[str, ...]]:
+        # the three networks share nothing, so each keeps the epoch its own effect validated best
+        return {"net_e1.": ("e1",), "net_e2.": ("e2", "hit"), "net_e3.": ("e3",)}
 
     def build(self) -> None:
         self.net_e1 = self.make_net(2)

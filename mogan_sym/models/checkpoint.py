@@ -10,8 +10,6 @@ the command that made it).
 from __future__ import annotations
 
 import json
-import pickle
-import zipfile
 from pathlib import Path
 
 import torch
@@ -55,7 +53,9 @@ def _read(path: Path, fmt: str) -> dict:
         raise ModelError(where, "no such checkpoint")
     try:
         obj = torch.load(path, map_location="cpu", weights_only=True)
-    except (RuntimeError, EOFError, OSError, ValueError, pickle.UnpicklingError, zipfile.BadZipFile) as e:
+    # torch.load on arbitrary bytes fails in many ways (KeyError, AssertionError, UnpicklingError,
+    # RuntimeError...); every one of them, for this call alone, means the file is not a checkpoint
+    except Exception as e:  # noqa: BLE001
         raise ModelError(where, f"corrupt or truncated checkpoint ({type(e).__name__})") from None
     if not isinstance(obj, dict) or obj.get("format") != fmt:
         raise ModelError(where, f"not a {fmt} checkpoint")

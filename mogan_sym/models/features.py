@@ -83,6 +83,6 @@ def dataset_graphs(ds: Dataset, ae: AutoEncoder, actions: Sequence[Action], rule
         g = make_graph(nodes, new, rule, p.aabb,
                        e1=(p.e1 * DM).astype(np.float32), e2=(p.e2 * DM).astype(np.float32),
                        hit=p.e2_hit.astype(np.float32), e3=np.array([float(p.e3)], dtype=np.float32),
-                       size=torch.tensor([p.k]), episode=torch.tensor([p.episode]))
+                       tower=torch.tensor([p.k]), episode=torch.tensor([p.episode]))
         out.append(g)
     return out

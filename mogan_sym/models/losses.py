@@ -15,12 +15,22 @@ def sign_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
 
 
 def effect_loss(p: Prediction, batch) -> tuple[torch.Tensor, dict[str, float]]:
-    """The summed training loss and its parts (for logging)."""
+    """The summed training loss and its parts (for logging).
+
+    E1, E2 and the hit mask are learned on placements that did not collapse only: after a
+    collapse the objects lie wherever they tumbled, and a planner cuts such a branch anyway.
+    E3 is learned with BCE on every placement.
+    """
+    stable = (batch.e3 < 0.5)[batch.batch]
+    if not bool(stable.any()):
+        stable = torch.ones_like(stable)
+    e1, e2, hit = p.e1[stable], p.e2[stable], p.hit[stable]
+    t1, t2, th = batch.e1[stable], batch.e2[stable], batch.hit[stable]
     parts = {
-        "e1": F.mse_loss(p.e1, batch.e1) + sign_loss(p.e1, batch.e1),
-        "e2": F.mse_loss(p.e2, batch.e2) + sign_loss(p.e2, batch.e2),
-        "hit": F.binary_cross_entropy_with_logits(p.hit, batch.hit),
+        "e1": F.mse_loss(e1, t1) + sign_loss(e1, t1),
+        "e2": F.mse_loss(e2, t2) + sign_loss(e2, t2),
+        "hit": F.binary_cross_entropy_with_logits(hit, th),
         "e3": F.binary_cross_entropy_with_logits(p.e3, batch.e3),
     }
     total = sum(parts.values())
-    return total, {k: float(v) for k, v in parts.items()}
+    return total, {k: float(v.detach()) for k, v in parts.items()}

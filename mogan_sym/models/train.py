@@ -22,6 +22,7 @@ class TrainConfig:
     edges: str = "chain:prev"
     batch_size: int = 32
     lr: float = 3e-3  # the paper's 1e-4 was for batch size 1; tuned here for batches of 32
+    weight_decay: float = 0.0
     gamma: float = 0.95
     step_epochs: int = 2
     max_epochs: int = 400
@@ -50,14 +51,17 @@ def _stats(graphs: list) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 @torch.no_grad()
-def mean_loss(model: EffectModel, graphs: list, batch_size: int = 512) -> float:
+def mean_loss(model: EffectModel, graphs: list, batch_size: int = 512) -> dict[str, float]:
+    """The mean of each loss part over ``graphs``."""
     model.eval()
-    total, n = 0.0, 0
+    total: dict[str, float] = {}
+    n = 0
     for batch in DataLoader(graphs, batch_size=batch_size):
-        loss, _ = effect_loss(model(batch), batch)
-        total += float(loss) * batch.num_graphs
+        _, parts = effect_loss(model(batch), batch)
+        for key, v in parts.items():
+            total[key] = total.get(key, 0.0) + v * batch.num_graphs
         n += batch.num_graphs
-    return total / max(n, 1)
+    return {key: v / max(n, 1) for key, v in total.items()}
 
 
 def train_model(train: list, val: list, feat_dim: int, cfg: TrainConfig = TrainConfig(),
@@ -66,11 +70,14 @@ def train_model(train: list, val: list, feat_dim: int, cfg: TrainConfig = TrainC
     torch.manual_seed(cfg.seed)
     model = make_model(cfg.model, feat_dim, **model_config)
     model.set_stats(*_stats(train))
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.step_epochs, gamma=cfg.gamma)
     loader = DataLoader(train, batch_size=cfg.batch_size, shuffle=True,
                         generator=torch.Generator().manual_seed(cfg.seed))
-    best, best_epoch, best_state = float("inf"), 0, None
+    groups = model.stopping_groups()
+    best = {g: float("inf") for g in groups}
+    best_epoch = {g: 0 for g in groups}
+    best_state = {g: {} for g in groups}
     start = time.perf_counter()
     epoch_times = []
     bar = tqdm(range(1, cfg.max_epochs + 1), desc=f"train {cfg.model}", disable=not progress)
@@ -84,17 +91,24 @@ def train_model(train: list, val: list, feat_dim: int, cfg: TrainConfig = TrainC
             opt.step()
         sched.step()
         epoch_times.append(time.perf_counter() - t)
-        v = mean_loss(model, val)
-        if v < best:
-            best, best_epoch = v, epoch
-            best_state = {k: t.clone() for k, t in model.state_dict().items()}
-        bar.set_postfix(val=f"{v:.4f}", best=f"{best:.4f}@{best_epoch}")
-        if epoch - best_epoch >= cfg.patience or time.perf_counter() - start > cfg.max_seconds:
+        parts = mean_loss(model, val)
+        for g, keys in groups.items():
+            v = sum(parts[k] for k in keys)
+            if v < best[g]:
+                best[g], best_epoch[g] = v, epoch
+                best_state[g] = {k: w.clone() for k, w in model.state_dict().items() if k.startswith(g)}
+        bar.set_postfix(val=" ".join(f"{best[g]:.4f}@{best_epoch[g]}" for g in groups))
+        stale = all(epoch - e >= cfg.patience for e in best_epoch.values())
+        if stale or time.perf_counter() - start > cfg.max_seconds:
             break
     bar.close()
-    model.load_state_dict(best_state)
+    state = model.state_dict()
+    for g in groups:
+        state.update(best_state[g])
+    model.load_state_dict(state)
     model.eval()
-    return model, {"config": asdict(cfg), "epochs": epoch, "best_epoch": best_epoch, "val_loss": best,
+    return model, {"config": asdict(cfg), "epochs": epoch, "best_epoch": {g or "all": e for g, e in best_epoch.items()},
+                   "val_loss": {g or "all": v for g, v in best.items()},
                    "seconds": time.perf_counter() - start, "seconds_per_epoch": float(np.mean(epoch_times)),
                    "train_points": len(train), "val_points": len(val)}
 

@@ -66,6 +66,7 @@ class DepthFrame:
     camera: CameraModel
     mask: np.ndarray | None = None
     labels: dict[int, str] = field(default_factory=dict)
+    rgb: np.ndarray | None = None  # (H, W, 3) uint8 where the camera gives colour
     _points: np.ndarray | None = field(default=None, repr=False)
 
     @property

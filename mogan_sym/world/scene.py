@@ -237,9 +237,8 @@ class Scene:
         zbuf = np.reshape(np.asarray(zbuf, dtype=np.float64), (h, w))
         depth = cam.far * cam.near / (cam.far - (cam.far - cam.near) * zbuf)
         labels = {b.uid: n for n, b in self._bodies.items() if b.uid >= 0}
-        frame = DepthFrame(depth=depth, camera=self.camera, mask=np.reshape(np.asarray(seg), (h, w)), labels=labels)
-        frame.rgb = np.reshape(np.asarray(rgb, dtype=np.uint8), (h, w, 4))[..., :3]  # type: ignore[attr-defined]
-        return frame
+        return DepthFrame(depth=depth, camera=self.camera, mask=np.reshape(np.asarray(seg), (h, w)), labels=labels,
+                          rgb=np.reshape(np.asarray(rgb, dtype=np.uint8), (h, w, 4))[..., :3])
 
     def touching_table(self, name: str) -> bool:
         return len(self.client.getContactPoints(self._bodies[name].uid, self.table)) > 0

@@ -1,0 +1,51 @@
+"""The shipped models: cards complete, checkpoints reproduce their card's errors on the fixtures,
+and a model paired with another autoencoder is refused."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from mogan_sym.learn import AE_PATH, LEARNED, fixture_metrics
+from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
+from mogan_sym.models.checkpoint import ModelError, load_autoencoder, load_model
+
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = [("linear", "mogan"), ("linear", "mds"), ("nonlinear", "mogan"), ("nonlinear", "mogaan"),
+           ("nonlinear", "moffan")]
+
+
+def test_learned_stays_small():
+    size = sum(p.stat().st_size for p in LEARNED.rglob("*") if p.is_file())
+    assert size < 8 * 2**20
+
+
+@pytest.mark.parametrize("mode,name", SHIPPED)
+def test_card_is_complete(mode, name):
+    card = json.loads((LEARNED / mode / f"{name}.json").read_text())
+    assert card["model"] == name and card["parameters"] > 40_000
+    assert {"seed", "points", "sha256", "mode"} <= set(card["data"])
+    assert card["command"].startswith("python scripts/")
+    assert {"e1_dm", "e2_dm", "e3", "n"} <= set(card["metrics"]["test"])
+    assert card["ae_sha256"] == json.loads(AE_PATH.with_suffix(".json").read_text())["sha256"]
+
+
+@pytest.mark.parametrize("mode,name", SHIPPED)
+def test_checkpoint_reproduces_its_card_on_the_fixture(mode, name):
+    path = LEARNED / mode / f"{name}.pt"
+    card = json.loads(path.with_suffix(".json").read_text())
+    want = card["metrics"]["fixture"]
+    got = fixture_metrics(path, ROOT / want["folder"])
+    for key in ("e1_dm", "e2_dm", "e3"):
+        assert got[key] == pytest.approx(want[key], abs=1e-5), key
+    assert got["n"] == want["n"]
+
+
+def test_a_model_paired_with_another_encoder_is_refused():
+    other = state_sha256(AutoEncoder())
+    with pytest.raises(ModelError, match="mogan.pt: trained on features of another autoencoder"):
+        load_model(LEARNED / "linear" / "mogan.pt", other)
+    ae = load_autoencoder(AE_PATH)
+    load_model(LEARNED / "linear" / "mogan.pt", state_sha256(ae))  # the shipped pair loads
