@@ -25,6 +25,8 @@ def main() -> int:
     ap.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs)
     ap.add_argument("--max-seconds", type=float, default=TrainConfig.max_seconds)
     ap.add_argument("--seed", type=int, default=TrainConfig.seed)
+    ap.add_argument("--regression", choices=["l1", "mse"], default=TrainConfig.regression,
+                    help="E1/E2 loss beside the sign loss (default l1; the paper used mse)")
     ap.add_argument("--measure-batch1", action="store_true", help="also time an epoch at batch size 1")
     a = ap.parse_args()
     from mogan_sym.data import load_dataset
@@ -33,7 +35,7 @@ def main() -> int:
     edges = a.edges or ("chain:prev" if mode == "linear" else "alg1_all:prev")
     out = a.out or f"learned/{mode}/{a.model}.pt"
     cfg = replace(TrainConfig(), batch_size=a.batch_size, lr=a.lr, max_epochs=a.max_epochs,
-                  max_seconds=a.max_seconds, seed=a.seed)
+                  max_seconds=a.max_seconds, seed=a.seed, regression=a.regression)
     card = train_and_save(a.data, a.model, out, edges, a.ae, cfg, measure_batch1=a.measure_batch1)
     t, m = card["train"], card["metrics"]["test"]
     print(f"{a.model} ({card['parameters']} parameters, edges {edges}): {t['epochs']} epochs in {t['seconds']:.0f} s, "

@@ -14,8 +14,15 @@ def sign_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return F.relu(-pred * s).mean()
 
 
-def effect_loss(p: Prediction, batch) -> tuple[torch.Tensor, dict[str, float]]:
+REGRESSION = {"mse": F.mse_loss, "l1": F.l1_loss}
+
+
+def effect_loss(p: Prediction, batch, regression: str = "l1") -> tuple[torch.Tensor, dict[str, float]]:
     """The summed training loss and its parts (for logging).
+
+    ``regression`` is the E1/E2 term beside the sign loss: the paper's MSE, or L1 (shipped:
+    with MSE the few large errors of deep nodes in tall towers dominate and the many small
+    compounds are fitted worse; L1 is also the error the tables report).
 
     E1, E2 and the hit mask are learned on placements that did not collapse only: after a
     collapse the objects lie wherever they tumbled, and a planner cuts such a branch anyway.
@@ -27,8 +34,8 @@ def effect_loss(p: Prediction, batch) -> tuple[torch.Tensor, dict[str, float]]:
     e1, e2, hit = p.e1[stable], p.e2[stable], p.hit[stable]
     t1, t2, th = batch.e1[stable], batch.e2[stable], batch.hit[stable]
     parts = {
-        "e1": F.mse_loss(e1, t1) + sign_loss(e1, t1),
-        "e2": F.mse_loss(e2, t2) + sign_loss(e2, t2),
+        "e1": REGRESSION[regression](e1, t1) + sign_loss(e1, t1),
+        "e2": REGRESSION[regression](e2, t2) + sign_loss(e2, t2),
         "hit": F.binary_cross_entropy_with_logits(hit, th),
         "e3": F.binary_cross_entropy_with_logits(p.e3, batch.e3),
     }

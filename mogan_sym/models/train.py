@@ -23,6 +23,7 @@ class TrainConfig:
     batch_size: int = 32
     lr: float = 3e-3  # the paper's 1e-4 was for batch size 1; tuned here for batches of 32
     weight_decay: float = 0.0
+    regression: str = "l1"  # E1/E2 loss beside the sign loss: "l1" (shipped) or the paper's "mse"
     gamma: float = 0.95
     step_epochs: int = 2
     max_epochs: int = 400
@@ -51,13 +52,13 @@ def _stats(graphs: list) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 @torch.no_grad()
-def mean_loss(model: EffectModel, graphs: list, batch_size: int = 512) -> dict[str, float]:
+def mean_loss(model: EffectModel, graphs: list, regression: str = "l1", batch_size: int = 512) -> dict[str, float]:
     """The mean of each loss part over ``graphs``."""
     model.eval()
     total: dict[str, float] = {}
     n = 0
     for batch in DataLoader(graphs, batch_size=batch_size):
-        _, parts = effect_loss(model(batch), batch)
+        _, parts = effect_loss(model(batch), batch, regression)
         for key, v in parts.items():
             total[key] = total.get(key, 0.0) + v * batch.num_graphs
         n += batch.num_graphs
@@ -85,13 +86,13 @@ def train_model(train: list, val: list, feat_dim: int, cfg: TrainConfig = TrainC
         t = time.perf_counter()
         model.train()
         for batch in loader:
-            loss, _ = effect_loss(model(batch), batch)
+            loss, _ = effect_loss(model(batch), batch, cfg.regression)
             opt.zero_grad()
             loss.backward()
             opt.step()
         sched.step()
         epoch_times.append(time.perf_counter() - t)
-        parts = mean_loss(model, val)
+        parts = mean_loss(model, val, cfg.regression)
         for g, keys in groups.items():
             v = sum(parts[k] for k in keys)
             if v < best[g]:
