@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 from mogan_sym.cli import run_main
 from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
 from mogan_sym.singles import collect_single_crops, save_single_crops
@@ -18,6 +20,8 @@ def main() -> int:
     ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY))
     a = ap.parse_args()
     arrays = collect_single_crops(load_inventory(a.inventory), a.scenes, a.seed)
+    arrays["seed"] = np.array(a.seed)
+    arrays["scenes"] = np.array(a.scenes)
     save_single_crops(a.out, arrays)
     print(f"crops {len(arrays['crop'])} ({int(arrays['upside_down'].sum())} upside-down) -> {a.out}")
     return 0

@@ -24,8 +24,12 @@ def main() -> int:
     a = ap.parse_args()
     with np.load(a.crops) as z:
         crops = z["crop"]
+        seed = int(z["seed"]) if "seed" in z.files else None
+        scenes = int(z["scenes"]) if "scenes" in z.files else None
     ae, metrics = train_autoencoder(crops, seed=a.seed, epochs=a.epochs)
-    card = {"data": {"crops": a.crops, "n": int(len(crops))}, "metrics": metrics, "seed": a.seed,
+    card = {"data": {"crops": a.crops, "n": int(len(crops)), "seed": seed, "scenes": scenes,
+                     "made_by": f"python scripts/collect_crops.py --out {a.crops} --scenes {scenes} --seed {seed}"},
+            "metrics": metrics, "seed": a.seed,
             "command": "python " + " ".join(shlex.quote(x) for x in sys.argv)}
     sha = save_autoencoder(a.out, ae, card)
     print(f"autoencoder val mse {metrics['val_mse']:.5f} sha256 {sha[:12]} -> {a.out}")
