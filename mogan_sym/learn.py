@@ -11,13 +11,13 @@ from pathlib import Path
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import dataset_inventory
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
-from mogan_sym.models.checkpoint import load_autoencoder, load_model, save_model
+from mogan_sym.models.checkpoint import card_path, load_autoencoder, load_model, save_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
 
 LEARNED = Path(__file__).resolve().parent.parent / "learned"
-AE_PATH = LEARNED / "autoencoder.pt"
+AE_PATH = LEARNED / "autoencoder" / "model.pt"
 
 
 def dataset_splits(data: str | Path, ae: AutoEncoder, edges: str, seed: int = 42):
@@ -84,8 +84,8 @@ def record_fixture(model_path: str | Path, fixture: str | Path, ae_path: str | P
     import json
 
     m = fixture_metrics(model_path, fixture, ae_path)
-    card_path = Path(model_path).with_suffix(".json")
-    card = json.loads(card_path.read_text())
+    path = card_path(model_path)
+    card = json.loads(path.read_text())
     card["metrics"]["fixture"] = {"folder": str(fixture), **m}
-    card_path.write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
+    path.write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
     return m

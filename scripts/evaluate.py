@@ -17,6 +17,7 @@ from mogan_sym.cli import run_main
 from mogan_sym.collect import collect
 from mogan_sym.errors import MoganError
 from mogan_sym.learn import LEARNED, prediction_table
+from mogan_sym.models.checkpoint import card_path
 from mogan_sym.report import plot_tables, table_text
 
 PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
@@ -43,8 +44,8 @@ def main() -> int:
     learned = Path(a.learned)
     result: dict[str, dict] = {}
     for panel, models in PANELS.items():
-        paths = [learned / FOLDER[panel] / f"{m}.pt" for m in models]
-        data = _ensure_data(paths[0].with_suffix(".json"))
+        paths = [learned / FOLDER[panel] / m / "model.pt" for m in models]
+        data = _ensure_data(card_path(paths[0]))
         result[panel] = prediction_table(data, paths)
     if a.json:
         out = {"linear": {}, "bridge": {}}

@@ -29,8 +29,8 @@ def main() -> int:
     for data, mode, model, edges in SHIPPED:
         if a.only and a.only != model:
             continue
-        out = LEARNED / mode / f"{model}.pt"
-        cmd = f"python scripts/train.py --model {model} --data {data} --edges {edges} --out learned/{mode}/{model}.pt"
+        out = LEARNED / mode / model / "model.pt"
+        cmd = f"python scripts/train.py --model {model} --data {data} --edges {edges} --out learned/{mode}/{model}/model.pt"
         card = train_and_save(data, model, out, edges, cfg=TrainConfig(), measure_batch1=(model == "mogan"),
                               command=cmd)
         fx = record_fixture(out, FIXTURES[mode])

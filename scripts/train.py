@@ -16,7 +16,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--model", choices=sorted(MODELS), default="mogan")
     ap.add_argument("--data", required=True, help="dataset folder (scripts/collect.py --out)")
-    ap.add_argument("--out", help="checkpoint path (default learned/<mode>/<model>.pt)")
+    ap.add_argument("--out", help="checkpoint path (default learned/<mode>/<model>/model.pt)")
     ap.add_argument("--edges", default=None, help="edge rule <chain|alg1|alg1_all>:<prev|next|both> "
                                                    "(default chain:prev linear, alg1_all:prev nonlinear)")
     ap.add_argument("--ae", default=str(AE_PATH))
@@ -33,7 +33,7 @@ def main() -> int:
 
     mode = load_dataset(a.data).mode
     edges = a.edges or ("chain:prev" if mode == "linear" else "alg1_all:prev")
-    out = a.out or f"learned/{mode}/{a.model}.pt"
+    out = a.out or f"learned/{mode}/{a.model}/model.pt"
     cfg = replace(TrainConfig(), batch_size=a.batch_size, lr=a.lr, max_epochs=a.max_epochs,
                   max_seconds=a.max_seconds, seed=a.seed, regression=a.regression)
     card = train_and_save(a.data, a.model, out, edges, a.ae, cfg, measure_batch1=a.measure_batch1)

@@ -122,7 +122,7 @@ def test_checkpoint_roundtrip_and_clear_errors(tmp_path):
     batch = Batch.from_data_list([graph(4, rng)])
     with torch.no_grad():
         assert torch.equal(model(batch).e1, loaded(batch).e1)
-    assert meta["edges"] == "chain:prev" and (tmp_path / "m.json").exists()
+    assert meta["edges"] == "chain:prev" and (tmp_path / "card.json").exists()
     with pytest.raises(ModelError, match="m.pt: trained on features of another autoencoder"):
         load_model(path, "0" * 64)
     truncated = tmp_path / "t.pt"

@@ -10,7 +10,7 @@ import pytest
 
 from mogan_sym.learn import AE_PATH, LEARNED, fixture_metrics
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
-from mogan_sym.models.checkpoint import ModelError, load_autoencoder, load_model
+from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder, load_model
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = [("linear", "mogan"), ("linear", "mds"), ("nonlinear", "mogan"), ("nonlinear", "mogaan"),
@@ -24,18 +24,18 @@ def test_learned_stays_small():
 
 @pytest.mark.parametrize("mode,name", SHIPPED)
 def test_card_is_complete(mode, name):
-    card = json.loads((LEARNED / mode / f"{name}.json").read_text())
+    card = json.loads((LEARNED / mode / name / "card.json").read_text())
     assert card["model"] == name and card["parameters"] > 40_000
     assert {"seed", "points", "sha256", "mode"} <= set(card["data"])
     assert card["command"].startswith("python scripts/")
     assert {"e1_dm", "e2_dm", "e3", "n"} <= set(card["metrics"]["test"])
-    assert card["ae_sha256"] == json.loads(AE_PATH.with_suffix(".json").read_text())["sha256"]
+    assert card["ae_sha256"] == json.loads(card_path(AE_PATH).read_text())["sha256"]
 
 
 @pytest.mark.parametrize("mode,name", SHIPPED)
 def test_checkpoint_reproduces_its_card_on_the_fixture(mode, name):
-    path = LEARNED / mode / f"{name}.pt"
-    card = json.loads(path.with_suffix(".json").read_text())
+    path = LEARNED / mode / name / "model.pt"
+    card = json.loads(card_path(path).read_text())
     want = card["metrics"]["fixture"]
     got = fixture_metrics(path, ROOT / want["folder"])
     for key in ("e1_dm", "e2_dm", "e3"):
@@ -45,7 +45,7 @@ def test_checkpoint_reproduces_its_card_on_the_fixture(mode, name):
 
 def test_a_model_paired_with_another_encoder_is_refused():
     other = state_sha256(AutoEncoder())
-    with pytest.raises(ModelError, match="mogan.pt: trained on features of another autoencoder"):
-        load_model(LEARNED / "linear" / "mogan.pt", other)
+    with pytest.raises(ModelError, match="mogan/model.pt: trained on features of another autoencoder"):
+        load_model(LEARNED / "linear" / "mogan" / "model.pt", other)
     ae = load_autoencoder(AE_PATH)
-    load_model(LEARNED / "linear" / "mogan.pt", state_sha256(ae))  # the shipped pair loads
+    load_model(LEARNED / "linear" / "mogan" / "model.pt", state_sha256(ae))  # the shipped pair loads

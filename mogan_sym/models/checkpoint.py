@@ -1,9 +1,9 @@
 """Saving and loading models with their JSON cards; every failure is one line naming the file.
 
-A checkpoint ``name.pt`` is a ``torch.save`` of plain data (loaded with ``weights_only=True``):
+A checkpoint ``<folder>/model.pt`` is a ``torch.save`` of plain data (loaded with ``weights_only=True``):
 its format tag, the model's registry name and constructor config, the edge rule, the mode's
 action list, the autoencoder hash its features came from, and the weights. The card
-``name.json`` beside it holds what a reader wants to know (data, metrics, parameter count,
+``<folder>/card.json`` beside it (one checkpoint per folder) holds what a reader wants to know (data, metrics, parameter count,
 the command that made it).
 """
 
@@ -33,8 +33,13 @@ def _atomic_save(obj: dict, path: Path) -> None:
     tmp.replace(path)
 
 
+def card_path(checkpoint: str | Path) -> Path:
+    """Where the card of a checkpoint lives: ``card.json`` in its folder."""
+    return Path(checkpoint).parent / "card.json"
+
+
 def write_card(path: Path, card: dict) -> None:
-    path.with_suffix(".json").write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
+    card_path(path).write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
 
 
 def save_autoencoder(path: str | Path, ae: AutoEncoder, card: dict) -> str:
