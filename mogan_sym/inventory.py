@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from mogan_sym.actions import Action, Orientation, Slot, action_grid
 from mogan_sym.errors import InventoryError
@@ -359,5 +360,36 @@ def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:
         _check_buildable(data)
     except ValueError as e:
         raise InventoryError(where, str(e)) from None
+    digest = hashlib.sha256(data.model_dump_json().encode()).hexdigest()
+    return Inventory(data, where, digest)
+
+
+_OBJECT = TypeAdapter(ObjectSpec)
+
+
+def extend_inventory(inv: Inventory, objects: list, where: str, key: str = "define") -> Inventory:
+    """``inv`` with more object specs (a goal spec's inline objects), validated like the file's own."""
+    known = {o.name for o in inv.data.objects}
+    specs = []
+    for i, raw in enumerate(objects):
+        label = f"{key}[{i}]" + (f" ({raw['name']})" if isinstance(raw, dict) and "name" in raw else "")
+        try:
+            spec = _OBJECT.validate_python(raw)
+        except ValidationError as e:
+            text = _one_line(e, {"objects": [raw]})
+            field, _, msg = text.partition(": ")
+            parts = [p for p in field.split(".") if p and p not in _KINDS]
+            raise InventoryError(where, f"{'.'.join([label, *parts])}: {msg}" if msg else f"{label}: {text}") from None
+        if spec.name in known:
+            raise InventoryError(where, f"{label}.name: {spec.name!r} is already an inventory object")
+        known.add(spec.name)
+        specs.append(spec)
+    data = inv.data.model_copy(update={"objects": inv.data.objects + tuple(specs)})
+    try:
+        _check_buildable(data)
+    except ValueError as e:
+        first = len(inv.data.objects)
+        text = re.sub(r"objects\[(\d+)\]", lambda m: f"{key}[{int(m.group(1)) - first}]", str(e))
+        raise InventoryError(where, text) from None
     digest = hashlib.sha256(data.model_dump_json().encode()).hexdigest()
     return Inventory(data, where, digest)

@@ -94,13 +94,28 @@ def _quiet_client() -> BulletClient:
         os.close(saved)
 
 
+@dataclass(frozen=True)
+class SavedScene:
+    """A point to come back to with :meth:`Scene.restore` (PyBullet's in-memory state + ours)."""
+
+    bullet_state: int
+    placed: tuple[str, ...]
+    actions: tuple[Action, ...]
+
+
 class Scene:
     """A table with ``objects`` (instance names) spawned in the inventory area at seeded places
-    (upright, or upside-down for the names in ``upside_down``)."""
+    (upright, or upside-down for the names in ``upside_down``).
+
+    ``park=True`` takes waiting objects out of the simulation at the first placement (faster);
+    ``park=False`` leaves them resting in the inventory area, so the set of bodies never changes
+    and :meth:`save` / :meth:`restore` can jump between states (the simulator oracle's search).
+    """
 
     def __init__(self, inventory: Inventory, objects: Sequence[str], seed: int = 0,
-                 upside_down: Collection[str] = ()) -> None:
+                 upside_down: Collection[str] = (), park: bool = True) -> None:
         self.inventory = inventory
+        self._park = park
         self._upside_down = frozenset(upside_down)
         self.rng = np.random.default_rng(seed)
         self.client = _quiet_client()
@@ -244,8 +259,26 @@ class Scene:
         return len(self.client.getContactPoints(self._bodies[name].uid, self.table)) > 0
 
     # ------------------------------------------------------------------ acting
-    def place(self, name: str, action: Action) -> Placement:
-        """Release ``name`` 15 cm above the compound's top at the action's slot, settle, measure."""
+    def save(self) -> SavedScene:
+        """Remember this moment (needs ``park=False``: PyBullet restores only the same bodies)."""
+        if self._park:
+            raise RuntimeError("save() needs a Scene built with park=False")
+        return SavedScene(self.client.saveState(), tuple(self._placed), tuple(self._actions))
+
+    def restore(self, saved: SavedScene) -> None:
+        self.client.restoreState(stateId=saved.bullet_state)
+        self._placed = list(saved.placed)
+        self._actions = list(saved.actions)
+
+    def forget(self, saved: SavedScene) -> None:
+        self.client.removeState(saved.bullet_state)
+
+    def place(self, name: str, action: Action, rng: np.random.Generator | None = None) -> Placement:
+        """Release ``name`` 15 cm above the compound's top at the action's slot, settle, measure.
+
+        The placement noise comes from the scene's own generator, or from ``rng`` when given
+        (the simulator oracle seeds each query on its own, whatever the search order).
+        """
         if name not in self._bodies:
             raise KeyError(f"{name!r} is not in this scene")
         if name in self._placed:
@@ -253,13 +286,18 @@ class Scene:
         c, ph = self.client, self.inventory.physics
         body = self._bodies[name]
         before = self.snapshot()
-        noise = np.clip(self.rng.normal(0.0, ph.placement_noise, size=2),
+        noise = np.clip((self.rng if rng is None else rng).normal(0.0, ph.placement_noise, size=2),
                         -2 * ph.placement_noise, 2 * ph.placement_noise)
         flipped = action.orientation is Orientation.DOWN
         lift = body.shape.top_from_com if flipped else -body.shape.bottom_from_com
         release = np.array([action.slot.x + noise[0], noise[1], before.top + ph.release_height + lift])
-        self._park_waiting()
-        self._instantiate(body, release.tolist(), _DOWN if flipped else _UP)
+        if self._park:
+            self._park_waiting()
+        if body.uid >= 0:  # still in the simulation (an unparked scene): the gripper moves it
+            self.client.resetBasePositionAndOrientation(body.uid, release.tolist(), _DOWN if flipped else _UP)
+            self.client.resetBaseVelocity(body.uid, (0, 0, 0), (0, 0, 0))
+        else:
+            self._instantiate(body, release.tolist(), _DOWN if flipped else _UP)
         self._placed.append(name)
         self._actions.append(action)
         steps, settled = self._settle([self._bodies[n].uid for n in self._placed],

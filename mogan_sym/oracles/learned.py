@@ -1,0 +1,130 @@
+"""The learned oracle: autoencoder features of the photographed objects + an effect model.
+
+Queries are answered in wide batches: every query's compound graph is assembled with numpy
+(node features are looked up per (object, action) from a table made once; a state's edges are
+built once and reused by all its children) and handed to the model as one batch, without
+PyG's per-graph collation. The first object's box comes from perception, not from the model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from mogan_sym.actions import Action
+from mogan_sym.errors import MoganError
+from mogan_sym.inventory import Inventory
+from mogan_sym.learn import AE_PATH
+from mogan_sym.models.autoencoder import state_sha256
+from mogan_sym.models.checkpoint import load_autoencoder, load_model
+from mogan_sym.models.features import DM, encode_objects, with_actions
+from mogan_sym.models.graph import compound_edges
+from mogan_sym.oracles.observe import footprints, object_crops
+from mogan_sym.perception.camera import DepthFrame
+from mogan_sym.perception.crops import segment_by_mask
+from mogan_sym.planning.geometry import Footprint, boxes_from_e1, first_box
+from mogan_sym.planning.oracle import Outcome, Query
+
+CHUNK = 8192  # graphs per forward pass
+
+
+@dataclass
+class _Graphs:
+    """The attributes the effect models read from a PyG batch."""
+
+    x: torch.Tensor
+    new: torch.Tensor
+    edge_index: torch.Tensor
+    batch: torch.Tensor
+    num_graphs: int
+
+
+class LearnedOracle:
+    def __init__(self, model_path: str | Path, inventory: Inventory, objects: Sequence[str],
+                 actions: Sequence[Action], frame: DepthFrame, segments: dict[str, np.ndarray] | None = None,
+                 ae_path: str | Path = AE_PATH) -> None:
+        ae = load_autoencoder(ae_path)
+        self.model, meta = load_model(model_path, state_sha256(ae))
+        self.name = f"learned:{self.model.name}:{Path(model_path)}"
+        self.edges = meta["edges"]
+        model_actions = {str(a): a for a in inventory.actions(_mode_of(meta["actions"], inventory, model_path))}
+        ordered = [model_actions[s] for s in meta["actions"]]
+        missing = [str(a) for a in actions if str(a) not in model_actions]
+        if missing:
+            raise MoganError(str(model_path), f"the model was trained for actions {', '.join(meta['actions'])}; "
+                                              f"the spec asks for {', '.join(missing)}")
+        segments = segment_by_mask(frame) if segments is None else segments
+        lost = [n for n in objects if n not in segments]
+        if lost:
+            raise MoganError("perception", f"objects not seen by the camera: {', '.join(lost)}")
+        crops = object_crops(inventory, frame, {n: segments[n] for n in objects})
+        self.footprints: dict[str, Footprint] = footprints(frame, {n: segments[n] for n in objects})
+        feats = encode_objects(ae, np.stack([crops[n].image for n in objects]),
+                               np.stack([crops[n].features for n in objects]))
+        self.obj = {n: i for i, n in enumerate(objects)}
+        self.act = {str(a): i for i, a in enumerate(ordered)}
+        n_a = len(ordered)
+        table = [with_actions(feats, [a] * len(objects), ordered) for a in range(n_a)]
+        self.table = np.stack(table, axis=1).astype(np.float32)  # (objects, actions, F)
+        self._edges: dict[tuple, np.ndarray] = {}
+        torch.set_grad_enabled(False)
+
+    def _state_edges(self, q: Query) -> np.ndarray:
+        key = q.state.key
+        e = self._edges.get(key)
+        if e is None:
+            e = compound_edges(q.state.size, self.edges, q.state.boxes)
+            self._edges[key] = e
+        return e
+
+    def predict(self, queries: Sequence[Query]) -> list[Outcome]:
+        out: list[Outcome | None] = [None] * len(queries)
+        deep = []
+        for i, q in enumerate(queries):
+            if q.state.size == 0:
+                fp = self.footprints[q.name]
+                out[i] = Outcome(np.zeros((0, 2)), np.zeros((0, 4)), np.zeros((0, 4), dtype=bool), 0.0,
+                                 first_box(fp, q.action.slot.x))
+            else:
+                deep.append(i)
+        for start in range(0, len(deep), CHUNK):
+            idx = deep[start:start + CHUNK]
+            for i, o in zip(idx, self._predict([queries[i] for i in idx])):
+                out[i] = o
+        return out  # type: ignore[return-value]
+
+    def _predict(self, queries: list[Query]) -> list[Outcome]:
+        sizes = np.array([q.state.size for q in queries])
+        offsets = np.concatenate([[0], np.cumsum(sizes)])
+        obj_rows = np.concatenate([[self.obj[n] for n in q.state.names] for q in queries])
+        act_rows = np.concatenate([[self.act[str(a)] for a in q.state.actions] for q in queries])
+        x = self.table[obj_rows, act_rows]
+        new = self.table[[self.obj[q.name] for q in queries], [self.act[str(q.action)] for q in queries]]
+        edges = [self._state_edges(q) for q in queries]
+        counts = np.array([e.shape[1] for e in edges])
+        ei = np.concatenate(edges, axis=1) + np.repeat(offsets[:-1], counts)[None, :]
+        batch = np.repeat(np.arange(len(queries)), sizes)
+        g = _Graphs(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(ei),
+                    torch.from_numpy(batch), len(queries))
+        with torch.inference_mode():
+            p = self.model(g)
+        e1 = p.e1.numpy().astype(np.float64) / DM
+        e2 = p.e2.numpy().astype(np.float64) / DM
+        hit = p.hit.numpy() > 0.0
+        p3 = torch.sigmoid(p.e3).numpy().astype(np.float64)
+        boxes = boxes_from_e1(np.concatenate([q.state.boxes for q in queries]), e1, offsets,
+                              [self.footprints[q.name] for q in queries],
+                              np.array([q.action.slot.x for q in queries]))
+        return [Outcome(e1[offsets[j]:offsets[j + 1]], e2[offsets[j]:offsets[j + 1]], hit[offsets[j]:offsets[j + 1]],
+                        float(p3[j]), boxes[j]) for j in range(len(queries))]
+
+
+def _mode_of(action_strs: list[str], inventory: Inventory, where: str | Path) -> str:
+    for mode in inventory.data.modes:
+        if [str(a) for a in inventory.actions(mode)] == list(action_strs):
+            return mode
+    raise MoganError(str(where), f"no inventory mode has the model's actions {', '.join(action_strs)}")

@@ -1,0 +1,49 @@
+"""The simulator oracle: ground truth. Each query is placed for real in one PyBullet scene that
+jumps between search states with saveState / restoreState (about 1 ms), so a child costs one
+placement, not a replay of its whole compound. Each query's placement noise is seeded by the
+oracle's seed and the query's own path, so the outcome does not depend on the search order."""
+
+from __future__ import annotations
+
+import zlib
+from typing import Sequence
+
+import numpy as np
+
+from mogan_sym.actions import Action
+from mogan_sym.inventory import Inventory
+from mogan_sym.planning.oracle import Outcome, Query
+from mogan_sym.world.scene import SavedScene, Scene
+
+
+def _path(names: tuple[str, ...], actions: tuple[Action, ...]) -> str:
+    return " ".join(f"{n}@{a}" for n, a in zip(names, actions))
+
+
+class SimOracle:
+    name = "sim"
+
+    def __init__(self, inventory: Inventory, objects: Sequence[str], seed: int = 0) -> None:
+        self.seed = seed
+        self.scene = Scene(inventory, list(objects), seed=seed, park=False)
+        self._saved: dict[str, SavedScene] = {"": self.scene.save()}
+        self.placements = 0
+
+    def predict(self, queries: Sequence[Query]) -> list[Outcome]:
+        out = []
+        for q in queries:
+            here = _path(q.state.names, q.state.actions)
+            if here not in self._saved:
+                raise KeyError(f"the simulator oracle never reached state {here!r}")
+            self.scene.restore(self._saved[here])
+            child = _path(q.state.names + (q.name,), q.state.actions + (q.action,))
+            rng = np.random.default_rng([self.seed, zlib.crc32(child.encode())])
+            pl = self.scene.place(q.name, q.action, rng=rng)
+            self.placements += 1
+            if not pl.e3 and len(q.state.left) > 1:
+                self._saved[child] = self.scene.save()
+            out.append(Outcome(pl.e1, pl.e2, pl.e2_hit, float(pl.e3), pl.after.states[-1].aabb.copy()))
+        return out
+
+    def close(self) -> None:
+        self.scene.close()

@@ -1,0 +1,45 @@
+"""Predicted geometry: where a new object ends up, from its predicted E1 against the objects below.
+
+E1_i = (top_new - top_i, bottom_i - bottom_new), so every compound object i gives one estimate
+of the new object's top and one of its bottom. Their mean mid-height, with the object's own
+height (from perception), places its box; x-y come from the slot and the perceived footprint.
+The compound's height is then the highest top, never a sum of E1 (a ring that slides down a
+pole has a negative top-E1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """What perception tells about one object on the table: height and half extents (m)."""
+
+    height: float
+    half_x: float
+    half_y: float
+
+
+def first_box(fp: Footprint, slot_x: float) -> np.ndarray:
+    """The box of the first object, standing on the table at the slot."""
+    return np.array([slot_x - fp.half_x, -fp.half_y, 0.0, slot_x + fp.half_x, fp.half_y, fp.height])
+
+
+def boxes_from_e1(below: np.ndarray, e1: np.ndarray, offsets: np.ndarray, fps: list[Footprint],
+                  slot_x: np.ndarray) -> np.ndarray:
+    """Boxes (B, 6) of B new objects from their predicted E1 against the boxes below them.
+
+    ``below`` (N, 6) and ``e1`` (N, 2) stack the compound objects of all B queries; query b owns
+    rows ``offsets[b]:offsets[b + 1]``. Each row gives one estimate of the new object's
+    mid-height; their mean and the object's height place it (never below the table).
+    """
+    mid_est = ((below[:, 5] + e1[:, 0]) + (below[:, 2] - e1[:, 1])) / 2
+    mid = np.add.reduceat(mid_est, offsets[:-1]) / np.diff(offsets)
+    h = np.array([f.height for f in fps])
+    hx = np.array([f.half_x for f in fps])
+    hy = np.array([f.half_y for f in fps])
+    bottom = np.maximum(mid - h / 2, 0.0)
+    return np.stack([slot_x - hx, -hy, bottom, slot_x + hx, hy, bottom + h], axis=1)

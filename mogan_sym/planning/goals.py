@@ -1,0 +1,195 @@
+"""Goals: one objective (maximise / minimise / target a quantity, or none) and hard constraints.
+
+The search asks a goal four things: ``score`` of a finished state (higher is better),
+``bound`` (an optimistic score of any completion), ``possible`` (can the constraints still
+hold), and ``accepts`` (a finished state that meets every constraint and the target). A new
+kind of constraint is one class registered with :func:`register_constraint`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar, Literal
+
+from pydantic import BaseModel, ConfigDict
+
+from mogan_sym.planning import predicates as pr
+from mogan_sym.planning.quantities import Quantity, TaskInfo
+from mogan_sym.planning.state import State
+
+Sense = Literal["maximize", "minimize", "target", "satisfy"]
+
+
+@dataclass
+class Objective:
+    sense: Sense
+    quantity: Quantity | None = None
+    value: float | None = None  # target
+    tolerance: float = 0.0
+
+    def measure(self, s: State) -> float | None:
+        return None if self.quantity is None else self.quantity.value(s)
+
+    def score(self, s: State) -> float:
+        if self.quantity is None:
+            return 0.0
+        v = self.quantity.value(s)
+        if self.sense == "maximize":
+            return v
+        if self.sense == "minimize":
+            return -v
+        # every plan within the tolerance is as good; outside, the miss is what counts
+        return -max(0.0, abs(v - self.value) - self.tolerance)
+
+    def bound(self, s: State) -> float:
+        if self.quantity is None:
+            return 0.0
+        lo, hi = self.quantity.bounds(s)
+        if self.sense == "maximize":
+            return hi
+        if self.sense == "minimize":
+            return -lo
+        miss = max(0.0, lo - self.value, self.value - hi)
+        return -max(0.0, miss - self.tolerance)
+
+    def met(self, s: State) -> bool:
+        if self.sense != "target":
+            return True
+        return abs(self.quantity.value(s) - self.value) <= self.tolerance + 1e-9
+
+    def describe(self) -> str:
+        if self.quantity is None:
+            return "any plan that meets the constraints"
+        if self.sense == "target":
+            return f"{self.quantity.label()} = {self.value:g} +- {self.tolerance:g} {self.quantity.unit}"
+        return f"{self.sense} {self.quantity.label()}"
+
+
+class Constraint:
+    name: ClassVar[str] = ""
+    Params: ClassVar[type[BaseModel]]
+
+    def __init__(self, params: BaseModel, task: TaskInfo, slots: tuple[str, ...]) -> None:
+        self.params = params
+        self.task = task
+        self.slots = slots
+
+    def check(self) -> list[tuple[str, str]]:
+        return []
+
+    def holds(self, s: State) -> bool:  # pragma: no cover
+        raise NotImplementedError
+
+    def possible(self, s: State) -> bool:
+        """False when no completion of ``s`` can satisfy the constraint (optimistic)."""
+        return True
+
+    def describe(self) -> str:
+        return self.name
+
+
+CONSTRAINTS: dict[str, type[Constraint]] = {}
+
+
+def register_constraint(cls: type[Constraint]) -> type[Constraint]:
+    CONSTRAINTS[cls.name] = cls
+    return cls
+
+
+class RangeParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    min: float | None = None
+    max: float | None = None
+
+
+class QuantityRange(Constraint):
+    """``{quantity: NAME, min: A, max: B}``: the quantity's value within [A, B]."""
+
+    name = "range"
+
+    def __init__(self, params: RangeParams, quantity: Quantity) -> None:
+        self.params = params
+        self.quantity = quantity
+
+    def holds(self, s: State) -> bool:
+        v = self.quantity.value(s)
+        return ((self.params.min is None or v >= self.params.min - 1e-9)
+                and (self.params.max is None or v <= self.params.max + 1e-9))
+
+    def possible(self, s: State) -> bool:
+        lo, hi = self.quantity.bounds(s)
+        return ((self.params.min is None or hi >= self.params.min - 1e-9)
+                and (self.params.max is None or lo <= self.params.max + 1e-9))
+
+    def describe(self) -> str:
+        parts = [f"{self.params.min:g} <=" if self.params.min is not None else "",
+                 self.quantity.label(), f"<= {self.params.max:g}" if self.params.max is not None else ""]
+        return " ".join(p for p in parts if p)
+
+
+class BridgeParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    legs: tuple[str, str] = ("left", "right")
+    top: str = "center"
+    tolerance: float = 0.01
+
+
+@register_constraint
+class Bridge(Constraint):
+    """Legs at two slots of similar height (within ``tolerance``) and an object at the top slot
+    resting across both (not on the table); with no collapse, as every plan."""
+
+    name = "bridge"
+    Params = BridgeParams
+
+    def check(self) -> list[tuple[str, str]]:
+        p = self.params
+        out = [(f"legs[{i}]", f"unknown slot {s!r} (the spec's slots: {', '.join(self.slots)})")
+               for i, s in enumerate(p.legs) if s not in self.slots]
+        if p.top not in self.slots:
+            out.append(("top", f"unknown slot {p.top!r} (the spec's slots: {', '.join(self.slots)})"))
+        if len({*p.legs, p.top}) != 3:
+            out.append(("legs", "the two legs and the top need three different slots"))
+        return out
+
+    def holds(self, s: State) -> bool:
+        return bool(pr.bridge_tops(s, self.params.legs, self.params.top, self.params.tolerance))
+
+    def possible(self, s: State) -> bool:
+        p = self.params
+        # an object at the top slot standing on the table sits under the span: never a bridge
+        for j in pr.leg(s, p.top):
+            if s.boxes[j, 2] < p.tolerance:
+                return False
+        if not s.left and self.task.use_all:
+            return self.holds(s)
+        return True
+
+    def describe(self) -> str:
+        p = self.params
+        return f"bridge (legs at {p.legs[0]} and {p.legs[1]} within {p.tolerance:g} m, top at {p.top})"
+
+
+@dataclass
+class Goal:
+    objective: Objective
+    constraints: list[Constraint]
+    use_all: bool
+
+    def finished(self, s: State) -> bool:
+        """Whether ``s`` may end a plan (everything placed, or anything when not ``use_all``)."""
+        return s.size > 0 and (not self.use_all or not s.left)
+
+    def violated(self, s: State) -> list[str]:
+        """What a finished state fails: collapse, constraints, the target."""
+        out = ["collapse"] if s.collapsed else []
+        out += [c.describe() for c in self.constraints if not c.holds(s)]
+        if not self.objective.met(s):
+            out.append(self.objective.describe())
+        return out
+
+    def accepts(self, s: State) -> bool:
+        return not self.violated(s)
+
+    def possible(self, s: State) -> bool:
+        return all(c.possible(s) for c in self.constraints)

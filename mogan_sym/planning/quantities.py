@@ -1,0 +1,193 @@
+"""Quantities a goal can maximise, minimise, aim at or bound, registered by name.
+
+A quantity is one small class: ``value(state)`` on a (predicted or measured) state, and
+``bounds(state)``, an optimistic interval of the value any completion of the state can reach
+(the branch-and-bound prunes with it). Register a new one with :func:`register_quantity`::
+
+    @register_quantity
+    class TopKind(Quantity):
+        name = "top_is_ball"
+        def value(self, s): return float(bool(s.names) and self.task.kinds[s.names[-1]] == "ball")
+        def bounds(self, s): return (0.0, 1.0)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar, Mapping
+
+from pydantic import BaseModel, ConfigDict
+
+from mogan_sym.planning import predicates as pr
+from mogan_sym.planning.state import State
+
+RISE_SLACK = 0.02  # m per object: a tilted object's box can stand taller than its height
+
+
+@dataclass(frozen=True)
+class Size:
+    height: float
+    width: float
+    depth: float
+
+
+@dataclass(frozen=True)
+class TaskInfo:
+    """What a quantity may know about the task besides the state: object sizes and kinds."""
+
+    sizes: Mapping[str, Size]
+    kinds: Mapping[str, str]
+    use_all: bool
+    slot_span: float  # m between the outermost slots
+
+
+class NoParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Quantity:
+    name: ClassVar[str] = ""
+    unit: ClassVar[str] = "m"
+    Params: ClassVar[type[BaseModel]] = NoParams
+
+    def __init__(self, params: BaseModel, task: TaskInfo) -> None:
+        self.params = params
+        self.task = task
+
+    def check(self) -> list[tuple[str, str]]:
+        """(key, problem) pairs for parameters that do not fit the task (unknown objects...)."""
+        return []
+
+    def limits(self) -> tuple[float, float]:
+        """Simple bounds of any value (used to refuse impossible targets before searching)."""
+        return self.bounds(State.empty(tuple(self.task.kinds), self.task.kinds))
+
+    def value(self, s: State) -> float:  # pragma: no cover - every quantity defines it
+        raise NotImplementedError
+
+    def bounds(self, s: State) -> tuple[float, float]:  # pragma: no cover
+        raise NotImplementedError
+
+    def label(self) -> str:
+        return self.name
+
+
+QUANTITIES: dict[str, type[Quantity]] = {}
+
+
+def register_quantity(cls: type[Quantity]) -> type[Quantity]:
+    QUANTITIES[cls.name] = cls
+    return cls
+
+
+def _rise(task: TaskInfo, names: tuple[str, ...]) -> float:
+    return sum(task.sizes[n].height + RISE_SLACK for n in names)
+
+
+@register_quantity
+class Height(Quantity):
+    """The compound's height over the table (m)."""
+
+    name = "height"
+
+    def value(self, s: State) -> float:
+        return pr.height(s)
+
+    def bounds(self, s: State) -> tuple[float, float]:
+        lo = s.height
+        if self.task.use_all and s.left:
+            # every object ends somewhere in the compound, standing at least its own height
+            lo = max(lo, max(self.task.sizes[n].height for n in s.left) - RISE_SLACK)
+        return lo, s.height + _rise(self.task, s.left)
+
+
+def _could_fit_inside(task: TaskInfo, name: str) -> bool:
+    me = task.sizes[name]
+    return any(o.width > me.width and o.depth > me.depth for n, o in task.sizes.items() if n != name)
+
+
+def _could_enclose(task: TaskInfo, name: str) -> bool:
+    me = task.sizes[name]
+    return any(o.width < me.width or o.depth < me.depth for n, o in task.sizes.items() if n != name)
+
+
+@register_quantity
+class Occluded(Quantity):
+    """How many objects are inserted inside another (count)."""
+
+    name = "occluded"
+    unit = "objects"
+
+    def value(self, s: State) -> float:
+        return float(sum(pr.occluded(s, j) for j in range(1, s.size)))
+
+    def bounds(self, s: State) -> tuple[float, float]:
+        v = self.value(s)
+        # only an object narrower than some other can end up inside it
+        return v, v + sum(_could_fit_inside(self.task, n) for n in s.left)
+
+
+@register_quantity
+class Occluding(Quantity):
+    """How many objects enclose the top part of the compound (count)."""
+
+    name = "occluding"
+    unit = "objects"
+
+    def value(self, s: State) -> float:
+        return float(sum(pr.occluding(s, j) for j in range(1, s.size)))
+
+    def bounds(self, s: State) -> tuple[float, float]:
+        v = self.value(s)
+        return v, v + sum(_could_enclose(self.task, n) for n in s.left)
+
+
+@register_quantity
+class Hidden(Quantity):
+    """How many objects a later object hides from the top camera (count; the verification
+    also measures the camera's view, see ``visible`` in its report)."""
+
+    name = "hidden"
+    unit = "objects"
+
+    def value(self, s: State) -> float:
+        return float(sum(pr.covered(s, i) for i in range(s.size)))
+
+    def bounds(self, s: State) -> tuple[float, float]:
+        return 0.0, float(s.size + len(s.left))
+
+
+class PairParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    between: tuple[str, str]
+
+
+@register_quantity
+class Distance(Quantity):
+    """Distance (m) between the centres of two named objects."""
+
+    name = "distance"
+    Params = PairParams
+
+    def check(self) -> list[tuple[str, str]]:
+        a, b = self.params.between
+        out = [(f"between[{i}]", f"{n!r} is not one of the spec's objects")
+               for i, n in enumerate((a, b)) if n not in self.task.kinds]
+        if a == b:
+            out.append(("between", "the two objects must differ"))
+        return out
+
+    def value(self, s: State) -> float:
+        a, b = self.params.between
+        return pr.distance(s, a, b)
+
+    def bounds(self, s: State) -> tuple[float, float]:
+        a, b = self.params.between
+        if a in s.names and b in s.names:
+            v = self.value(s)
+            return v, v
+        reach = s.height + _rise(self.task, s.left) + self.task.slot_span + 0.2
+        return 0.0, reach
+
+    def label(self) -> str:
+        return f"distance({self.params.between[0]}, {self.params.between[1]})"

@@ -1,0 +1,188 @@
+"""Best-first branch-and-bound over a ``networkx.DiGraph`` of predicted states.
+
+Each round pops the ``width`` most promising states (highest optimistic bound, deeper first,
+lower predicted collapse risk first) and asks the oracle once for all their children, so the
+oracle sees wide batches. A child predicted to collapse is cut; a child whose bound cannot
+beat the best plan found so far, or whose constraints can no longer hold, is not expanded;
+identical objects in swapped order give one merged state. The result says honestly what it
+is: ``optimal`` (under the oracle and the goal's bound), ``best-within-budget``, or ``no-plan``
+with the reason.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from collections import Counter
+from dataclasses import asdict, dataclass, field
+from typing import Literal, Mapping, Sequence
+
+import networkx as nx
+
+from mogan_sym.actions import Action
+from mogan_sym.planning.goals import Goal
+from mogan_sym.planning.oracle import Oracle, Query
+from mogan_sym.planning.state import State, _kinds_key
+
+EPS = 1e-9
+Status = Literal["optimal", "best-within-budget", "no-plan"]
+
+
+@dataclass(frozen=True)
+class Budget:
+    expansions: int = 500_000
+    seconds: float = 60.0
+    width: int = 64  # states expanded per oracle call
+
+
+@dataclass
+class SearchStats:
+    expanded: int = 0
+    generated: int = 0  # children evaluated by the oracle
+    oracle_calls: int = 0
+    merged: int = 0  # children that were an already-known state
+    cut_collapse: int = 0
+    pruned_bound: int = 0
+    pruned_constraint: int = 0
+    finished_rejected: int = 0
+    seconds: float = 0.0
+    oracle_seconds: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+
+
+@dataclass
+class SearchResult:
+    status: Status
+    state: State | None
+    score: float | None
+    reason: str
+    stats: SearchStats
+    graph: nx.DiGraph = field(repr=False)
+
+    @property
+    def plan(self) -> list[dict[str, str]]:
+        return self.state.plan() if self.state is not None else []
+
+
+def _children(s: State, actions: Sequence[Action], kinds: Mapping[str, str]):
+    """(name, action, child key) for every distinct kind left and every action."""
+    tried: set[str] = set()
+    for name in s.left:
+        kind = kinds[name]
+        if kind in tried:
+            continue
+        tried.add(kind)
+        rest = list(s.left)
+        rest.remove(name)
+        left_key = _kinds_key(tuple(rest), kinds)
+        for a in actions:
+            yield name, a, (s.key[0] + ((kind, str(a)),), left_key)
+
+
+def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], kinds: Mapping[str, str],
+           budget: Budget = Budget()) -> SearchResult:
+    """The best plan from ``root`` under ``oracle`` for ``goal`` (see the module docstring)."""
+    t0 = time.perf_counter()
+    stats = SearchStats()
+    graph = nx.DiGraph()
+    ids: dict[tuple, int] = {root.key: 0}
+    graph.add_node(0, plan="", size=0, height=0.0, collapsed=False)
+    tie = itertools.count()
+    heap = [(-goal.objective.bound(root), 0, 0.0, next(tie), root)]
+    best: State | None = None
+    best_score = -float("inf")
+    rejected: Counter[str] = Counter()
+    blocked: Counter[str] = Counter()
+    out_of_budget = False
+    while heap:
+        if stats.expanded >= budget.expansions or time.perf_counter() - t0 > budget.seconds:
+            out_of_budget = True
+            break
+        batch: list[State] = []
+        while heap and len(batch) < budget.width:
+            nb, _, _, _, s = heapq.heappop(heap)
+            if -nb <= best_score + EPS:
+                stats.pruned_bound += 1 + len(heap)  # the heap is ordered: nothing left can do better
+                heap.clear()
+                break
+            batch.append(s)
+        if not batch:
+            break
+        queries: list[Query] = []
+        pending: set[tuple] = set()
+        for s in batch:
+            stats.expanded += 1
+            for name, a, key in _children(s, actions, kinds):
+                if key in ids:
+                    stats.merged += 1
+                    graph.add_edge(ids[s.key], ids[key], object=name, action=str(a))
+                    continue
+                if key in pending:
+                    stats.merged += 1
+                    continue
+                pending.add(key)
+                queries.append(Query(s, name, a))
+        if not queries:
+            continue
+        t1 = time.perf_counter()
+        outcomes = oracle.predict(queries)
+        stats.oracle_seconds += time.perf_counter() - t1
+        stats.oracle_calls += 1
+        stats.generated += len(queries)
+        for q, o in zip(queries, outcomes):
+            child = q.state.child(q.name, q.action, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds)
+            cid = len(ids)
+            ids[child.key] = cid
+            graph.add_node(cid, plan=" ".join(f"{n}@{a}" for n, a in zip(child.names, child.actions)),
+                           size=child.size, height=round(child.height, 4), collapsed=child.collapsed)
+            graph.add_edge(ids[q.state.key], cid, object=q.name, action=str(q.action),
+                           p_collapse=round(o.p_collapse, 4))
+            if child.collapsed:
+                stats.cut_collapse += 1
+                continue
+            if goal.finished(child):
+                why = goal.violated(child)
+                if why:
+                    stats.finished_rejected += 1
+                    rejected.update(why)
+                else:
+                    sc = goal.objective.score(child)
+                    if sc > best_score + EPS or (best is not None and abs(sc - best_score) <= EPS
+                                                 and child.risk < best.risk):
+                        best, best_score = child, sc
+            if not child.left:
+                continue
+            if not goal.possible(child):
+                stats.pruned_constraint += 1
+                blocked.update(c.describe() for c in goal.constraints if not c.possible(child))
+                continue
+            b = goal.objective.bound(child)
+            if b <= best_score + EPS:
+                stats.pruned_bound += 1
+                continue
+            heapq.heappush(heap, (-b, -child.size, child.risk, next(tie), child))
+    stats.seconds = time.perf_counter() - t0
+    if best is not None:
+        status: Status = "best-within-budget" if out_of_budget else "optimal"
+        reason = "budget reached before the search could prove optimality" if out_of_budget else ""
+        return SearchResult(status, best, best_score, reason, stats, graph)
+    return SearchResult("no-plan", None, None, _no_plan_reason(stats, rejected, blocked, out_of_budget, budget),
+                        stats, graph)
+
+
+def _no_plan_reason(stats: SearchStats, rejected: Counter, blocked: Counter, out_of_budget: bool,
+                    budget: Budget) -> str:
+    if out_of_budget:
+        return (f"no plan found within the budget ({budget.expansions} expansions, {budget.seconds:g} s; "
+                f"{stats.expanded} expanded)")
+    if rejected:
+        top = ", ".join(f"{what} ({n})" for what, n in rejected.most_common(3))
+        return f"no finished order meets the goal; {stats.finished_rejected} orders checked, failing: {top}"
+    if blocked:
+        top = ", ".join(f"{what} ({n})" for what, n in blocked.most_common(2))
+        return f"no order can meet the constraints ({top} branches given up)"
+    return (f"every order is predicted to collapse before all objects are placed "
+            f"({stats.cut_collapse} branches cut)")

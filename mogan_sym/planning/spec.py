@@ -1,0 +1,261 @@
+"""Goal specs: YAML files that say which objects, which actions, what to achieve.
+
+```yaml
+task: tallest                      # a name for reports
+mode: linear                       # inventory mode: its slots, orientations, default model
+objects: [pole, ring_12, ring_9, cup_10_5, ball_1]
+define: []                         # inline objects, in the inventory's object format
+actions: {slots: [center], orientations: [up]}   # default: the mode's
+use_all: true                      # every object must be placed (default)
+objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01}
+constraints:                       # any number
+  - {quantity: occluded, min: 1}
+  - {bridge: {legs: [left, right], top: center, tolerance: 0.01}}
+model: mogan                       # a model under learned/<mode>/, or a path to a model.pt
+budget: {expansions: 500000, seconds: 60, width: 64}
+seed: 0                            # the search's (simulator oracle) placement-noise seed
+verify: {seeds: [1000]}            # placement-noise seeds of the verification (never the search's)
+```
+Without ``objective`` any plan meeting the constraints will do. Everything is checked before
+a search starts; a mistake is one :class:`SpecError` line naming the file and key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from mogan_sym.actions import Action, Orientation, action_grid
+from mogan_sym.errors import MoganError
+from mogan_sym.inventory import DEFAULT_INVENTORY, Inventory, extend_inventory, load_inventory
+from mogan_sym.planning.goals import CONSTRAINTS, Constraint, Goal, Objective, QuantityRange, RangeParams
+from mogan_sym.planning.quantities import QUANTITIES, Quantity, Size, TaskInfo
+from mogan_sym.planning.search import Budget
+from mogan_sym.planning.state import State
+
+LEARNED = Path(__file__).resolve().parents[2] / "learned"
+
+
+class SpecError(MoganError):
+    """A goal spec that cannot be read, names something unknown, or asks for the impossible."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class ActionsSpec(_Strict):
+    slots: list[str] | None = Field(default=None, min_length=1)
+    orientations: list[Orientation] | None = Field(default=None, min_length=1)
+
+
+class BudgetSpec(_Strict):
+    expansions: int = Field(default=500_000, ge=1)
+    seconds: float = Field(default=60.0, gt=0)
+    width: int = Field(default=64, ge=1)
+
+
+class VerifySpec(_Strict):
+    seeds: list[int] = Field(default=[1000], min_length=1)
+
+
+class ObjectiveSpec(BaseModel):
+    model_config = ConfigDict(extra="allow")  # the rest are the quantity's own parameters
+    maximize: str | None = None
+    minimize: str | None = None
+    target: str | None = None
+    value: float | None = None
+    tolerance: float = Field(default=0.01, ge=0)
+
+
+class SpecFile(_Strict):
+    task: str = ""
+    description: str = ""
+    inventory: str | None = None
+    mode: str = "linear"
+    objects: list[str] = Field(min_length=1)
+    define: list[dict[str, Any]] = []
+    actions: ActionsSpec = ActionsSpec()
+    use_all: bool = True
+    objective: ObjectiveSpec | None = None
+    constraints: list[dict[str, Any]] = []
+    model: str = "mogan"
+    budget: BudgetSpec = BudgetSpec()
+    seed: int = 0
+    verify: VerifySpec = VerifySpec()
+
+
+@dataclass
+class Task:
+    """A validated goal spec, ready to search."""
+
+    source: str
+    name: str
+    inventory: Inventory
+    mode: str
+    objects: tuple[str, ...]
+    actions: tuple[Action, ...]
+    goal: Goal
+    info: TaskInfo
+    model: Path
+    budget: Budget
+    seed: int
+    verify_seeds: tuple[int, ...]
+    raw: dict
+
+    @property
+    def kinds(self) -> dict[str, str]:
+        return dict(self.info.kinds)
+
+    def root(self) -> State:
+        return State.empty(self.objects, self.info.kinds)
+
+    def with_seed(self, seed: int) -> "Task":
+        """The same task searched with another placement-noise seed (``--seed``)."""
+        if seed in self.verify_seeds:
+            raise SpecError("--seed", f"{seed} is one of the verification's seeds {list(self.verify_seeds)}")
+        return replace(self, seed=seed)
+
+
+def _loc(err: ValidationError) -> str:
+    first = err.errors()[0]
+    where = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in first["loc"]).lstrip(".")
+    msg = "unknown key" if first["type"] == "extra_forbidden" else first["msg"]
+    return f"{where}: {msg}" if where else msg
+
+
+def _model_path(name: str, mode: str, base: Path) -> Path:
+    if name.endswith(".pt") or "/" in name:
+        p = Path(name)
+        return p if p.is_absolute() or p.exists() else (base / p)
+    return LEARNED / mode / name / "model.pt"
+
+
+def _quantity(where: str, key: str, name: str, params: dict, info: TaskInfo) -> Quantity:
+    if name not in QUANTITIES:
+        raise SpecError(where, f"{key}: unknown quantity {name!r} (known: {', '.join(sorted(QUANTITIES))})")
+    cls = QUANTITIES[name]
+    try:
+        p = cls.Params.model_validate(params)
+    except ValidationError as e:
+        raise SpecError(where, f"{key.rsplit('.', 1)[0]}.{_loc(e)}") from None
+    q = cls(p, info)
+    for sub, problem in q.check():
+        raise SpecError(where, f"{key.rsplit('.', 1)[0]}.{sub}: {problem}")
+    return q
+
+
+def parse_objective(where: str, spec: ObjectiveSpec | None, info: TaskInfo) -> Objective:
+    if spec is None:
+        return Objective("satisfy")
+    senses = [s for s in ("maximize", "minimize", "target") if getattr(spec, s) is not None]
+    if len(senses) != 1:
+        raise SpecError(where, "objective: give exactly one of maximize, minimize, target")
+    sense = senses[0]
+    params = dict(spec.model_extra or {})
+    q = _quantity(where, f"objective.{sense}", getattr(spec, sense), params, info)
+    if sense != "target":
+        if spec.value is not None:
+            raise SpecError(where, f"objective.value: only a target takes a value (this objective is {sense})")
+        return Objective(sense, q)
+    if spec.value is None:
+        raise SpecError(where, "objective.value: a target needs a value")
+    lo, hi = q.limits()
+    if not lo - spec.tolerance <= spec.value <= hi + spec.tolerance:
+        raise SpecError(where, f"objective.value: {spec.value:g} {q.unit} is outside what these objects allow "
+                               f"for {q.label()} ({lo:.3f} to {hi:.3f}, e.g. all of them stacked)")
+    return Objective("target", q, spec.value, spec.tolerance)
+
+
+def parse_constraint(where: str, i: int, raw: dict, info: TaskInfo, slots: tuple[str, ...]) -> Constraint:
+    key = f"constraints[{i}]"
+    if "quantity" in raw:
+        params = {k: v for k, v in raw.items() if k not in ("quantity", "min", "max")}
+        q = _quantity(where, f"{key}.quantity", raw["quantity"], params, info)
+        try:
+            rng = RangeParams.model_validate({k: raw[k] for k in ("min", "max") if k in raw})
+        except ValidationError as e:
+            raise SpecError(where, f"{key}.{_loc(e)}") from None
+        if rng.min is None and rng.max is None:
+            raise SpecError(where, f"{key}: a quantity constraint needs min or max")
+        return QuantityRange(rng, q)
+    if len(raw) != 1:
+        raise SpecError(where, f"{key}: expected {{quantity: ..., min/max: ...}} or one constraint name "
+                               f"(known: {', '.join(sorted(CONSTRAINTS))})")
+    (name, params), = raw.items()
+    if name not in CONSTRAINTS:
+        raise SpecError(where, f"{key}: unknown constraint {name!r} (known: quantity, {', '.join(sorted(CONSTRAINTS))})")
+    cls = CONSTRAINTS[name]
+    try:
+        p = cls.Params.model_validate(params if params is not None else {})
+    except ValidationError as e:
+        raise SpecError(where, f"{key}.{name}.{_loc(e)}") from None
+    c = cls(p, info, slots)
+    for sub, problem in c.check():
+        raise SpecError(where, f"{key}.{name}.{sub}: {problem}")
+    return c
+
+
+def load_spec(path: str | Path, inventory: Inventory | None = None) -> Task:
+    """The validated task of a goal-spec file; every problem is one :class:`SpecError` line."""
+    path = Path(path)
+    where = str(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except OSError as e:
+        raise SpecError(where, f"cannot read ({e.strerror})") from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        raise SpecError(where, (f"line {mark.line + 1}: " if mark is not None else "") + "not valid YAML") from None
+    return task_from_dict(raw, where, path.parent, inventory)
+
+
+def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inventory | None = None) -> Task:
+    if not isinstance(raw, dict):
+        raise SpecError(where, "a goal spec must be a mapping")
+    try:
+        spec = SpecFile.model_validate(raw)
+    except ValidationError as e:
+        raise SpecError(where, _loc(e)) from None
+    if inventory is None:
+        inv_path = DEFAULT_INVENTORY if spec.inventory is None else (base / spec.inventory)
+        inventory = load_inventory(inv_path)
+    if spec.define:
+        inventory = extend_inventory(inventory, spec.define, where)
+    if spec.mode not in inventory.data.modes:
+        raise SpecError(where, f"mode: unknown mode {spec.mode!r} (known: {', '.join(sorted(inventory.data.modes))})")
+    names = {inst.name: inst for inst in inventory.instances()}
+    sizes, kinds = {}, {}
+    for i, name in enumerate(spec.objects):
+        if name not in names:
+            raise SpecError(where, f"objects[{i}]: unknown object {name!r} (inventory instances are named like "
+                                   f"{', '.join(list(names)[:4])}, ...)")
+        if name in kinds:
+            raise SpecError(where, f"objects[{i}]: {name!r} is listed twice")
+        s = names[name].spec
+        sizes[name], kinds[name] = Size(s.height, s.width, s.depth), s.name
+    mode_slots = inventory.slots(spec.mode)
+    slot_names = [s.name for s in mode_slots]
+    chosen = spec.actions.slots or slot_names
+    for i, s in enumerate(chosen):
+        if s not in slot_names:
+            raise SpecError(where, f"actions.slots[{i}]: unknown slot {s!r} in mode {spec.mode} "
+                                   f"(known: {', '.join(slot_names)})")
+    slots = tuple(s for s in mode_slots if s.name in chosen)
+    orientations = tuple(spec.actions.orientations or inventory.mode(spec.mode).orientations)
+    xs = [s.x for s in slots]
+    info = TaskInfo(sizes, kinds, spec.use_all, max(xs) - min(xs))
+    objective = parse_objective(where, spec.objective, info)
+    constraints = [parse_constraint(where, i, c if isinstance(c, dict) else {"?": c}, info,
+                                    tuple(s.name for s in slots)) for i, c in enumerate(spec.constraints)]
+    model = _model_path(spec.model, spec.mode, base)
+    budget = Budget(spec.budget.expansions, spec.budget.seconds, spec.budget.width)
+    if spec.seed in spec.verify.seeds:
+        raise SpecError(where, f"verify.seeds: {spec.seed} is the search's seed; verification needs seeds the search never saw")
+    return Task(where, spec.task or Path(where).stem, inventory, spec.mode, tuple(spec.objects),
+                action_grid(slots, orientations), Goal(objective, constraints, spec.use_all), info, model,
+                budget, spec.seed, tuple(spec.verify.seeds), raw)

@@ -1,0 +1,94 @@
+"""Search states: immutable, hashable compounds with the geometry the oracle predicted.
+
+A :class:`State` holds the placed objects in order (with their actions), the objects left, the
+box of each placed object (metres, build-site frame), the pairwise effects of each placement
+against the objects below it, and whether a collapse was predicted. The verification builds
+the same class from *measured* placements, so planner and verification judge one structure.
+
+Two states are the same search state when they have the same sequence of object *kinds*
+(inventory spec names: ``ball_1`` and ``ball_2`` are both ``ball``) with the same actions and
+the same kinds left: identical objects in swapped order are merged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from mogan_sym.actions import Action
+
+_EMPTY2 = np.zeros((0, 2))
+_EMPTY4 = np.zeros((0, 4))
+
+
+@dataclass(frozen=True, eq=False)
+class State:
+    names: tuple[str, ...]
+    actions: tuple[Action, ...]
+    boxes: np.ndarray  # (k, 6): xmin, ymin, zmin, xmax, ymax, zmax
+    e1: tuple[np.ndarray, ...]  # e1[j]: (j, 2) effects of placing j on each object below (metres)
+    e2: tuple[np.ndarray, ...]  # e2[j]: (j, 4)
+    hit: tuple[np.ndarray, ...]  # hit[j]: (j, 4) bool, whether each E2 ray met the object
+    left: tuple[str, ...]  # sorted
+    collapsed: bool = False
+    p_steps: tuple[float, ...] = ()  # predicted collapse probability of each placement
+    key: tuple = field(default=(), compare=False)
+
+    @staticmethod
+    def empty(objects: tuple[str, ...] | list[str], kinds: Mapping[str, str]) -> "State":
+        left = tuple(sorted(objects))
+        return State((), (), np.zeros((0, 6)), (), (), (), left, False, (), ((), _kinds_key(left, kinds)))
+
+    def child(self, name: str, action: Action, box: np.ndarray, e1: np.ndarray, e2: np.ndarray, hit: np.ndarray,
+              collapsed: bool, p_collapse: float, kinds: Mapping[str, str]) -> "State":
+        """The state after placing ``name`` with ``action`` and the given outcome."""
+        left = tuple(n for n in self.left if n != name)
+        seq = self.key[0] + ((kinds[name], str(action)),)
+        return State(self.names + (name,), self.actions + (action,),
+                     np.vstack([self.boxes, np.asarray(box, dtype=float).reshape(1, 6)]),
+                     self.e1 + (np.asarray(e1, dtype=float).reshape(-1, 2),),
+                     self.e2 + (np.asarray(e2, dtype=float).reshape(-1, 4),),
+                     self.hit + (np.asarray(hit, dtype=bool).reshape(-1, 4),),
+                     left, self.collapsed or collapsed, self.p_steps + (float(p_collapse),),
+                     (seq, _kinds_key(left, kinds)))
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, State) and self.key == other.key
+
+    @property
+    def risk(self) -> float:
+        """1 - prod(1 - p): the predicted chance that some placement collapses."""
+        return 1.0 - float(np.prod([1.0 - p for p in self.p_steps]))
+
+    @property
+    def size(self) -> int:
+        return len(self.names)
+
+    @property
+    def height(self) -> float:
+        """The compound's height: the highest top (a ring slid down a pole does not add)."""
+        return float(self.boxes[:, 5].max()) if len(self.names) else 0.0
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    def slot_top(self, slot: str) -> float:
+        """The highest top among the objects placed at ``slot`` (0 when none)."""
+        tops = [self.boxes[j, 5] for j, a in enumerate(self.actions) if a.slot.name == slot]
+        return float(max(tops, default=0.0))
+
+    def plan(self) -> list[dict[str, str]]:
+        return [{"object": n, "slot": a.slot.name, "orientation": a.orientation.value}
+                for n, a in zip(self.names, self.actions)]
+
+
+def _kinds_key(left: tuple[str, ...], kinds: Mapping[str, str]) -> tuple[str, ...]:
+    return tuple(sorted(kinds[n] for n in left))
+
+
+EMPTY_E1, EMPTY_E2 = _EMPTY2, _EMPTY4

@@ -1,0 +1,157 @@
+"""One function behind ``scripts/solve.py``: spec -> oracle -> search -> verification -> report."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import networkx as nx
+
+from mogan_sym.oracles.learned import LearnedOracle
+from mogan_sym.oracles.observe import photograph
+from mogan_sym.oracles.sim import SimOracle
+from mogan_sym.planning.oracle import Oracle
+from mogan_sym.planning.search import SearchResult, search
+from mogan_sym.planning.spec import Task
+from mogan_sym.verify import Verification, execute
+
+
+def make_oracle(task: Task, kind: str = "learned") -> Oracle:
+    """The learned oracle (the spec's model, fed by a photograph of the table) or the simulator."""
+    if kind == "sim":
+        return SimOracle(task.inventory, task.objects, seed=task.seed)
+    frame = photograph(task.inventory, task.objects, seed=task.seed)
+    return LearnedOracle(task.model, task.inventory, task.objects, task.actions, frame)
+
+
+def plan(task: Task, oracle: Oracle) -> SearchResult:
+    return search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
+
+
+@dataclass
+class Report:
+    task: Task
+    oracle: str
+    result: SearchResult
+    verifications: list[Verification] = field(default_factory=list)
+    against_sim: dict | None = None
+    seconds: float = 0.0
+
+    @property
+    def verified(self) -> bool | None:
+        return all(v.success for v in self.verifications) if self.verifications else None
+
+    def exit_code(self) -> int:
+        if self.result.state is None:
+            return 2
+        return 1 if self.verified is False else 0
+
+    def to_dict(self) -> dict:
+        r, obj = self.result, self.task.goal.objective
+        s = r.state
+        predicted = None
+        if s is not None:
+            predicted = {"value": None if obj.quantity is None else round(obj.measure(s), 4),
+                         "height": round(s.height, 4), "risk": round(s.risk, 4),
+                         "tops": [round(float(t), 4) for t in s.boxes[:, 5]]}
+        verified = None
+        if self.verifications:
+            first = self.verifications[0]
+            verified = {"success": bool(self.verified), "measured": {"value": first.to_dict()["value"],
+                                                                     "height": round(first.state.height, 4),
+                                                                     "visible": first.visible},
+                        "violated": first.violated, "steps": [st.to_dict() for st in first.steps],
+                        "seeds": [v.to_dict() | {"steps": None} for v in self.verifications]}
+            for v in verified["seeds"]:
+                v.pop("steps")
+        out = {"spec": self.task.source, "task": self.task.name, "objective": obj.describe(),
+               "constraints": [c.describe() for c in self.task.goal.constraints], "oracle": self.oracle,
+               "status": r.status, "reason": r.reason, "plan": r.plan, "predicted": predicted, "verified": verified,
+               "stats": r.stats.to_dict(), "seconds": round(self.seconds, 3)}
+        if self.against_sim is not None:
+            out["against_sim"] = self.against_sim
+        return out
+
+
+def gap(task: Task, measured: float | None, optimum: float | None) -> float | None:
+    """How far a measured value falls short of the optimum (>= 0 is worse; target: the miss)."""
+    obj = task.goal.objective
+    if measured is None or optimum is None or obj.quantity is None:
+        return None
+    if obj.sense == "maximize":
+        return optimum - measured
+    if obj.sense == "minimize":
+        return measured - optimum
+    return abs(measured - obj.value)
+
+
+def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
+          graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False) -> Report:
+    t0 = time.perf_counter()
+    oracle = make_oracle(task, oracle_kind)
+    if via_up:
+        from mogan_sym.up.engine import solve_with_up  # unified-planning loads only when asked
+
+        result = solve_with_up(task, oracle)
+    else:
+        result = plan(task, oracle)
+    report = Report(task, oracle.name, result)
+    if result.state is not None and verify:
+        for i, seed in enumerate(task.verify_seeds):
+            report.verifications.append(execute(task, result.state, seed, render if i == 0 else None))
+    if graph is not None:
+        nx.write_graphml(result.graph, str(graph))
+    if against_sim:
+        sim = plan(task, SimOracle(task.inventory, task.objects, seed=task.seed))
+        opt = None if sim.state is None else task.goal.objective.measure(sim.state)
+        measured = report.verifications[0].value if report.verifications else None
+        g = gap(task, measured, opt)
+        report.against_sim = {"status": sim.status, "optimum": None if opt is None else round(opt, 4),
+                              "gap": None if g is None else round(g, 4), "plan": sim.plan,
+                              "seconds": round(sim.stats.seconds, 3)}
+    report.seconds = time.perf_counter() - t0
+    return report
+
+
+def text(report: Report) -> str:
+    """The human-readable report."""
+    d = report.to_dict()
+    t = report.task
+    lines = [f"task {t.name} ({t.source}): {d['objective']}; {len(t.objects)} objects, {len(t.actions)} actions; "
+             f"oracle {d['oracle']}"]
+    for c in d["constraints"]:
+        lines.append(f"  constraint: {c}")
+    st = d["stats"]
+    if report.result.state is None:
+        lines.append(f"no plan: {report.result.reason}")
+        lines.append(f"  ({st['expanded']} states expanded, {st['generated']} children evaluated, {st['seconds']} s)")
+        return "\n".join(lines)
+    lines.append(f"plan ({d['status']}; {st['expanded']} states expanded, {st['generated']} children evaluated, "
+                 f"{st['oracle_calls']} oracle calls, {st['seconds']} s):")
+    s = report.result.state
+    for j, step in enumerate(d["plan"]):
+        lines.append(f"  {j + 1}. {step['object']:<10} {step['slot']}/{step['orientation']:<5} "
+                     f"predicted top {s.boxes[j, 5]:.3f} m, p(collapse) {s.p_steps[j]:.2f}")
+    p = d["predicted"]
+    unit = t.goal.objective.quantity.unit if t.goal.objective.quantity else ""
+    lines.append(f"predicted: {t.goal.objective.describe()} -> "
+                 + (f"{p['value']:.3f} {unit}; " if p["value"] is not None else "")
+                 + f"height {p['height']:.3f} m, collapse risk {p['risk']:.2f}")
+    if report.verifications:
+        for v in report.verifications:
+            verdict = "SUCCESS" if v.success else "FAILED (" + "; ".join(v.violated) + ")"
+            val = f"measured {v.value:.3f} {unit}, " if v.value is not None else ""
+            lines.append(f"verified in PyBullet (noise seed {v.seed}): {verdict}; {val}height {v.state.height:.3f} m, "
+                         f"{v.visible}/{len(v.state.names)} objects visible from the top")
+        lines.append("  step object     top pred/meas (m)  bottom pred/meas   max|E1 err|  p(col)  collapsed")
+        for j, stp in enumerate(report.verifications[0].steps):
+            lines.append(f"  {j + 1:>4} {stp.object:<10} {stp.predicted_top:.3f} / {stp.measured_top:.3f}      "
+                         f"{stp.predicted_bottom:.3f} / {stp.measured_bottom:.3f}    {stp.e1_error:.3f}        "
+                         f"{stp.p_collapse:.2f}    {'yes' if stp.collapsed else 'no'}")
+    if report.against_sim is not None:
+        a = report.against_sim
+        lines.append(f"against the simulator's own search ({a['status']}, {a['seconds']} s): optimum {a['optimum']}, "
+                     f"gap {a['gap']}")
+    lines.append(f"total {report.seconds:.2f} s")
+    return "\n".join(lines)

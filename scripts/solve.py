@@ -1,0 +1,56 @@
+"""Solve a goal spec with the shipped model (or the simulator), verify the plan in PyBullet.
+
+    python scripts/solve.py domains/bridge.yaml [--oracle learned|sim] [--seed N] [--json]
+        [--render out.png] [--graph out.graphml] [--no-verify] [--up] [--against-sim] [--pddl DIR]
+
+Exit 0: a plan that verified (or was found, with --no-verify); 1: the plan failed verification;
+2: bad input or no plan.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from mogan_sym.cli import run_main
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("spec")
+    ap.add_argument("--oracle", choices=("learned", "sim"), default="learned")
+    ap.add_argument("--seed", type=int, default=None, help="the search's seed (default: the spec's)")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--render", metavar="PNG", help="write the built compound as seen by the top camera")
+    ap.add_argument("--graph", metavar="GRAPHML", help="write the search graph")
+    ap.add_argument("--no-verify", action="store_true")
+    ap.add_argument("--up", action="store_true", help="solve through unified-planning's OneshotPlanner")
+    ap.add_argument("--against-sim", action="store_true", help="also solve with the simulator oracle; report the gap")
+    ap.add_argument("--pddl", metavar="DIR", help="write the PDDL of the problem's structure to DIR")
+    args = ap.parse_args()
+
+    from mogan_sym.planning.spec import load_spec
+    from mogan_sym.solve import solve, text
+
+    task = load_spec(args.spec)
+    if args.seed is not None:
+        task = task.with_seed(args.seed)
+    if args.pddl:
+        from mogan_sym.up.problem import write_pddl
+
+        for path in write_pddl(task, args.pddl):
+            print(f"wrote {path}", file=sys.stderr)
+    report = solve(task, args.oracle, verify=not args.no_verify, render=args.render, graph=args.graph,
+                   against_sim=args.against_sim, via_up=args.up)
+    if args.json:
+        print(json.dumps(report.to_dict()))
+    else:
+        print(text(report))
+    if report.result.state is None and not args.json:
+        print(f"error: {task.source}: no plan: {report.result.reason}", file=sys.stderr)
+    return report.exit_code()
+
+
+if __name__ == "__main__":
+    run_main(main)
