@@ -5,6 +5,12 @@ An episode samples a set of objects from the mode's set, spawns them in the inve
 photographs them where they lie (their crops are stored once per episode), then places them in
 a random order with random actions of the mode until the compound collapses, the object falls,
 or the set is used up -- the paper's exploration cycle.
+
+Policy ``legs`` (nonlinear modes) is that cycle with a curiosity for bridges: every second
+episode first puts the two objects of the most similar height at the two outer slots, then goes
+on at random. Random exploration rarely builds even legs (30 of 3000 points in ``data/bridge``
+put an object across legs within 1 cm of each other), so a model never learns that an object
+across even legs stands while one across uneven legs falls.
 """
 
 from __future__ import annotations
@@ -26,9 +32,30 @@ from mogan_sym.perception import crop_objects, segment_by_mask
 from mogan_sym.world import Scene
 
 CHUNK_EPISODES = 8
+POLICIES = ("random", "legs")
 
 
-def run_episode(inventory: Inventory, mode: str, seed: int, episode: int) -> EpisodeRecord:
+def _order(inventory: Inventory, mode: str, chosen: list[str], policy: str, episode: int,
+           rng: np.random.Generator) -> list[tuple[str, int]]:
+    """The episode's (object, action index) sequence."""
+    actions = inventory.actions(mode)
+    order = [str(n) for n in rng.permutation(chosen)]
+    picks = [int(rng.integers(len(actions))) for _ in order]
+    if policy == "random" or episode % 2 == 0 or len(chosen) < 3:
+        return list(zip(order, picks))
+    slots = inventory.slots(mode)
+    outer = (min(slots, key=lambda s: s.x).name, max(slots, key=lambda s: s.x).name)
+    h = {n: inventory.instance(n).spec.height for n in order}
+    pairs = [(abs(h[a] - h[b]), i, j) for i, a in enumerate(order) for j, b in enumerate(order) if i < j]
+    _, i, j = min(pairs)
+    legs = [order[i], order[j]]
+    rest = [n for n in order if n not in legs]
+    leg_actions = [next(k for k in rng.permutation(len(actions)) if actions[k].slot.name == outer[side])
+                   for side in (0, 1)]
+    return list(zip(legs, [int(a) for a in leg_actions])) + list(zip(rest, picks[2:]))
+
+
+def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy: str = "random") -> EpisodeRecord:
     """Episode ``episode`` of the dataset seeded ``seed`` (a pure function of its arguments)."""
     rng = np.random.default_rng(np.random.SeedSequence([seed, episode]))
     pool = inventory.instances(inventory.mode(mode).set)
@@ -51,9 +78,8 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int) -> Epi
             "obj_home": np.array([scene.state(nm).position for nm in chosen]),
         }
         placed_actions: list[int] = []
-        for name in rng.permutation(chosen):
-            a = int(rng.integers(len(actions)))
-            pl = scene.place(str(name), actions[a])
+        for name, a in _order(inventory, mode, chosen, policy, episode, rng):
+            pl = scene.place(name, actions[a])
             k = len(pl.before.names)
             if k >= 1:
                 new = pl.after.states[-1]
@@ -89,11 +115,12 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int) -> Epi
 _WORKER_INVENTORY: dict[str, Inventory] = {}
 
 
-def _chunk_job(inventory_path: str, mode: str, seed: int, chunk: int, chunk_episodes: int) -> dict[str, np.ndarray]:
+def _chunk_job(inventory_path: str, mode: str, seed: int, chunk: int, chunk_episodes: int,
+               policy: str) -> dict[str, np.ndarray]:
     inv = _WORKER_INVENTORY.get(inventory_path)
     if inv is None:
         inv = _WORKER_INVENTORY[inventory_path] = load_inventory(inventory_path)
-    eps = [run_episode(inv, mode, seed, e) for e in range(chunk * chunk_episodes, (chunk + 1) * chunk_episodes)]
+    eps = [run_episode(inv, mode, seed, e, policy) for e in range(chunk * chunk_episodes, (chunk + 1) * chunk_episodes)]
     return pack_chunk(eps)
 
 
@@ -114,7 +141,7 @@ def _check_config(folder: Path, manifest: dict, config: dict) -> None:
 
 def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", workers: int | None = None,
             inventory_path: str | Path = DEFAULT_INVENTORY, chunk_episodes: int = CHUNK_EPISODES,
-            progress: bool = True) -> CollectResult:
+            progress: bool = True, policy: str = "random") -> CollectResult:
     """Collect (or finish collecting) ``points`` data points into ``out``; resumable and deterministic."""
     if points < 1:
         raise DatasetError("--points", "must be at least 1")
@@ -122,8 +149,14 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
     inventory.mode(mode)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
+    if policy not in POLICIES:
+        raise DatasetError("--policy", f"unknown policy {policy!r} (known: {', '.join(POLICIES)})")
+    if policy == "legs" and len(inventory.slots(mode)) < 3:
+        raise DatasetError("--policy", f"policy legs needs a mode with outer slots; {mode} has one slot")
     config = {"version": FORMAT_VERSION, "mode": mode, "seed": seed, "inventory_digest": inventory.digest,
               "chunk_episodes": chunk_episodes}
+    if policy != "random":  # folders collected before policies existed stay valid
+        config["policy"] = policy
     manifest = read_manifest(folder)
     if manifest is None:
         manifest = {**config, "points": points, "chunks": {}, "inventory": str(inventory_path),
@@ -155,7 +188,8 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
                    and len(pending) * max(mean, 1.0) < missing + mean * workers):
                 while str(next_chunk) in done:
                     next_chunk += 1
-                pending[pool.submit(_chunk_job, str(inventory_path), mode, seed, next_chunk, chunk_episodes)] = next_chunk
+                pending[pool.submit(_chunk_job, str(inventory_path), mode, seed, next_chunk, chunk_episodes,
+                                      policy)] = next_chunk
                 next_chunk += 1
             if not pending:
                 break

@@ -44,6 +44,7 @@ def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "
         info["speedup_per_epoch_vs_batch1"] = b1 / info["seconds_per_epoch"]
     card = {
         "data": {"folder": str(data), "seed": ds.manifest["seed"], "mode": ds.mode, "points": len(ds),
+                 "policy": ds.manifest.get("policy", "random"),
                  "sha256": ds.sha256(), "split": {"train": len(train), "val": len(val), "test": len(test)}},
         "train": info,
         "metrics": {"test": overall(table), "test_by_size": {str(k): v for k, v in table.items()}},

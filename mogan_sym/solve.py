@@ -45,7 +45,7 @@ class Report:
     def exit_code(self) -> int:
         if self.result.state is None:
             return 2
-        return 1 if self.verified is False else 0
+        return 1 if self.verified is False or self.result.up_valid is False else 0
 
     def to_dict(self) -> dict:
         r, obj = self.result, self.task.goal.objective
@@ -71,6 +71,8 @@ class Report:
                "stats": r.stats.to_dict(), "seconds": round(self.seconds, 3)}
         if self.against_sim is not None:
             out["against_sim"] = self.against_sim
+        if r.up_valid is not None:
+            out["up"] = {"engine": "mogan-bfs", "valid": r.up_valid}
         return out
 
 
@@ -108,8 +110,8 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
         measured = report.verifications[0].value if report.verifications else None
         g = gap(task, measured, opt)
         report.against_sim = {"status": sim.status, "optimum": None if opt is None else round(opt, 4),
-                              "gap": None if g is None else round(g, 4), "plan": sim.plan,
-                              "seconds": round(sim.stats.seconds, 3)}
+                              "gap": None if g is None else round(g, 4), "feasible": sim.state is not None,
+                              "plan": sim.plan, "seconds": round(sim.stats.seconds, 3)}
     report.seconds = time.perf_counter() - t0
     return report
 
@@ -130,6 +132,9 @@ def text(report: Report) -> str:
     lines.append(f"plan ({d['status']}; {st['expanded']} states expanded, {st['generated']} children evaluated, "
                  f"{st['oracle_calls']} oracle calls, {st['seconds']} s):")
     s = report.result.state
+    if report.result.up_valid is not None:
+        lines.append("  via unified-planning: OneshotPlanner(name='mogan-bfs'); PlanValidator (replays the model's "
+                     "effects): " + ("VALID" if report.result.up_valid else "INVALID " + report.result.reason))
     for j, step in enumerate(d["plan"]):
         lines.append(f"  {j + 1}. {step['object']:<10} {step['slot']}/{step['orientation']:<5} "
                      f"predicted top {s.boxes[j, 5]:.3f} m, p(collapse) {s.p_steps[j]:.2f}")
@@ -151,7 +156,11 @@ def text(report: Report) -> str:
                          f"{stp.p_collapse:.2f}    {'yes' if stp.collapsed else 'no'}")
     if report.against_sim is not None:
         a = report.against_sim
-        lines.append(f"against the simulator's own search ({a['status']}, {a['seconds']} s): optimum {a['optimum']}, "
-                     f"gap {a['gap']}")
+        if t.goal.objective.quantity is None:
+            lines.append(f"against the simulator's own search ({a['status']}, {a['seconds']} s): "
+                         f"{'a plan exists' if a['feasible'] else 'no plan found'} (no objective to compare)")
+        else:
+            lines.append(f"against the simulator's own search ({a['status']}, {a['seconds']} s): optimum "
+                         f"{a['optimum']}, gap {a['gap']} (measured value short of the optimum)")
     lines.append(f"total {report.seconds:.2f} s")
     return "\n".join(lines)

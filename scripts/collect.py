@@ -21,12 +21,14 @@ def main() -> int:
     ap.add_argument("--out", required=True, help="dataset folder (created; resumed if it exists)")
     ap.add_argument("--mode", default="linear", help="linear (one slot, upright) or nonlinear (3 slots x 2 "
                                                      "orientations, the bridge set)")
+    ap.add_argument("--policy", default="random", help="random (the paper's) or legs (nonlinear: every second "
+                                                       "episode starts with two even legs at the outer slots)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY))
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args()
     r = collect(a.out, a.points, seed=a.seed, mode=a.mode, workers=a.workers, inventory_path=a.inventory,
-                progress=not a.quiet)
+                progress=not a.quiet, policy=a.policy)
     print(f"dataset {r.points} points sha256 {r.sha256}")
     return 0
 

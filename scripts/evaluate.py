@@ -30,7 +30,8 @@ def _ensure_data(card_path: Path) -> str:
         d = card["data"]
     except (OSError, json.JSONDecodeError, KeyError) as e:
         raise MoganError(str(card_path), f"unreadable model card ({e})") from None
-    collect(d["folder"], int(d["points"]), seed=int(d["seed"]), mode=d["mode"], progress=True)
+    collect(d["folder"], int(d["points"]), seed=int(d["seed"]), mode=d["mode"], progress=True,
+            policy=d.get("policy", "random"))
     return d["folder"]
 
 

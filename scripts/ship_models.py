@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Train every shipped model into learned/ and record its errors on the test fixtures.
 
-python scripts/ship_models.py   (needs data/linear and data/bridge from scripts/collect.py)
+python scripts/ship_models.py [--only NAME] [--mode linear|nonlinear]
+(needs data/linear and data/bridge_legs from scripts/collect.py; README "Learning" has the commands)
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ from mogan_sym.models.train import TrainConfig
 SHIPPED = [  # (data folder, mode folder, model, edges)
     ("data/linear", "linear", "mogan", "chain:prev"),
     ("data/linear", "linear", "mds", "chain:prev"),
-    ("data/bridge", "nonlinear", "mogan", "alg1_all:prev"),
-    ("data/bridge", "nonlinear", "mogaan", "alg1_all:prev"),
-    ("data/bridge", "nonlinear", "moffan", "alg1_all:prev"),
+    ("data/bridge_legs", "nonlinear", "mogan", "alg1_all:prev"),
+    ("data/bridge_legs", "nonlinear", "mogaan", "alg1_all:prev"),
+    ("data/bridge_legs", "nonlinear", "moffan", "alg1_all:prev"),
 ]
 FIXTURES = {"linear": "tests/fixtures/linear_shard", "nonlinear": "tests/fixtures/bridge_shard"}
 
@@ -25,9 +26,10 @@ FIXTURES = {"linear": "tests/fixtures/linear_shard", "nonlinear": "tests/fixture
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--only", help="train only this model name")
+    ap.add_argument("--mode", help="train only this mode's models")
     a = ap.parse_args()
     for data, mode, model, edges in SHIPPED:
-        if a.only and a.only != model:
+        if (a.only and a.only != model) or (a.mode and a.mode != mode):
             continue
         out = LEARNED / mode / model / "model.pt"
         cmd = f"python scripts/train.py --model {model} --data {data} --edges {edges} --out learned/{mode}/{model}/model.pt"

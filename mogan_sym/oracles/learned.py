@@ -71,7 +71,6 @@ class LearnedOracle:
         table = [with_actions(feats, [a] * len(objects), ordered) for a in range(n_a)]
         self.table = np.stack(table, axis=1).astype(np.float32)  # (objects, actions, F)
         self._edges: dict[tuple, np.ndarray] = {}
-        torch.set_grad_enabled(False)
 
     def _state_edges(self, q: Query) -> np.ndarray:
         key = q.state.key

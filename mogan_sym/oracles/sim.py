@@ -1,7 +1,10 @@
 """The simulator oracle: ground truth. Each query is placed for real in one PyBullet scene that
 jumps between search states with saveState / restoreState (about 1 ms), so a child costs one
 placement, not a replay of its whole compound. Each query's placement noise is seeded by the
-oracle's seed and the query's own path, so the outcome does not depend on the search order."""
+oracle's seed and the query's own path. PyBullet's restoreState does not restore the contact
+solver's warm start, so a restored state differs from a freshly replayed one by a fraction of
+a millimetre (``scripts/bench_plan.py --restore`` measures it); an oracle answers a path it
+was asked before from memory, so one oracle is self-consistent."""
 
 from __future__ import annotations
 
@@ -27,22 +30,27 @@ class SimOracle:
         self.seed = seed
         self.scene = Scene(inventory, list(objects), seed=seed, park=False)
         self._saved: dict[str, SavedScene] = {"": self.scene.save()}
+        self._known: dict[str, Outcome] = {}  # a path asked again gets the same answer
         self.placements = 0
 
     def predict(self, queries: Sequence[Query]) -> list[Outcome]:
         out = []
         for q in queries:
+            child = _path(q.state.names + (q.name,), q.state.actions + (q.action,))
+            if child in self._known:
+                out.append(self._known[child])
+                continue
             here = _path(q.state.names, q.state.actions)
             if here not in self._saved:
                 raise KeyError(f"the simulator oracle never reached state {here!r}")
             self.scene.restore(self._saved[here])
-            child = _path(q.state.names + (q.name,), q.state.actions + (q.action,))
             rng = np.random.default_rng([self.seed, zlib.crc32(child.encode())])
             pl = self.scene.place(q.name, q.action, rng=rng)
             self.placements += 1
             if not pl.e3 and len(q.state.left) > 1:
                 self._saved[child] = self.scene.save()
-            out.append(Outcome(pl.e1, pl.e2, pl.e2_hit, float(pl.e3), pl.after.states[-1].aabb.copy()))
+            self._known[child] = Outcome(pl.e1, pl.e2, pl.e2_hit, float(pl.e3), pl.after.states[-1].aabb.copy())
+            out.append(self._known[child])
         return out
 
     def close(self) -> None:

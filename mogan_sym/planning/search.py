@@ -61,6 +61,7 @@ class SearchResult:
     reason: str
     stats: SearchStats
     graph: nx.DiGraph = field(repr=False)
+    up_valid: bool | None = None  # set when the plan went through unified-planning's PlanValidator
 
     @property
     def plan(self) -> list[dict[str, str]]:

@@ -1,0 +1,227 @@
+"""Plan success as the paper measures it (Table III), judged in simulation, and the bridge ablation.
+
+For each compound size, object sets are drawn from the linear set; each set is enumerated in
+simulation once (every collapse-free order, through the simulator oracle, which restores saved
+states instead of replaying) and shared by its six tasks, written as goal specs:
+
+tallest / shortest (max / min height), occluded / occluding (max count), height (a target: the
+collapse-free heights grouped at 1 cm, one group's mean picked by seed, tolerance 1 cm), pair
+(two objects drawn at random, their distance maximised or minimised).
+
+A model's plan succeeds when its execution under verification noise seeds the search never
+saw has no collapse and its measured value is at least as good as the simulator's optimum less
+1 cm (heights, distances; counts exactly), or a target is met within its tolerance. Where
+exhaustive enumeration is out of reach (larger sizes) the optimum comes from the simulator
+oracle's branch-and-bound with a budget, and a cell whose optimum was not proven is reported
+as such, never as a success.
+"""
+
+from __future__ import annotations
+
+import random
+from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+from typing import Iterable
+
+import numpy as np
+
+from mogan_sym.inventory import Inventory, load_inventory
+from mogan_sym.oracles.sim import SimOracle
+from mogan_sym.planning.oracle import Query
+from mogan_sym.planning.search import Budget, search
+from mogan_sym.planning.spec import Task, task_from_dict
+from mogan_sym.planning.state import State
+from mogan_sym.verify import execute
+
+TASKS = ("tallest", "shortest", "occluded", "occluding", "height", "pair")
+METRE_TOL = 0.01
+VERIFY_SEEDS = (1000, 1001, 1002, 1003, 1004)
+# paper Table III: per cell, successes out of 10
+PAPER = {"mogan": {2: (10, 10, 10, 10, 10, 10), 3: (10, 10, 10, 10, 9, 10), 4: (9, 9, 8, 9, 9, 9),
+                   5: (8, 9, 9, 8, 8, 9)},
+         "mds": {2: (8, 8, 8, 8, 9, 10), 3: (6, 8, 9, 7, 6, 6), 4: (5, 8, 8, 6, 6, 6), 5: (1, 6, 4, 6, 5, 6)}}
+PAPER_BRIDGE = {"mogan": (10, 0, 0), "mogaan": (6, 4, 0), "moffan": (7, 0, 3)}
+
+
+@dataclass
+class ObjectSet:
+    """One sampled configuration and what simulation says about it."""
+
+    size: int
+    index: int
+    objects: tuple[str, ...]
+    finished: list[State] = field(default_factory=list)  # every collapse-free full order (exhaustive)
+    exhaustive: bool = True
+    placements: int = 0
+
+
+def enumerate_set(inv: Inventory, objects: tuple[str, ...], seed: int) -> tuple[list[State], int]:
+    """Every collapse-free order of ``objects`` in simulation (identical objects merged)."""
+    task = task_from_dict({"objects": list(objects), "objective": {"maximize": "height"}}, "enumerate")
+    sim = SimOracle(inv, objects, seed=seed)
+    kinds = task.info.kinds
+    frontier = [task.root()]
+    finished: list[State] = []
+    try:
+        while frontier:
+            queries, seen = [], set()
+            for s in frontier:
+                tried = set()
+                for name in s.left:
+                    if kinds[name] in tried:
+                        continue
+                    tried.add(kinds[name])
+                    for a in task.actions:
+                        queries.append(Query(s, name, a))
+            out = sim.predict(queries)
+            frontier = []
+            for q, o in zip(queries, out):
+                c = q.state.child(q.name, q.action, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds)
+                if c.collapsed or c.key in seen:
+                    continue
+                seen.add(c.key)
+                (frontier if c.left else finished).append(c)
+        return finished, sim.placements
+    finally:
+        sim.close()
+
+
+def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
+                progress=None) -> list[ObjectSet]:
+    """``configs`` object sets per size that have at least one collapse-free order, enumerated."""
+    inv = load_inventory()
+    pool = [i.name for i in inv.instances(inv.mode("linear").set)]
+    out: list[ObjectSet] = []
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        for size in sizes:
+            rng = random.Random(f"sets-{seed}-{size}")
+            kept: list[ObjectSet] = []
+            tried = 0
+            while len(kept) < configs:
+                cands = [tuple(sorted(rng.sample(pool, size))) for _ in range(configs - len(kept))]
+                tried += len(cands)
+                for objs, (fin, n) in zip(cands, ex.map(_enumerate_job, cands, [seed] * len(cands))):
+                    if fin and len(kept) < configs:
+                        kept.append(ObjectSet(size, len(kept), objs, fin, True, n))
+                        if progress is not None:
+                            progress.update(1)
+                if tried > 50 * configs:
+                    raise RuntimeError(f"size {size}: fewer than {configs} sets with a collapse-free order")
+            out += kept
+    return out
+
+
+def _enumerate_job(objects: tuple[str, ...], seed: int) -> tuple[list[State], int]:
+    return enumerate_set(load_inventory(), objects, seed)
+
+
+def task_specs(obj_set: ObjectSet, seed: int) -> dict[str, dict]:
+    """The six goal specs of one object set (the height target and pair drawn by ``seed``)."""
+    rng = random.Random(f"tasks-{seed}-{obj_set.size}-{obj_set.index}")
+    objects = list(obj_set.objects)
+    base = {"objects": objects, "seed": seed}
+    heights = sorted(s.height for s in obj_set.finished)
+    groups = defaultdict(list)
+    for h in heights:
+        groups[int(h // METRE_TOL)].append(h)
+    target = float(np.mean(groups[rng.choice(sorted(groups))])) if groups else 0.1
+    a, b = rng.sample(objects, 2)
+    return {
+        "tallest": {**base, "task": "tallest", "objective": {"maximize": "height"}},
+        "shortest": {**base, "task": "shortest", "objective": {"minimize": "height"}},
+        "occluded": {**base, "task": "occluded", "objective": {"maximize": "occluded"}},
+        "occluding": {**base, "task": "occluding", "objective": {"maximize": "occluding"}},
+        "height": {**base, "task": "height", "objective": {"target": "height", "value": round(target, 4),
+                                                           "tolerance": METRE_TOL}},
+        "pair": {**base, "task": "pair", "objective": {rng.choice(["maximize", "minimize"]): "distance",
+                                                       "between": [a, b]}},
+    }
+
+
+def tolerance(task: Task) -> float:
+    q = task.goal.objective.quantity
+    return METRE_TOL if q is not None and q.unit == "m" else 0.0
+
+
+def optimum(task: Task, finished: list[State]) -> float | None:
+    """The best measured value over the enumerated collapse-free orders (None: no order meets the goal)."""
+    best = None
+    for s in finished:
+        if task.goal.accepts(s):
+            sc = task.goal.objective.score(s)
+            if best is None or sc > best[0]:
+                best = (sc, task.goal.objective.measure(s))
+    return None if best is None else best[1]
+
+
+def judged(task: Task, measured: float | None, ok: bool, opt: float | None) -> bool:
+    """Whether a verified execution meets the goal as well as the simulator's optimum allows."""
+    obj = task.goal.objective
+    if not ok or measured is None:
+        return False
+    if obj.sense == "target" or obj.sense == "satisfy":
+        return True  # verification already checked the tolerance / constraints
+    if opt is None:
+        return False
+    tol = tolerance(task)
+    return measured >= opt - tol - 1e-9 if obj.sense == "maximize" else measured <= opt + tol + 1e-9
+
+
+def verify_all(task: Task, state: State, seeds: Iterable[int]) -> list[tuple[bool, float | None]]:
+    out = []
+    for sd in seeds:
+        v = execute(task, state, sd)
+        out.append((v.success, v.value))
+    return out
+
+
+def random_plan(task: Task, rng: random.Random) -> State:
+    """A random order of the task's objects with random actions (its 'predicted' geometry is unused)."""
+    names = list(task.objects)
+    rng.shuffle(names)
+    s = task.root()
+    for n in names:
+        a = rng.choice(task.actions)
+        s = s.child(n, a, np.zeros(6), np.zeros((s.size, 2)), np.zeros((s.size, 4)), np.zeros((s.size, 4), bool),
+                    False, 0.0, task.info.kinds)
+    return s
+
+
+def sim_optimum(task: Task, seconds: float) -> tuple[float | None, str]:
+    """The simulator oracle's branch-and-bound optimum within ``seconds`` (for sizes past enumeration)."""
+    sim = SimOracle(task.inventory, task.objects, seed=task.seed)
+    try:
+        r = search(task.root(), task.goal, sim, task.actions, task.info.kinds,
+                   replace(task.budget, seconds=seconds))
+    finally:
+        sim.close()
+    val = None if r.state is None else task.goal.objective.measure(r.state)
+    return val, r.status
+
+
+def plan_state(task: Task, steps: list[tuple[str, str]]) -> State:
+    """A state that only carries a plan's order and actions (what verification executes)."""
+    acts = {str(a): a for a in task.actions}
+    s = task.root()
+    for name, a in steps:
+        s = s.child(name, acts[a], np.zeros(6), np.zeros((s.size, 2)), np.zeros((s.size, 4)),
+                    np.zeros((s.size, 4), bool), False, 0.0, task.info.kinds)
+    return s
+
+
+def _verify_job(job: tuple[dict, list[tuple[str, str]], tuple[int, ...]]) -> list[tuple[bool, float | None]]:
+    spec, steps, seeds = job
+    task = task_from_dict(spec, f"eval:{spec.get('task', '')}")
+    return verify_all(task, plan_state(task, steps), seeds)
+
+
+def verify_many(jobs: list, workers: int, progress=None) -> list[list[tuple[bool, float | None]]]:
+    """Verification of many plans on ``workers`` processes (PyBullet only: no model there)."""
+    out = []
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        for r in ex.map(_verify_job, jobs, chunksize=4):
+            out.append(r)
+            if progress is not None:
+                progress.update(1)
+    return out

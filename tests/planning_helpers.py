@@ -1,0 +1,85 @@
+"""A hand-made oracle for planner tests: exact, cheap, and with known physics rules.
+
+Objects stack on the highest object under their slot; a ``ball`` on anything but a ``cup`` collapses; a
+``ball`` or a smaller ``cup`` placed right on a ``cup`` goes inside it (rays inside the walls,
+top below the cup's top); a ``ring`` placed while a ``pole`` is in the compound slides down
+around the rod (encloses it). Heights come from the objects' sizes.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from mogan_sym.planning.oracle import Outcome, Query
+from mogan_sym.planning.state import State
+
+
+class RuleOracle:
+    name = "rules"
+
+    def __init__(self, sizes: dict[str, tuple[float, float]], kinds: dict[str, str]) -> None:
+        self.sizes = sizes  # name -> (height, width)
+        self.kinds = kinds  # name -> "cup" / "ball" / "pole" / "ring" / "cube"
+        self.calls = 0
+
+    def predict(self, queries):
+        self.calls += 1
+        return [self._one(q) for q in queries]
+
+    def _one(self, q: Query) -> Outcome:
+        s, name = q.state, q.name
+        h, w = self.sizes[name]
+        k = s.size
+        kind = self.kinds[name]
+        e2 = np.zeros((k, 4))
+        hit = np.zeros((k, 4), dtype=bool)
+        x = q.action.slot.x
+        collapse = 0.0
+        under = [j for j in range(k) if s.boxes[j, 0] < x + w / 2 and x - w / 2 < s.boxes[j, 3]]
+        if not under:
+            bottom = 0.0
+        else:
+            top_j = max(under, key=lambda j: s.boxes[j, 5])
+            below = s.names[top_j]
+            bk = self.kinds[below]
+            bottom = float(s.boxes[top_j, 5])
+            if kind == "ball" and bk != "cup":
+                collapse = 1.0
+            if kind in ("ball", "cup") and bk == "cup" and w < self.sizes[below][1]:
+                bottom = s.boxes[top_j, 2] + 0.01  # on the cup's base
+                e2[top_j], hit[top_j] = -(self.sizes[below][1] - w) / 2, True
+            if kind == "ring" and any(self.kinds[n] == "pole" for n in s.names):
+                p = next(j for j, n in enumerate(s.names) if self.kinds[n] == "pole")
+                bottom = max(s.boxes[p, 2] + 0.02, max((s.boxes[j, 5] for j in range(p + 1, k)), default=0.0))
+                e2[p], hit[p] = (w - 0.025) / 2, True
+        box = np.array([x - w / 2, -w / 2, bottom, x + w / 2, w / 2, bottom + h])
+        e1 = np.stack([box[5] - s.boxes[:, 5], s.boxes[:, 2] - box[2]], axis=1) if k else np.zeros((0, 2))
+        return Outcome(e1, e2, hit, collapse, box)
+
+
+def brute_force(task, oracle) -> tuple[float | None, list[State]]:
+    """The best score over every order and action sequence (exhaustive, for small tasks)."""
+    goal = task.goal
+    best, best_states = None, []
+    kinds = task.info.kinds
+    n = len(task.objects)
+    lengths = [n] if goal.use_all else range(1, n + 1)
+    for m in lengths:
+        for order in itertools.permutations(task.objects, m):
+            for acts in itertools.product(task.actions, repeat=m):
+                s = task.root()
+                for name, a in zip(order, acts):
+                    o = oracle.predict([Query(s, name, a)])[0]
+                    s = s.child(name, a, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds)
+                    if s.collapsed:
+                        break
+                if s.collapsed or s.size != m or goal.violated(s):
+                    continue
+                sc = goal.objective.score(s)
+                if best is None or sc > best + 1e-9:
+                    best, best_states = sc, [s]
+                elif abs(sc - best) <= 1e-9:
+                    best_states.append(s)
+    return best, best_states

@@ -1,0 +1,84 @@
+"""Each goal type on hand-made cases with the simulator oracle (the true outcomes), and the
+search's optimality against brute-force enumeration with both oracles."""
+
+from __future__ import annotations
+
+import pytest
+
+from mogan_sym.oracles.sim import SimOracle
+from mogan_sym.planning import predicates as pr
+from mogan_sym.planning.spec import task_from_dict
+from mogan_sym.solve import make_oracle, plan
+from mogan_sym.verify import execute
+from tests.planning_helpers import brute_force
+
+
+def sim_solve(spec: dict):
+    task = task_from_dict(spec, "case.yaml")
+    oracle = SimOracle(task.inventory, task.objects, seed=task.seed)
+    return task, oracle, plan(task, oracle)
+
+
+def test_tallest_puts_the_ring_under_the_pole():
+    _, _, r = sim_solve({"objects": ["pole", "ring_9"], "objective": {"maximize": "height"}})
+    assert r.state.names == ("ring_9", "pole") and r.state.height == pytest.approx(0.19, abs=0.005)
+
+
+def test_shortest_passes_the_ring_over_the_pole_which_then_encloses_it():
+    _, _, r = sim_solve({"objects": ["pole", "ring_9"], "objective": {"minimize": "height"}})
+    s = r.state
+    assert s.names == ("pole", "ring_9") and s.height == pytest.approx(0.17, abs=0.005)
+    assert pr.encloses(s, 1, 0) and not pr.inserted(s, 1, 0)
+
+
+def test_occluded_drops_the_ball_into_the_cup():
+    _, _, r = sim_solve({"objects": ["ball_1", "cup_10_5"], "objective": {"maximize": "occluded"}})
+    s = r.state
+    assert s.names == ("cup_10_5", "ball_1") and r.score == 1 and pr.inserted(s, 1, 0)
+
+
+def test_a_cube_on_a_ball_topples_and_is_cut():
+    _, _, r = sim_solve({"objects": ["ball_1", "cube"], "objective": {"maximize": "height"}})
+    assert r.state.names == ("cube", "ball_1") and r.stats.cut_collapse >= 1
+    ball_first = [d for _, d in r.graph.nodes(data=True) if d["plan"] == "ball_1@center/up cube@center/up"]
+    assert ball_first and ball_first[0]["collapsed"]
+
+
+def test_target_height_within_tolerance():
+    _, _, r = sim_solve({"objects": ["pole", "ring_9"], "objective": {"target": "height", "value": 0.17,
+                                                                       "tolerance": 0.005}})
+    assert r.state.names == ("pole", "ring_9")
+
+
+def test_bridge_in_simulation_and_its_verification():
+    task, _, r = sim_solve({"mode": "nonlinear", "objects": ["cube_8_1", "cube_8_2", "cube"],
+                            "constraints": [{"bridge": {}}]})
+    s = r.state
+    assert r.status == "optimal" and s.actions[-1].slot.name == "center"
+    v = execute(task, s, seed=1000)
+    assert v.success and pr.bridge_tops(v.state, ("left", "right"), "center", 0.01)
+    assert v.state.boxes[-1, 2] > 0.07  # the top rests on the legs, not on the table
+
+
+@pytest.mark.parametrize("objective", [{"maximize": "height"}, {"minimize": "height"},
+                                       {"maximize": "distance", "between": ["ring_9", "cube"]}])
+def test_sim_search_equals_brute_force(objective):
+    task, oracle, r = sim_solve({"objects": ["cube", "ring_9", "cup_7_5"], "objective": objective})
+    best, _ = brute_force(task, oracle)
+    assert r.score == pytest.approx(best)
+
+
+@pytest.mark.parametrize("objects,objective", [
+    (["pole", "ring_12", "cup_7_5", "ball_1"], {"maximize": "height"}),
+    (["cup_10_5", "cup_7_5", "cup_6_5", "ball_1"], {"maximize": "occluded"}),
+    (["pole", "ring_10_5", "ring_9", "cube"], {"minimize": "height"}),
+])
+def test_learned_search_equals_brute_force(objects, objective):
+    task = task_from_dict({"objects": objects, "objective": objective}, "case.yaml")
+    oracle = make_oracle(task, "learned")
+    r = plan(task, oracle)
+    best, _ = brute_force(task, oracle)
+    if best is None:
+        assert r.status == "no-plan"
+    else:
+        assert r.status == "optimal" and r.score == pytest.approx(best)

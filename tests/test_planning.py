@@ -1,0 +1,112 @@
+"""The search, goals and predicates on a hand-made rule oracle (fast, exact)."""
+
+from __future__ import annotations
+
+import random
+from dataclasses import replace
+
+import pytest
+
+from mogan_sym.planning import predicates as pr
+from mogan_sym.planning.search import Budget, search
+from mogan_sym.planning.spec import task_from_dict
+from tests.planning_helpers import RuleOracle, brute_force
+
+
+def rule_oracle(task):
+    sizes = {n: (task.info.sizes[n].height, task.info.sizes[n].width) for n in task.objects}
+    kinds = {n: task.inventory.instance(n).kind for n in task.objects}
+    return RuleOracle(sizes, kinds)
+
+
+def run(spec: dict, budget: Budget | None = None):
+    task = task_from_dict(spec, "test.yaml")
+    if budget is not None:
+        task = replace(task, budget=budget)
+    oracle = rule_oracle(task)
+    return task, oracle, search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
+
+
+def test_tallest_stacks_rings_under_the_pole_and_shortest_passes_them_over():
+    _, _, tall = run({"objects": ["pole", "ring_9", "ring_12"], "objective": {"maximize": "height"}})
+    assert tall.status == "optimal" and tall.state.names[-1] == "pole"
+    assert tall.state.height == pytest.approx(0.17 + 0.03 + 0.02)
+    _, _, short = run({"objects": ["pole", "ring_9", "ring_12"], "objective": {"minimize": "height"}})
+    assert short.state.names[0] == "pole" and short.state.height == pytest.approx(0.17)
+    s = short.state
+    assert [pr.occluding(s, j) for j in range(1, 3)] == [True, True]
+
+
+def test_collapsing_branches_are_cut_and_no_plan_says_why():
+    task, _, r = run({"objects": ["ball_1", "ball_2", "cube"], "objective": {"maximize": "height"}})
+    assert r.status == "no-plan" and r.state is None
+    assert "collapse" in r.reason and r.stats.cut_collapse > 0
+    assert r.graph.number_of_nodes() == r.stats.generated + 1
+
+
+def test_occluded_puts_the_ball_inside_the_cup():
+    _, _, r = run({"objects": ["cup_10_5", "ball_1"], "objective": {"maximize": "occluded"}})
+    s = r.state
+    assert s.names == ("cup_10_5", "ball_1") and pr.inserted(s, 1, 0) and r.score == 1
+
+
+def test_identical_objects_in_swapped_order_are_one_state():
+    task, _, r = run({"objects": ["cup_10_5", "cup_7_5", "ball_1", "ball_2"], "objective": {"maximize": "height"}})
+    exhaustive = 4 + 4 * 3 + 4 * 3 * 2 + 4 * 3 * 2 * 1
+    assert r.stats.generated < exhaustive
+    keys = [d["plan"] for _, d in r.graph.nodes(data=True)]
+    assert not any("ball_2" in k and "ball_1" not in k for k in keys)  # ball_2 never stands in for ball_1
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_branch_and_bound_is_optimal_against_brute_force(seed):
+    rng = random.Random(seed)
+    pool = ["pole", "ring_12", "ring_9", "ring_8", "cup_10_5", "cup_7_5", "cup_6_5", "ball_1", "ball_2", "cube"]
+    objects = rng.sample(pool, rng.randint(2, 5))
+    objective = rng.choice([{"maximize": "height"}, {"minimize": "height"}, {"maximize": "occluded"},
+                            {"maximize": "occluding"}, {"maximize": "distance", "between": objects[:2]}])
+    spec = {"objects": objects, "objective": objective, "use_all": rng.random() < 0.7}
+    task, oracle, r = run(spec)
+    best, _ = brute_force(task, oracle)
+    if best is None:
+        assert r.status == "no-plan"
+    else:
+        assert r.status == "optimal" and r.score == pytest.approx(best)
+        assert task.goal.accepts(r.state)
+
+
+def test_target_height_accepts_the_first_plan_within_tolerance():
+    _, _, r = run({"objects": ["pole", "ring_9"], "objective": {"target": "height", "value": 0.17, "tolerance": 0.005}})
+    assert r.status == "optimal" and r.state.height == pytest.approx(0.17)
+    _, _, r = run({"objects": ["pole", "ring_9"], "objective": {"target": "height", "value": 0.18, "tolerance": 0.001}})
+    assert r.status == "no-plan" and "height = 0.18" in r.reason
+
+
+def test_use_all_false_lets_one_object_be_the_shortest():
+    _, _, r = run({"objects": ["pole", "ring_9", "cube"], "use_all": False, "objective": {"minimize": "height"}})
+    assert r.state.names == ("ring_9",)
+
+
+def test_budget_gives_an_honest_status():
+    spec = {"objects": ["pole", "ring_12", "ring_9", "ring_8", "cube"], "objective": {"maximize": "height"}}
+    _, _, r = run(spec, Budget(expansions=3, seconds=60, width=1))
+    assert r.status in ("best-within-budget", "no-plan")
+    assert r.stats.expanded <= 3 and ("budget" in r.reason)
+
+
+def test_quantity_constraint_prunes_and_holds():
+    spec = {"objects": ["pole", "ring_9", "cube"], "objective": {"maximize": "height"},
+            "constraints": [{"quantity": "occluding", "min": 1}]}
+    _, _, r = run(spec)
+    assert any(pr.occluding(r.state, j) for j in range(1, 3))
+    assert r.state.names.index("pole") < r.state.names.index("ring_9")
+
+
+def test_bridge_constraint_finds_legs_and_a_top():
+    spec = {"mode": "nonlinear", "objects": ["cube_8_1", "cube_8_2", "cube"],
+            "constraints": [{"bridge": {"legs": ["left", "right"], "top": "center"}}]}
+    task, _, r = run(spec)
+    s = r.state
+    assert r.status == "optimal" and s.actions[-1].slot.name == "center" and s.names[-1] == "cube"
+    assert {a.slot.name for a in s.actions[:2]} == {"left", "right"}
+    assert pr.bridge_tops(s, ("left", "right"), "center", 0.01) == [2]
