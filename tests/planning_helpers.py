@@ -18,6 +18,7 @@ from mogan_sym.planning.state import State
 
 class RuleOracle:
     name = "rules"
+    boxes_keep_height = True  # every box is its object's height, resting at most on the top
 
     def __init__(self, sizes: dict[str, tuple[float, float]], kinds: dict[str, str]) -> None:
         self.sizes = sizes  # name -> (height, width)

@@ -44,6 +44,9 @@ class _Graphs:
 
 
 class LearnedOracle:
+    # each box keeps its object's perceived height and rests at most on the compound's top
+    boxes_keep_height = True
+
     def __init__(self, model_path: str | Path, inventory: Inventory, objects: Sequence[str],
                  actions: Sequence[Action], frame: DepthFrame, segments: dict[str, np.ndarray] | None = None,
                  ae_path: str | Path = AE_PATH) -> None:
@@ -66,7 +69,7 @@ class LearnedOracle:
         feats = encode_objects(ae, np.stack([crops[n].image for n in objects]),
                                np.stack([crops[n].features for n in objects]))
         self.obj = {n: i for i, n in enumerate(objects)}
-        self.act = {str(a): i for i, a in enumerate(ordered)}
+        self.act = {a: i for i, a in enumerate(ordered)}
         n_a = len(ordered)
         table = [with_actions(feats, [a] * len(objects), ordered) for a in range(n_a)]
         self.table = np.stack(table, axis=1).astype(np.float32)  # (objects, actions, F)
@@ -100,9 +103,9 @@ class LearnedOracle:
         sizes = np.array([q.state.size for q in queries])
         offsets = np.concatenate([[0], np.cumsum(sizes)])
         obj_rows = np.concatenate([[self.obj[n] for n in q.state.names] for q in queries])
-        act_rows = np.concatenate([[self.act[str(a)] for a in q.state.actions] for q in queries])
+        act_rows = np.concatenate([[self.act[a] for a in q.state.actions] for q in queries])
         x = self.table[obj_rows, act_rows]
-        new = self.table[[self.obj[q.name] for q in queries], [self.act[str(q.action)] for q in queries]]
+        new = self.table[[self.obj[q.name] for q in queries], [self.act[q.action] for q in queries]]
         edges = [self._state_edges(q) for q in queries]
         counts = np.array([e.shape[1] for e in edges])
         ei = np.concatenate(edges, axis=1) + np.repeat(offsets[:-1], counts)[None, :]
@@ -117,7 +120,8 @@ class LearnedOracle:
         p3 = torch.sigmoid(p.e3).numpy().astype(np.float64)
         boxes = boxes_from_e1(np.concatenate([q.state.boxes for q in queries]), e1, offsets,
                               [self.footprints[q.name] for q in queries],
-                              np.array([q.action.slot.x for q in queries]))
+                              np.array([q.action.slot.x for q in queries]),
+                              np.array([q.state.height for q in queries]))
         return [Outcome(e1[offsets[j]:offsets[j + 1]], e2[offsets[j]:offsets[j + 1]], hit[offsets[j]:offsets[j + 1]],
                         float(p3[j]), boxes[j]) for j in range(len(queries))]
 

@@ -29,17 +29,18 @@ def first_box(fp: Footprint, slot_x: float) -> np.ndarray:
 
 
 def boxes_from_e1(below: np.ndarray, e1: np.ndarray, offsets: np.ndarray, fps: list[Footprint],
-                  slot_x: np.ndarray) -> np.ndarray:
+                  slot_x: np.ndarray, tops: np.ndarray) -> np.ndarray:
     """Boxes (B, 6) of B new objects from their predicted E1 against the boxes below them.
 
     ``below`` (N, 6) and ``e1`` (N, 2) stack the compound objects of all B queries; query b owns
     rows ``offsets[b]:offsets[b + 1]``. Each row gives one estimate of the new object's
-    mid-height; their mean and the object's height place it (never below the table).
+    mid-height; their mean and the object's height place it, never below the table and never
+    resting above its compound's top ``tops[b]`` (a released object lands on something).
     """
     mid_est = ((below[:, 5] + e1[:, 0]) + (below[:, 2] - e1[:, 1])) / 2
     mid = np.add.reduceat(mid_est, offsets[:-1]) / np.diff(offsets)
     h = np.array([f.height for f in fps])
     hx = np.array([f.half_x for f in fps])
     hy = np.array([f.half_y for f in fps])
-    bottom = np.maximum(mid - h / 2, 0.0)
+    bottom = np.clip(mid - h / 2, 0.0, tops)
     return np.stack([slot_x - hx, -hy, bottom, slot_x + hx, hy, bottom + h], axis=1)

@@ -1,8 +1,8 @@
 """Goals: one objective (maximise / minimise / target a quantity, or none) and hard constraints.
 
 The search asks a goal four things: ``score`` of a finished state (higher is better),
-``bound`` (an optimistic score of any completion), ``possible`` (can the constraints still
-hold), and ``accepts`` (a finished state that meets every constraint and the target). A new
+``bound`` (an optimistic score of any completion, given the oracle's :class:`Reach`),
+``possible`` (can the constraints still hold), and ``accepts`` (a finished state that meets every constraint and the target). A new
 kind of constraint is one class registered with :func:`register_constraint`.
 """
 
@@ -14,7 +14,7 @@ from typing import ClassVar, Literal
 from pydantic import BaseModel, ConfigDict
 
 from mogan_sym.planning import predicates as pr
-from mogan_sym.planning.quantities import Quantity, TaskInfo
+from mogan_sym.planning.quantities import Quantity, Reach, TaskInfo
 from mogan_sym.planning.state import State
 
 Sense = Literal["maximize", "minimize", "target", "satisfy"]
@@ -41,10 +41,10 @@ class Objective:
         # every plan within the tolerance is as good; outside, the miss is what counts
         return -max(0.0, abs(v - self.value) - self.tolerance)
 
-    def bound(self, s: State) -> float:
+    def bound(self, s: State, reach: Reach) -> float:
         if self.quantity is None:
             return 0.0
-        lo, hi = self.quantity.bounds(s)
+        lo, hi = self.quantity.bounds(s, reach)
         if self.sense == "maximize":
             return hi
         if self.sense == "minimize":
@@ -80,7 +80,7 @@ class Constraint:
     def holds(self, s: State) -> bool:  # pragma: no cover
         raise NotImplementedError
 
-    def possible(self, s: State) -> bool:
+    def possible(self, s: State, reach: Reach) -> bool:
         """False when no completion of ``s`` can satisfy the constraint (optimistic)."""
         return True
 
@@ -116,8 +116,8 @@ class QuantityRange(Constraint):
         return ((self.params.min is None or v >= self.params.min - 1e-9)
                 and (self.params.max is None or v <= self.params.max + 1e-9))
 
-    def possible(self, s: State) -> bool:
-        lo, hi = self.quantity.bounds(s)
+    def possible(self, s: State, reach: Reach) -> bool:
+        lo, hi = self.quantity.bounds(s, reach)
         return ((self.params.min is None or hi >= self.params.min - 1e-9)
                 and (self.params.max is None or lo <= self.params.max + 1e-9))
 
@@ -155,7 +155,7 @@ class Bridge(Constraint):
     def holds(self, s: State) -> bool:
         return bool(pr.bridge_tops(s, self.params.legs, self.params.top, self.params.tolerance))
 
-    def possible(self, s: State) -> bool:
+    def possible(self, s: State, reach: Reach) -> bool:
         p = self.params
         # an object at the top slot standing on the table sits under the span: never a bridge
         for j in pr.leg(s, p.top):
@@ -175,6 +175,7 @@ class Goal:
     objective: Objective
     constraints: list[Constraint]
     use_all: bool
+    info: TaskInfo
 
     def finished(self, s: State) -> bool:
         """Whether ``s`` may end a plan (everything placed, or anything when not ``use_all``)."""
@@ -191,5 +192,5 @@ class Goal:
     def accepts(self, s: State) -> bool:
         return not self.violated(s)
 
-    def possible(self, s: State) -> bool:
-        return all(c.possible(s) for c in self.constraints)
+    def possible(self, s: State, reach: Reach) -> bool:
+        return all(c.possible(s, reach) for c in self.constraints)

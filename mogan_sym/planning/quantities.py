@@ -1,18 +1,20 @@
 """Quantities a goal can maximise, minimise, aim at or bound, registered by name.
 
 A quantity is one small class: ``value(state)`` on a (predicted or measured) state, and
-``bounds(state)``, an optimistic interval of the value any completion of the state can reach
-(the branch-and-bound prunes with it). Register a new one with :func:`register_quantity`::
+``bounds(state, reach)``, an optimistic interval of the value any completion of the state can
+reach (the branch-and-bound prunes with it; :class:`Reach` says how far the oracle's placements
+can move the compound's top). Register a new one with :func:`register_quantity`::
 
     @register_quantity
     class TopKind(Quantity):
         name = "top_is_ball"
         def value(self, s): return float(bool(s.names) and self.task.kinds[s.names[-1]] == "ball")
-        def bounds(self, s): return (0.0, 1.0)
+        def bounds(self, s, reach): return (0.0, 1.0)
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar, Mapping
 
@@ -21,7 +23,8 @@ from pydantic import BaseModel, ConfigDict
 from mogan_sym.planning import predicates as pr
 from mogan_sym.planning.state import State
 
-RISE_SLACK = 0.02  # m per object: a tilted object's box can stand taller than its height
+SETTLE = 0.002  # m: a compound may settle this much under a new object
+MAX_TILT = math.radians(60)  # a steeper tilt is a collapse, which the search cuts
 
 
 @dataclass(frozen=True)
@@ -39,6 +42,37 @@ class TaskInfo:
     kinds: Mapping[str, str]
     use_all: bool
     slot_span: float  # m between the outermost slots
+
+    def reach(self, exact: bool) -> Reach:
+        return Reach.exact(self.sizes) if exact else Reach.tilted(self.sizes)
+
+
+@dataclass(frozen=True)
+class Reach:
+    """Per object: the most one placement of it can raise the compound's top (``rise``), and
+    the least height its top can end at (``stand``), for a given kind of oracle."""
+
+    rise: Mapping[str, float]
+    stand: Mapping[str, float]
+
+    @staticmethod
+    def exact(sizes: Mapping[str, Size]) -> "Reach":
+        """Oracles whose boxes keep each object's height and rest at most on the compound's top
+        (the learned oracle's geometry): an object raises the top by at most its height."""
+        return Reach({n: s.height + SETTLE for n, s in sizes.items()}, {n: s.height - SETTLE for n, s in sizes.items()})
+
+    @staticmethod
+    def tilted(sizes: Mapping[str, Size]) -> "Reach":
+        """Any physical outcome without collapse: a box tilted up to 60 degrees stands at most
+        h cos t + w sin t tall (balls: their diameter) -- what the simulator oracle can measure."""
+        rise, stand = {}, {}
+        for n, s in sizes.items():
+            w = max(s.width, s.depth)
+            best = math.atan2(w, s.height)
+            t = min(best, MAX_TILT)
+            rise[n] = s.height * math.cos(t) + w * math.sin(t) + SETTLE
+            stand[n] = min(s.height, s.height * math.cos(MAX_TILT) + w * math.sin(MAX_TILT)) - SETTLE
+        return Reach(rise, stand)
 
 
 class NoParams(BaseModel):
@@ -60,12 +94,12 @@ class Quantity:
 
     def limits(self) -> tuple[float, float]:
         """Simple bounds of any value (used to refuse impossible targets before searching)."""
-        return self.bounds(State.empty(tuple(self.task.kinds), self.task.kinds))
+        return self.bounds(State.empty(tuple(self.task.kinds), self.task.kinds), self.task.reach(False))
 
     def value(self, s: State) -> float:  # pragma: no cover - every quantity defines it
         raise NotImplementedError
 
-    def bounds(self, s: State) -> tuple[float, float]:  # pragma: no cover
+    def bounds(self, s: State, reach: Reach) -> tuple[float, float]:  # pragma: no cover
         raise NotImplementedError
 
     def label(self) -> str:
@@ -80,8 +114,8 @@ def register_quantity(cls: type[Quantity]) -> type[Quantity]:
     return cls
 
 
-def _rise(task: TaskInfo, names: tuple[str, ...]) -> float:
-    return sum(task.sizes[n].height + RISE_SLACK for n in names)
+def _rise(reach: Reach, names: tuple[str, ...]) -> float:
+    return sum(reach.rise[n] for n in names)
 
 
 @register_quantity
@@ -93,12 +127,12 @@ class Height(Quantity):
     def value(self, s: State) -> float:
         return pr.height(s)
 
-    def bounds(self, s: State) -> tuple[float, float]:
-        lo = s.height
+    def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
+        lo = s.height - SETTLE * len(s.left)
         if self.task.use_all and s.left:
-            # every object ends somewhere in the compound, standing at least its own height
-            lo = max(lo, max(self.task.sizes[n].height for n in s.left) - RISE_SLACK)
-        return lo, s.height + _rise(self.task, s.left)
+            # every object ends somewhere in the compound, its top at least this high
+            lo = max(lo, max(reach.stand[n] for n in s.left))
+        return lo, s.height + _rise(reach, s.left)
 
 
 def _could_fit_inside(task: TaskInfo, name: str) -> bool:
@@ -121,7 +155,7 @@ class Occluded(Quantity):
     def value(self, s: State) -> float:
         return float(sum(pr.occluded(s, j) for j in range(1, s.size)))
 
-    def bounds(self, s: State) -> tuple[float, float]:
+    def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
         v = self.value(s)
         # only an object narrower than some other can end up inside it
         return v, v + sum(_could_fit_inside(self.task, n) for n in s.left)
@@ -137,7 +171,7 @@ class Occluding(Quantity):
     def value(self, s: State) -> float:
         return float(sum(pr.occluding(s, j) for j in range(1, s.size)))
 
-    def bounds(self, s: State) -> tuple[float, float]:
+    def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
         v = self.value(s)
         return v, v + sum(_could_enclose(self.task, n) for n in s.left)
 
@@ -153,7 +187,7 @@ class Hidden(Quantity):
     def value(self, s: State) -> float:
         return float(sum(pr.covered(s, i) for i in range(s.size)))
 
-    def bounds(self, s: State) -> tuple[float, float]:
+    def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
         return 0.0, float(s.size + len(s.left))
 
 
@@ -181,13 +215,14 @@ class Distance(Quantity):
         a, b = self.params.between
         return pr.distance(s, a, b)
 
-    def bounds(self, s: State) -> tuple[float, float]:
+    def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
         a, b = self.params.between
         if a in s.names and b in s.names:
             v = self.value(s)
             return v, v
-        reach = s.height + _rise(self.task, s.left) + self.task.slot_span + 0.2
-        return 0.0, reach
+        top = s.height + _rise(reach, s.left)
+        wide = self.task.slot_span + 2 * max(max(z.width, z.depth) for z in self.task.sizes.values())
+        return 0.0, math.hypot(top, wide)
 
     def label(self) -> str:
         return f"distance({self.params.between[0]}, {self.params.between[1]})"

@@ -80,19 +80,24 @@ def _children(s: State, actions: Sequence[Action], kinds: Mapping[str, str]):
         rest.remove(name)
         left_key = _kinds_key(tuple(rest), kinds)
         for a in actions:
-            yield name, a, (s.key[0] + ((kind, str(a)),), left_key)
+            yield name, a, (s.key[0] + ((kind, a),), left_key)
 
 
 def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], kinds: Mapping[str, str],
            budget: Budget = Budget()) -> SearchResult:
     """The best plan from ``root`` under ``oracle`` for ``goal`` (see the module docstring)."""
     t0 = time.perf_counter()
+    # how far a placement can move the compound's top: exact for oracles whose boxes keep each
+    # object's height (the learned one says so), else what any non-collapsing tilt allows
+    reach = goal.info.reach(bool(getattr(oracle, "boxes_keep_height", False)))
     stats = SearchStats()
     graph = nx.DiGraph()
     ids: dict[tuple, int] = {root.key: 0}
+    labels = {a: str(a) for a in actions}
+    plans = {0: ""}
     graph.add_node(0, plan="", size=0, height=0.0, collapsed=False)
     tie = itertools.count()
-    heap = [(-goal.objective.bound(root), 0, 0.0, next(tie), root)]
+    heap = [(-goal.objective.bound(root, reach), 0, 0.0, next(tie), root)]
     best: State | None = None
     best_score = -float("inf")
     rejected: Counter[str] = Counter()
@@ -119,7 +124,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             for name, a, key in _children(s, actions, kinds):
                 if key in ids:
                     stats.merged += 1
-                    graph.add_edge(ids[s.key], ids[key], object=name, action=str(a))
+                    graph.add_edge(ids[s.key], ids[key], object=name, action=labels[a])
                     continue
                 if key in pending:
                     stats.merged += 1
@@ -136,11 +141,12 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
         for q, o in zip(queries, outcomes):
             child = q.state.child(q.name, q.action, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds)
             cid = len(ids)
+            pid = ids[q.state.key]
             ids[child.key] = cid
-            graph.add_node(cid, plan=" ".join(f"{n}@{a}" for n, a in zip(child.names, child.actions)),
-                           size=child.size, height=round(child.height, 4), collapsed=child.collapsed)
-            graph.add_edge(ids[q.state.key], cid, object=q.name, action=str(q.action),
-                           p_collapse=round(o.p_collapse, 4))
+            plans[cid] = f"{plans[pid]} {q.name}@{labels[q.action]}".lstrip()
+            graph.add_node(cid, plan=plans[cid], size=child.size, height=round(child.height, 4),
+                           collapsed=child.collapsed)
+            graph.add_edge(pid, cid, object=q.name, action=labels[q.action], p_collapse=round(o.p_collapse, 4))
             if child.collapsed:
                 stats.cut_collapse += 1
                 continue
@@ -156,11 +162,11 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                         best, best_score = child, sc
             if not child.left:
                 continue
-            if not goal.possible(child):
+            if not goal.possible(child, reach):
                 stats.pruned_constraint += 1
-                blocked.update(c.describe() for c in goal.constraints if not c.possible(child))
+                blocked.update(c.describe() for c in goal.constraints if not c.possible(child, reach))
                 continue
-            b = goal.objective.bound(child)
+            b = goal.objective.bound(child, reach)
             if b <= best_score + EPS:
                 stats.pruned_bound += 1
                 continue

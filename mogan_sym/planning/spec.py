@@ -257,5 +257,5 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
     if spec.seed in spec.verify.seeds:
         raise SpecError(where, f"verify.seeds: {spec.seed} is the search's seed; verification needs seeds the search never saw")
     return Task(where, spec.task or Path(where).stem, inventory, spec.mode, tuple(spec.objects),
-                action_grid(slots, orientations), Goal(objective, constraints, spec.use_all), info, model,
+                action_grid(slots, orientations), Goal(objective, constraints, spec.use_all, info), info, model,
                 budget, spec.seed, tuple(spec.verify.seeds), raw)

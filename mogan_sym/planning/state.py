@@ -35,6 +35,7 @@ class State:
     collapsed: bool = False
     p_steps: tuple[float, ...] = ()  # predicted collapse probability of each placement
     key: tuple = field(default=(), compare=False)
+    top: float = 0.0  # the highest top (kept, as the search asks for it often)
 
     @staticmethod
     def empty(objects: tuple[str, ...] | list[str], kinds: Mapping[str, str]) -> "State":
@@ -45,14 +46,14 @@ class State:
               collapsed: bool, p_collapse: float, kinds: Mapping[str, str]) -> "State":
         """The state after placing ``name`` with ``action`` and the given outcome."""
         left = tuple(n for n in self.left if n != name)
-        seq = self.key[0] + ((kinds[name], str(action)),)
+        seq = self.key[0] + ((kinds[name], action),)
         return State(self.names + (name,), self.actions + (action,),
                      np.vstack([self.boxes, np.asarray(box, dtype=float).reshape(1, 6)]),
                      self.e1 + (np.asarray(e1, dtype=float).reshape(-1, 2),),
                      self.e2 + (np.asarray(e2, dtype=float).reshape(-1, 4),),
                      self.hit + (np.asarray(hit, dtype=bool).reshape(-1, 4),),
                      left, self.collapsed or collapsed, self.p_steps + (float(p_collapse),),
-                     (seq, _kinds_key(left, kinds)))
+                     (seq, _kinds_key(left, kinds)), max(self.top, float(box[5])) if self.names else float(box[5]))
 
     def __hash__(self) -> int:
         return hash(self.key)
@@ -72,7 +73,7 @@ class State:
     @property
     def height(self) -> float:
         """The compound's height: the highest top (a ring slid down a pole does not add)."""
-        return float(self.boxes[:, 5].max()) if len(self.names) else 0.0
+        return self.top
 
     def index(self, name: str) -> int:
         return self.names.index(name)
