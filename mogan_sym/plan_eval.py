@@ -8,9 +8,15 @@ tallest / shortest (max / min height), occluded / occluding (max count), height 
 collapse-free heights grouped at 1 cm, one group's mean picked by seed, tolerance 1 cm), pair
 (two objects drawn at random, their distance maximised or minimised).
 
+Marginal compounds (a ball balanced on a ring's rim) stand or fall with a millimetre of
+placement noise, so one noise draw is no ground truth: each set is enumerated under three noise
+seeds, and an order counts only where it stands under all three; its value is the median of
+the three, and the optimum is the best such value (``ENUM_SEEDS``; measured: with one draw, the
+simulator oracle's own plans met the one-draw optimum in only 46 of 54 quick tasks).
+
 A model's plan succeeds when its execution under verification noise seeds the search never
-saw has no collapse and its measured value is at least as good as the simulator's optimum less
-1 cm (heights, distances; counts exactly), or a target is met within its tolerance. Where
+saw has no collapse and its measured value is at least as good as that optimum less 1 cm
+(heights, distances; counts exactly), or a target is met within its tolerance. Where
 exhaustive enumeration is out of reach (larger sizes) the optimum comes from the simulator
 oracle's branch-and-bound with a budget, and a cell whose optimum was not proven is reported
 as such, never as a success.
@@ -37,6 +43,7 @@ from mogan_sym.verify import execute
 TASKS = ("tallest", "shortest", "occluded", "occluding", "height", "pair")
 METRE_TOL = 0.01
 VERIFY_SEEDS = (1000, 1001, 1002, 1003, 1004)
+ENUM_SEEDS = 3  # noise draws an order must stand under to count (seeds 100 + seed + i)
 # paper Table III: per cell, successes out of 10
 PAPER = {"mogan": {2: (10, 10, 10, 10, 10, 10), 3: (10, 10, 10, 10, 9, 10), 4: (9, 9, 8, 9, 9, 9),
                    5: (8, 9, 9, 8, 8, 9)},
@@ -51,9 +58,14 @@ class ObjectSet:
     size: int
     index: int
     objects: tuple[str, ...]
-    finished: list[State] = field(default_factory=list)  # every collapse-free full order (exhaustive)
+    orders: list[list[State]] = field(default_factory=list)  # per robust order: its state under each draw
     exhaustive: bool = True
     placements: int = 0
+
+    @property
+    def finished(self) -> list[State]:
+        """One state per robust order (its first draw)."""
+        return [o[0] for o in self.orders]
 
 
 def enumerate_set(inv: Inventory, objects: tuple[str, ...], seed: int) -> tuple[list[State], int]:
@@ -112,8 +124,16 @@ def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
     return out
 
 
-def _enumerate_job(objects: tuple[str, ...], seed: int) -> tuple[list[State], int]:
-    return enumerate_set(load_inventory(), objects, seed)
+def _enumerate_job(objects: tuple[str, ...], seed: int) -> tuple[list[list[State]], int]:
+    """The orders of ``objects`` that stand under every one of ``ENUM_SEEDS`` noise draws."""
+    inv = load_inventory()
+    draws, placements = [], 0
+    for i in range(ENUM_SEEDS):
+        fin, n = enumerate_set(inv, objects, 100 + seed + i)
+        draws.append({s.key[0]: s for s in fin})
+        placements += n
+    common = [k for k in draws[0] if all(k in d for d in draws[1:])]
+    return [[d[k] for d in draws] for k in common], placements
 
 
 def task_specs(obj_set: ObjectSet, seed: int) -> dict[str, dict]:
@@ -121,7 +141,7 @@ def task_specs(obj_set: ObjectSet, seed: int) -> dict[str, dict]:
     rng = random.Random(f"tasks-{seed}-{obj_set.size}-{obj_set.index}")
     objects = list(obj_set.objects)
     base = {"objects": objects, "seed": seed}
-    heights = sorted(s.height for s in obj_set.finished)
+    heights = sorted(float(np.median([s.height for s in o])) for o in obj_set.orders)
     groups = defaultdict(list)
     for h in heights:
         groups[int(h // METRE_TOL)].append(h)
@@ -144,14 +164,15 @@ def tolerance(task: Task) -> float:
     return METRE_TOL if q is not None and q.unit == "m" else 0.0
 
 
-def optimum(task: Task, finished: list[State]) -> float | None:
-    """The best measured value over the enumerated collapse-free orders (None: no order meets the goal)."""
+def optimum(task: Task, orders: list[list[State]]) -> float | None:
+    """The best median value over the robust orders that meet the goal under every draw
+    (None: no order does)."""
     best = None
-    for s in finished:
-        if task.goal.accepts(s):
-            sc = task.goal.objective.score(s)
+    for draws in orders:
+        if all(task.goal.accepts(s) for s in draws):
+            sc = float(np.median([task.goal.objective.score(s) for s in draws]))
             if best is None or sc > best[0]:
-                best = (sc, task.goal.objective.measure(s))
+                best = (sc, float(np.median([task.goal.objective.measure(s) for s in draws])))
     return None if best is None else best[1]
 
 

@@ -55,7 +55,7 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
             task = task_from_dict(spec, f"eval:{tname}")
             task = replace(task, budget=Budget(task.budget.expansions, budget_seconds, task.budget.width))
             if exhaustive:
-                opt, proven = optimum(task, obj_set.finished), True
+                opt, proven = optimum(task, obj_set.orders), True
             else:
                 opt, status = sim_optimum(task, sim_seconds)
                 proven = status == "optimal"
@@ -97,7 +97,7 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
             cell["robust"] += 1
     out = {m: {t: {str(k): v for k, v in sorted(cells.items())} for t, cells in per.items()}
            for m, per in results.items()}
-    return {"results": out, "sets": [{"size": s.size, "objects": list(s.objects), "orders": len(s.finished),
+    return {"results": out, "sets": [{"size": s.size, "objects": list(s.objects), "orders": len(s.orders),
                                       "placements": s.placements} for s in sets],
             "seconds": {"enumerate": round(t_enum, 1), "plan": round(t_plan, 1),
                         "verify": round(time.perf_counter() - t0 - t_enum - t_plan, 1)}}

@@ -71,7 +71,8 @@ def execute(task: Task, plan: State, seed: int, render: str | Path | None = None
     seen = {n for n, m in segment_by_mask(frame).items() if m.sum() >= VISIBLE_PIXELS}
     visible = sum(n in seen for n in measured.names)
     goal = task.goal
-    violated = goal.violated(measured) if measured.size == plan.size else ["collapse"]
-    value = goal.objective.measure(measured) if measured.size else None
+    complete = measured.size == plan.size  # execution stops at a collapse
+    violated = goal.violated(measured) if complete else ["collapse"]
+    value = goal.objective.measure(measured) if complete else None
     return Verification(seed, not violated, value, violated, steps, visible, measured)
 

@@ -1,10 +1,15 @@
 #!/usr/bin/env python
-"""Evaluate shipped models: python scripts/evaluate.py prediction [--json] [--plot results/prediction.png]
+"""Evaluate the shipped models, judged in simulation.
 
-``prediction`` prints the test error per tower size (the paper's Table IV layout) of the shipped
-linear MOGAN and MDS side by side, and the nonlinear MOGAN / MOGAAN / MOFFAN table. The test
-episodes are those of each model's own split of the dataset its card names; the dataset is
-collected first (resumably) where it is not on disk yet.
+    python scripts/evaluate.py prediction [--json] [--plot results/prediction.png]
+    python scripts/evaluate.py plans [--models mogan,mds] [--sizes 2-5] [--configs 10] [--seed S] [--json]
+    python scripts/evaluate.py bridge [--json]
+    python scripts/evaluate.py all [--quick]          # -> results/REPORT.md
+
+``prediction``: test error per tower size (paper Table IV). ``plans``: plan success per task and
+size (paper Table III) with a random-plan row. ``bridge``: the ablation (paper Table V).
+``all`` runs everything into results/REPORT.md; ``--quick`` (fixed seed, 54 tasks at sizes
+2-4, 3 bridges) exits 1 if MOGAN's plan success is below 90 %.
 """
 
 from __future__ import annotations
@@ -14,55 +19,67 @@ import json
 from pathlib import Path
 
 from mogan_sym.cli import run_main
-from mogan_sym.collect import collect
-from mogan_sym.errors import MoganError
-from mogan_sym.learn import LEARNED, prediction_table
-from mogan_sym.models.checkpoint import card_path
-from mogan_sym.report import plot_tables, table_text
-
-PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
-FOLDER = {"linear": "linear", "bridge": "nonlinear"}
 
 
-def _ensure_data(card_path: Path) -> str:
-    try:
-        card = json.loads(card_path.read_text())
-        d = card["data"]
-    except (OSError, json.JSONDecodeError, KeyError) as e:
-        raise MoganError(str(card_path), f"unreadable model card ({e})") from None
-    collect(d["folder"], int(d["points"]), seed=int(d["seed"]), mode=d["mode"], progress=True,
-            policy=d.get("policy", "random"))
-    return d["folder"]
+def _sizes(text: str) -> list[int]:
+    lo, _, hi = text.partition("-")
+    return list(range(int(lo), int(hi or lo) + 1))
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["prediction"])
-    ap.add_argument("--json", action="store_true", help="print one JSON object keyed by panel/model/size")
-    ap.add_argument("--plot", default="results/prediction.png")
-    ap.add_argument("--learned", default=str(LEARNED))
+    ap.add_argument("what", choices=["prediction", "plans", "bridge", "all"])
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--plot", default=None, help="where to write the plot (default results/<what>.png)")
+    ap.add_argument("--models", default="mogan,mds")
+    ap.add_argument("--sizes", type=_sizes, default=[2, 3, 4, 5])
+    ap.add_argument("--configs", type=int, default=10, help="object sets per size")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-random", action="store_true", help="leave out the random-plan row")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default="results")
     a = ap.parse_args()
-    learned = Path(a.learned)
-    result: dict[str, dict] = {}
-    for panel, models in PANELS.items():
-        paths = [learned / FOLDER[panel] / m / "model.pt" for m in models]
-        data = _ensure_data(card_path(paths[0]))
-        result[panel] = prediction_table(data, paths)
-    if a.json:
-        out = {"linear": {}, "bridge": {}}
-        for panel, tables in result.items():
-            out[panel] = {m: {str(k): v for k, v in t.items()} for m, t in tables.items()}
-        # keyed by model, then tower size; the linear models at the top level, as the table's layout
-        print(json.dumps({**out["linear"], "bridge": out["bridge"]}))
-    else:
-        print(table_text("Linear towers: test error by tower size (E1, E2 in dm; E3 collapse probability)",
-                         result["linear"], paper=True))
-        print()
-        print(table_text("Bridge set (3 slots x 2 orientations): test error by compound size", result["bridge"]))
-    if a.plot:
-        plot_tables(a.plot, result)
-        if not a.json:
-            print(f"plot -> {a.plot}")
+    from mogan_sym import evaluation as ev
+    from mogan_sym.plan_report import bridge_text, plan_text, plot_plans, robust_text
+    from mogan_sym.plan_runs import run_bridges, run_plans
+    from mogan_sym.report import plot_tables, table_text
+
+    out = Path(a.out)
+    if a.what == "prediction":
+        result = ev.prediction()
+        if a.json:
+            tables = {p: {m: {str(k): v for k, v in t.items()} for m, t in tabs.items()} for p, tabs in result.items()}
+            print(json.dumps({**tables["linear"], "bridge": tables["bridge"]}))
+        else:
+            print(table_text("Linear towers: test error by tower size (E1, E2 in dm; E3 collapse probability)",
+                             result["linear"], paper=True))
+            print()
+            print(table_text("Bridge set (3 slots x 2 orientations): test error by compound size", result["bridge"]))
+        plot_tables(a.plot or out / "prediction.png", result)
+        return 0
+    if a.what == "plans":
+        models = [m for m in a.models.split(",") if m] + ([] if a.no_random else ["random"])
+        r = run_plans(models, a.sizes, a.configs, a.seed)
+        plot_plans(a.plot or out / "plans.png", r["results"])
+        if a.json:
+            print(json.dumps(r["results"]))
+        else:
+            print(plan_text(r["results"], "Plan success (paper Table III layout), judged in PyBullet"))
+            print(robust_text(r["results"]))
+        return 0
+    if a.what == "bridge":
+        r = run_bridges(["mogan", "mogaan", "moffan"], 10, a.seed)
+        if a.json:
+            print(json.dumps({m: {k: v for k, v in c.items() if k != "seconds"} for m, c in r["results"].items()}))
+        else:
+            print(bridge_text(r["results"]))
+        return 0
+    numbers = ev.report(out, quick=a.quick, seed=a.seed, configs=a.configs)
+    rate = numbers["mogan_success"]
+    print(f"wrote {out / 'REPORT.md'}: MOGAN plan success {rate:.1%} ({numbers['seconds']} s)")
+    if a.quick and rate < ev.QUICK["threshold"]:
+        print(f"error: MOGAN plan success {rate:.1%} is below {ev.QUICK['threshold']:.0%}", flush=True)
+        return 1
     return 0
 
 

@@ -1,0 +1,98 @@
+"""What ``scripts/evaluate.py`` runs: prediction error, plan success, the bridge ablation, larger
+sizes, and the one results report (results/REPORT.md with its plots)."""
+
+from __future__ import annotations
+
+import datetime
+import json
+import time
+from pathlib import Path
+
+from mogan_sym.collect import collect
+from mogan_sym.errors import MoganError
+from mogan_sym.learn import LEARNED, prediction_table
+from mogan_sym.models.checkpoint import card_path
+from mogan_sym.plan_report import bridge_text, plan_markdown, plan_text, plot_plans, robust_text
+from mogan_sym.plan_runs import run_bridges, run_plans
+from mogan_sym.report import plot_tables, table_text
+
+PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
+FOLDER = {"linear": "linear", "bridge": "nonlinear"}
+QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "threshold": 0.90}
+
+
+def _ensure_data(card: Path) -> str:
+    try:
+        d = json.loads(card.read_text())["data"]
+    except (OSError, json.JSONDecodeError, KeyError) as e:
+        raise MoganError(str(card), f"unreadable model card ({e})") from None
+    collect(d["folder"], int(d["points"]), seed=int(d["seed"]), mode=d["mode"], progress=True,
+            policy=d.get("policy", "random"))
+    return d["folder"]
+
+
+def prediction(learned: Path = LEARNED) -> dict[str, dict]:
+    """{panel: {model: {size: errors}}} on each shipped model's own test episodes."""
+    out = {}
+    for panel, models in PANELS.items():
+        paths = [learned / FOLDER[panel] / m / "model.pt" for m in models]
+        out[panel] = prediction_table(_ensure_data(card_path(paths[0])), paths)
+    return out
+
+
+def success_rate(results: dict, model: str) -> float:
+    cells = [c for per in results[model].values() for c in per.values()]
+    return sum(c["success"] for c in cells) / max(sum(c["total"] for c in cells), 1)
+
+
+def report(out_dir: Path, quick: bool = False, seed: int = 0, configs: int = 10, larger_configs: int = 3,
+           workers: int = 2) -> dict:
+    """Run everything and write ``out_dir/REPORT.md`` (+ plots, + report.json); returns the numbers."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    doc = [f"# mogan_sym results ({datetime.date.today().isoformat()})", ""]
+    numbers: dict = {}
+    cmd = "python scripts/evaluate.py all" + (" --quick" if quick else "")
+    doc += [f"Made by `{cmd}` on this machine; every plan judged in PyBullet.", ""]
+    if quick:
+        sizes, configs, seed = QUICK["sizes"], QUICK["configs"], QUICK["seed"]
+    else:
+        sizes = [2, 3, 4, 5]
+        pred = prediction()
+        numbers["prediction"] = {p: {m: {str(k): v for k, v in t.items()} for m, t in tabs.items()}
+                                 for p, tabs in pred.items()}
+        plot_tables(out_dir / "prediction.png", pred)
+        doc += ["## Prediction error (paper Table IV layout)", "", "```",
+                table_text("Linear towers: test error by tower size (E1, E2 in dm; E3 collapse probability)",
+                           pred["linear"], paper=True), "",
+                table_text("Bridge set: test error by compound size", pred["bridge"]), "```", "",
+                "![prediction error](prediction.png)", ""]
+    plans = run_plans(["mogan", "mds", "random"], sizes, configs, seed, workers)
+    numbers["plans"] = plans
+    plot_plans(out_dir / "plans.png", plans["results"])
+    rate = success_rate(plans["results"], "mogan")
+    doc += ["## Plan success (paper Table III layout)", "",
+            f"{configs} object sets per size from the linear set (seed {seed}), each enumerated in simulation "
+            "and shared by its six tasks; success = executed under unseen placement noise, no collapse, and at "
+            "least as good as the simulator's optimum less 1 cm (counts exactly; a target within 1 cm). "
+            "`random` is a random order of the same objects, judged the same way. Paper: MOGAN 223/240 = "
+            "92.9 %, MDS 160/240 = 66.7 %.", "", plan_markdown(plans["results"]), "",
+            "Robustness: " + robust_text(plans["results"]).replace("\n", "; "), "",
+            f"Time: enumeration {plans['seconds']['enumerate']} s, planning {plans['seconds']['plan']} s, "
+            f"verification {plans['seconds']['verify']} s.", "", "![plan success](plans.png)", ""]
+    bridges = run_bridges(["mogan", "mogaan", "moffan"], QUICK["bridges"] if quick else 10, seed, workers)
+    numbers["bridge"] = bridges
+    doc += ["## Bridge ablation (paper Table V layout)", "", "```", bridge_text(bridges["results"]), "```", ""]
+    if not quick:
+        larger = run_plans(["mogan"], [6, 7, 8], larger_configs, seed, workers, exhaustive=False)
+        numbers["larger"] = larger
+        doc += ["## Larger than the paper (sizes 6-8, MOGAN)", "",
+                f"{larger_configs} sets per size; the optimum comes from the simulator oracle's branch-and-bound "
+                "with a 20 s budget, and a task whose optimum it could not prove counts as unproven, never as a "
+                "success. Search seconds per cell are in report.json.", "", plan_markdown(larger["results"]), ""]
+    numbers["mogan_success"] = rate
+    numbers["seconds"] = round(time.perf_counter() - t0, 1)
+    doc += [f"Total wall time: {numbers['seconds']} s.", ""]
+    (out_dir / "REPORT.md").write_text("\n".join(doc))
+    (out_dir / "report.json").write_text(json.dumps(numbers, indent=1, default=str))
+    return numbers

@@ -1,0 +1,113 @@
+"""Tables, markdown and plots of the plan-success protocol and the bridge ablation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mogan_sym.plan_eval import PAPER, PAPER_BRIDGE, TASKS
+
+
+def _sum(cells: list[dict], key: str) -> int:
+    return sum(int(c[key]) for c in cells)
+
+
+def plan_rows(results: dict) -> list[list[str]]:
+    """Rows: model, size, one 'success/total [no plan, failure]' cell per task, all, paper."""
+    rows = []
+    for model, per_task in results.items():
+        sizes = sorted({int(k) for cells in per_task.values() for k in cells})
+        for size in sizes + ["all"]:
+            row = [model, str(size)]
+            cells_all = []
+            for t in TASKS:
+                cells = [per_task[t][str(s)] for s in sizes] if size == "all" else [per_task[t].get(str(size))]
+                cells = [c for c in cells if c]
+                cells_all += cells
+                if not cells:
+                    row.append("-")
+                    continue
+                unp = _sum(cells, "unproven")
+                row.append(f"{_sum(cells, 'success')}/{_sum(cells, 'total')} [{_sum(cells, 'no_plan')},"
+                           f"{_sum(cells, 'failure')}]" + (f" ({unp} unproven)" if unp else ""))
+            s, n = _sum(cells_all, "success"), _sum(cells_all, "total")
+            row.append(f"{s}/{n} = {100 * s / max(n, 1):.1f}%")
+            paper = PAPER.get(model, {})
+            if size == "all":
+                ps = [v for k, vals in paper.items() if k in sizes for v in vals]
+                row.append(f"{sum(ps)}/{10 * len(ps)}" if ps else "")
+            else:
+                row.append(f"{sum(paper[size])}/60" if size in paper else "")
+            rows.append(row)
+    return rows
+
+
+HEAD = ["model", "size", *TASKS, "all", "paper"]
+
+
+def plan_text(results: dict, title: str) -> str:
+    rows = [HEAD] + plan_rows(results)
+    widths = [max(len(r[i]) for r in rows) for i in range(len(HEAD))]
+    lines = [title, "cells: successes/tasks [no plan, failure]"]
+    lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
+    return "\n".join(lines)
+
+
+def plan_markdown(results: dict) -> str:
+    rows = plan_rows(results)
+    out = ["| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD)]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def robust_text(results: dict) -> str:
+    lines = []
+    for model, per_task in results.items():
+        cells = [c for t in TASKS for c in per_task[t].values()]
+        planned = _sum(cells, "success") + _sum(cells, "failure")
+        rob = _sum(cells, "robust")
+        if rob or model == next(iter(results)):
+            lines.append(f"{model}: {rob}/{planned} plans succeed under all 5 verification noise seeds")
+    return "\n".join(lines)
+
+
+def bridge_text(results: dict) -> str:
+    lines = ["model    success  no plan  failure  total   paper (success/no plan/failure)  search s"]
+    for m, r in results.items():
+        p = PAPER_BRIDGE.get(m)
+        lines.append(f"{m:<8} {r['success']:>7}  {r['no_plan']:>7}  {r['failure']:>7}  {r['total']:>5}   "
+                     f"{'/'.join(map(str, p)) if p else '':<33} {r['seconds']:.2f}")
+    return "\n".join(lines)
+
+
+def plot_plans(path: str | Path, results: dict) -> None:
+    """Success rate per task (bars per model) and per size (lines per model)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 3.8))
+    width = 0.8 / max(len(results), 1)
+    for i, (model, per_task) in enumerate(results.items()):
+        rates = []
+        for t in TASKS:
+            cells = list(per_task[t].values())
+            rates.append(_sum(cells, "success") / max(_sum(cells, "total"), 1))
+        a1.bar([j + i * width for j in range(len(TASKS))], rates, width, label=model)
+        sizes = sorted({int(k) for cells in per_task.values() for k in cells})
+        by_size = []
+        for s in sizes:
+            cells = [per_task[t][str(s)] for t in TASKS if str(s) in per_task[t]]
+            by_size.append(_sum(cells, "success") / max(_sum(cells, "total"), 1))
+        a2.plot(sizes, by_size, marker="o", label=model)
+    a1.set_xticks([j + 0.4 - width / 2 for j in range(len(TASKS))], TASKS, fontsize=8)
+    a1.set_ylabel("plan success (simulation)")
+    a1.set_ylim(0, 1.05)
+    a1.legend(fontsize=7)
+    a2.set_xlabel("compound size")
+    a2.set_ylim(0, 1.05)
+    a2.legend(fontsize=7)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
