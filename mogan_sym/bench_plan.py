@@ -99,7 +99,7 @@ def bench_plan(sizes: list[int], sets: int = 3, seed: int = 0, command: bool = T
 
 def restore_agreement(spec: str = "domains/tallest.yaml", samples: int = 40, seed: int = 0) -> dict:
     """How far a restored simulator state's outcome is from a freshly built and replayed scene's."""
-    from mogan_sym.oracles.sim import SimOracle, _path
+    from mogan_sym.oracles.sim import SimOracle, noise_rng
     from mogan_sym.world.scene import Scene
 
     task = load_spec(ROOT / spec)
@@ -115,7 +115,7 @@ def restore_agreement(spec: str = "domains/tallest.yaml", samples: int = 40, see
         with Scene(task.inventory, list(task.objects), seed=task.seed, park=False) as fresh:
             for i, (name, a) in enumerate(steps):
                 prefix = " ".join("@".join(x) for x in steps[: i + 1])
-                pl = fresh.place(name, acts[a], rng=np.random.default_rng([task.seed, _crc(prefix)]))
+                pl = fresh.place(name, acts[a], rng=noise_rng(task.seed, prefix))
         known = sim._known[p]
         diffs.append(float(np.abs(known.box - pl.after.states[-1].aabb).max()))
         e3_same += int(bool(known.p_collapse >= 0.5) == bool(pl.e3))
@@ -123,8 +123,3 @@ def restore_agreement(spec: str = "domains/tallest.yaml", samples: int = 40, see
     return {"samples": n, "e3_agreement": e3_same / max(n, 1), "box_diff_max_m": max(diffs, default=0.0),
             "box_diff_median_m": float(np.median(diffs)) if diffs else 0.0, "search_status": r.status}
 
-
-def _crc(text: str) -> int:
-    import zlib
-
-    return zlib.crc32(text.encode())

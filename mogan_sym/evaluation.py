@@ -88,7 +88,7 @@ def report(out_dir: Path, quick: bool = False, seed: int = 0, configs: int = 10,
         numbers["larger"] = larger
         doc += ["## Larger than the paper (sizes 6-8, MOGAN)", "",
                 f"{larger_configs} sets per size; the optimum comes from the simulator oracle's branch-and-bound "
-                "with a 20 s budget, and a task whose optimum it could not prove counts as unproven, never as a "
+                "with a 12 s budget, and a task whose optimum it could not prove counts as unproven, never as a "
                 "success. Search seconds per cell are in report.json.", "", plan_markdown(larger["results"]), ""]
     numbers["mogan_success"] = rate
     numbers["seconds"] = round(time.perf_counter() - t0, 1)

@@ -35,9 +35,9 @@ import numpy as np
 from mogan_sym.inventory import Inventory, load_inventory
 from mogan_sym.oracles.sim import SimOracle
 from mogan_sym.planning.oracle import Query
-from mogan_sym.planning.search import Budget, search
 from mogan_sym.planning.spec import Task, task_from_dict
 from mogan_sym.planning.state import State
+from mogan_sym.solve import plan
 from mogan_sym.verify import execute
 
 TASKS = ("tallest", "shortest", "occluded", "occluding", "height", "pair")
@@ -213,8 +213,7 @@ def sim_optimum(task: Task, seconds: float) -> tuple[float | None, str]:
     """The simulator oracle's branch-and-bound optimum within ``seconds`` (for sizes past enumeration)."""
     sim = SimOracle(task.inventory, task.objects, seed=task.seed)
     try:
-        r = search(task.root(), task.goal, sim, task.actions, task.info.kinds,
-                   replace(task.budget, seconds=seconds))
+        r = plan(replace(task, budget=replace(task.budget, seconds=seconds)), sim)
     finally:
         sim.close()
     val = None if r.state is None else task.goal.objective.measure(r.state)

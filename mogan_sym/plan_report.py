@@ -27,10 +27,12 @@ def plan_rows(results: dict) -> list[list[str]]:
                     row.append("-")
                     continue
                 unp = _sum(cells, "unproven")
+                extra = f" ({unp} unproven; {_sum(cells, 'meets_best_found')} meet the best found)" if unp else ""
                 row.append(f"{_sum(cells, 'success')}/{_sum(cells, 'total')} [{_sum(cells, 'no_plan')},"
-                           f"{_sum(cells, 'failure')}]" + (f" ({unp} unproven)" if unp else ""))
+                           f"{_sum(cells, 'failure')}]" + extra)
             s, n = _sum(cells_all, "success"), _sum(cells_all, "total")
             row.append(f"{s}/{n} = {100 * s / max(n, 1):.1f}%")
+            row.append(f"{sum(float(c['seconds']) for c in cells_all) / max(n, 1):.3f}")
             paper = PAPER.get(model, {})
             if size == "all":
                 ps = [v for k, vals in paper.items() if k in sizes for v in vals]
@@ -41,7 +43,7 @@ def plan_rows(results: dict) -> list[list[str]]:
     return rows
 
 
-HEAD = ["model", "size", *TASKS, "all", "paper"]
+HEAD = ["model", "size", *TASKS, "all", "search s/task", "paper"]
 
 
 def plan_text(results: dict, title: str) -> str:

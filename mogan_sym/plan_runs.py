@@ -2,8 +2,10 @@
 
 Planning (torch) runs in this process; enumeration and verification (PyBullet only) run on
 worker processes. Results: ``{model: {task: {size: {"success", "no_plan", "failure", "total",
-"robust", "unproven", "seconds"}}}}`` with ``robust`` = plans that succeeded under all five
-verification seeds (MOGAN), ``unproven`` = cells where the simulator's optimum was not proven.
+"robust", "unproven", "meets_best_found", "seconds"}}}}`` with ``robust`` = plans that succeeded
+under all five verification seeds (the first model), ``unproven`` = tasks whose simulator optimum
+was not proven (never counted as successes), ``meets_best_found`` = plans at least as good as
+the best the simulator found, proven or not.
 """
 
 from __future__ import annotations
@@ -11,20 +13,23 @@ from __future__ import annotations
 import random
 import time
 from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 from tqdm import tqdm
 
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
-from mogan_sym.plan_eval import (TASKS, VERIFY_SEEDS, ObjectSet, judged, optimum, random_plan, sample_sets,
-                                 sim_optimum, task_specs, verify_many)
-from mogan_sym.planning.search import Budget, search
+from mogan_sym.plan_eval import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, judged, optimum, random_plan,
+                                 sample_sets, sim_optimum, task_specs, verify_many)
 from mogan_sym.planning.spec import task_from_dict
+from mogan_sym.solve import plan
+from mogan_sym.verify import execute
 
 
 def _cell() -> dict:
-    return {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "robust": 0, "unproven": 0, "seconds": 0.0}
+    return {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "robust": 0, "unproven": 0, "meets_best_found": 0,
+            "seconds": 0.0}
 
 
 def _steps(state) -> list[tuple[str, str]]:
@@ -32,7 +37,7 @@ def _steps(state) -> list[tuple[str, str]]:
 
 
 def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, workers: int = 2,
-              exhaustive: bool = True, sim_seconds: float = 20.0, budget_seconds: float = 30.0) -> dict:
+              exhaustive: bool = True, sim_seconds: float = 12.0, budget_seconds: float = 30.0) -> dict:
     """The plan-success table for ``models`` (names under learned/linear/, plus ``random``)."""
     t0 = time.perf_counter()
     bar = tqdm(total=len(sizes) * configs, desc="enumerate sets in simulation", unit="set")
@@ -45,6 +50,17 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
     t_enum = time.perf_counter() - t0
     jobs, meta = [], []
     results: dict = {m: {t: defaultdict(_cell) for t in TASKS} for m in models}
+    optima: dict[tuple[int, int, str], tuple[float | None, bool]] = {}
+    if not exhaustive:  # the simulator's budgeted branch-and-bound, on the worker processes
+        keys = [(s.size, s.index, tn) for s in sets for tn in TASKS]
+        specs_of = {(s.size, s.index): task_specs(s, seed) for s in sets}
+        obar = tqdm(total=len(keys), desc="simulator optimum (budgeted)", unit="task")
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            for key, (val, status) in zip(keys, ex.map(_sim_optimum_job, [specs_of[k[:2]][k[2]] for k in keys],
+                                                       [sim_seconds] * len(keys))):
+                optima[key] = (val, status == "optimal")
+                obar.update(1)
+        obar.close()
     plan_bar = tqdm(total=len(sets) * len(TASKS) * len(models), desc="plan", unit="task")
     rng = random.Random(seed)
     for obj_set in sets:
@@ -53,12 +69,11 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
         oracles = {}
         for tname, spec in specs.items():
             task = task_from_dict(spec, f"eval:{tname}")
-            task = replace(task, budget=Budget(task.budget.expansions, budget_seconds, task.budget.width))
+            task = replace(task, budget=replace(task.budget, seconds=budget_seconds))
             if exhaustive:
                 opt, proven = optimum(task, obj_set.orders), True
             else:
-                opt, status = sim_optimum(task, sim_seconds)
-                proven = status == "optimal"
+                opt, proven = optima[(obj_set.size, obj_set.index, tname)]
             for m in models:
                 cell = results[m][tname][obj_set.size]
                 cell["total"] += 1
@@ -71,7 +86,7 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                         frame = frame if frame is not None else photograph(task.inventory, task.objects, task.seed)
                         oracles[m] = LearnedOracle(task.model.parent.parent / m / "model.pt", task.inventory,
                                                    task.objects, task.actions, frame)
-                    r = search(task.root(), task.goal, oracles[m], task.actions, task.info.kinds, task.budget)
+                    r = plan(task, oracles[m])
                     state, secs = r.state, r.stats.seconds
                 cell["seconds"] += secs
                 plan_bar.update(1)
@@ -88,7 +103,9 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
     vbar.close()
     for (m, tname, size, opt, proven, task), runs in zip(meta, outcomes):
         cell = results[m][tname][size]
-        ok = [proven and judged(task, value, success, opt) for success, value in runs]
+        meets = [judged(task, value, success, opt) for success, value in runs]
+        ok = [proven and m_ for m_ in meets]
+        cell["meets_best_found"] += int(meets[0])
         if ok[0]:
             cell["success"] += 1
         else:
@@ -103,7 +120,13 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                         "verify": round(time.perf_counter() - t0 - t_enum - t_plan, 1)}}
 
 
-def _sets_without_enumeration(sizes: list[int], configs: int, seed: int) -> list[ObjectSet]:
+def _sim_optimum_job(spec: dict, seconds: float) -> tuple[float | None, str]:
+    return sim_optimum(task_from_dict(spec, f"eval:{spec.get('task', '')}"), seconds)
+
+
+def _sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: int = 30) -> list[ObjectSet]:
+    """Sets too large to enumerate: kept when a random order of them stands under every noise
+    draw (that order's heights give the specific-height task its target)."""
     from mogan_sym.inventory import load_inventory
 
     inv = load_inventory()
@@ -111,9 +134,17 @@ def _sets_without_enumeration(sizes: list[int], configs: int, seed: int) -> list
     out = []
     for size in sizes:
         rng = random.Random(f"sets-{seed}-{size}")
-        for i in range(configs):
+        kept = 0
+        for _ in range(configs * tries):
+            if kept == configs:
+                break
             objs = tuple(sorted(rng.sample(pool, size)))
-            out.append(ObjectSet(size, i, objs, [], False, 0))
+            task = task_from_dict({"objects": list(objs), "objective": {"maximize": "height"}}, "probe")
+            order = random_plan(task, rng)
+            draws = [execute(task, order, 100 + seed + i).state for i in range(ENUM_SEEDS)]
+            if all(d.size == size and not d.collapsed for d in draws):
+                out.append(ObjectSet(size, kept, objs, [draws], False, size * ENUM_SEEDS))
+                kept += 1
     return out
 
 
@@ -135,7 +166,7 @@ def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2)
         for m in models:
             oracle = LearnedOracle(task.model.parent.parent / m / "model.pt", task.inventory, task.objects,
                                    task.actions, frame)
-            r = search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
+            r = plan(task, oracle)
             results[m]["total"] += 1
             results[m]["seconds"] += r.stats.seconds
             if r.state is None:

@@ -62,9 +62,8 @@ class Report:
                                                                      "height": round(first.state.height, 4),
                                                                      "visible": first.visible},
                         "violated": first.violated, "steps": [st.to_dict() for st in first.steps],
-                        "seeds": [v.to_dict() | {"steps": None} for v in self.verifications]}
-            for v in verified["seeds"]:
-                v.pop("steps")
+                        "seeds": [{k: x for k, x in v.to_dict().items() if k != "steps"}
+                                  for v in self.verifications]}
         out = {"spec": self.task.source, "task": self.task.name, "objective": obj.describe(),
                "constraints": [c.describe() for c in self.task.goal.constraints], "oracle": self.oracle,
                "status": r.status, "reason": r.reason, "plan": r.plan, "predicted": predicted, "verified": verified,

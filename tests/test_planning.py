@@ -110,3 +110,24 @@ def test_bridge_constraint_finds_legs_and_a_top():
     assert r.status == "optimal" and s.actions[-1].slot.name == "center" and s.names[-1] == "cube"
     assert {a.slot.name for a in s.actions[:2]} == {"left", "right"}
     assert pr.bridge_tops(s, ("left", "right"), "center", 0.01) == [2]
+
+
+def test_readme_example_goal_type_plugs_in():
+    from mogan_sym.planning import QUANTITIES, Quantity, register_quantity
+
+    @register_quantity
+    class RestingPairs(Quantity):
+        name, unit = "resting", "objects"
+
+        def value(self, s):
+            return float(sum(pr.resting_on(s, j, j - 1) for j in range(1, s.size)))
+
+        def bounds(self, s, reach):
+            v = self.value(s)
+            return v, v + len(s.left)
+
+    try:
+        _, _, r = run({"objects": ["cube", "cube_8_1", "cube_6_1"], "objective": {"maximize": "resting"}})
+        assert r.status == "optimal" and r.score == 2
+    finally:
+        QUANTITIES.pop("resting")

@@ -23,6 +23,11 @@ def _path(names: tuple[str, ...], actions: tuple[Action, ...]) -> str:
     return " ".join(f"{n}@{a}" for n, a in zip(names, actions))
 
 
+def noise_rng(seed: int, path: str) -> np.random.Generator:
+    """The placement-noise generator of the placement that ends ``path``."""
+    return np.random.default_rng([seed, zlib.crc32(path.encode())])
+
+
 class SimOracle:
     name = "sim"
 
@@ -44,8 +49,7 @@ class SimOracle:
             if here not in self._saved:
                 raise KeyError(f"the simulator oracle never reached state {here!r}")
             self.scene.restore(self._saved[here])
-            rng = np.random.default_rng([self.seed, zlib.crc32(child.encode())])
-            pl = self.scene.place(q.name, q.action, rng=rng)
+            pl = self.scene.place(q.name, q.action, rng=noise_rng(self.seed, child))
             self.placements += 1
             if not pl.e3 and len(q.state.left) > 1:
                 self._saved[child] = self.scene.save()

@@ -250,8 +250,8 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
     xs = [s.x for s in slots]
     info = TaskInfo(sizes, kinds, spec.use_all, max(xs) - min(xs))
     objective = parse_objective(where, spec.objective, info)
-    constraints = [parse_constraint(where, i, c if isinstance(c, dict) else {"?": c}, info,
-                                    tuple(s.name for s in slots)) for i, c in enumerate(spec.constraints)]
+    constraints = [parse_constraint(where, i, c, info, tuple(s.name for s in slots))
+                   for i, c in enumerate(spec.constraints)]
     model = _model_path(spec.model, spec.mode, base)
     budget = Budget(spec.budget.expansions, spec.budget.seconds, spec.budget.width)
     if spec.seed in spec.verify.seeds:

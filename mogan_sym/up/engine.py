@@ -8,6 +8,8 @@ returns a ``SequentialPlan``; :func:`solve_with_up` goes this way, checks the pl
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import unified_planning as up
 from unified_planning.engines import (Engine, PlanGenerationResult, PlanGenerationResultStatus, ValidationResultStatus)
 from unified_planning.engines.mixins import OneshotPlannerMixin
@@ -64,9 +66,9 @@ class MoganBFS(Engine, OneshotPlannerMixin):
             return PlanGenerationResult(PlanGenerationResultStatus.UNSUPPORTED_PROBLEM, None, self.name,
                                         log_messages=[])
         task, oracle = ATTACHED[problem.name]
-        budget = task.budget if timeout is None else type(task.budget)(task.budget.expansions, float(timeout),
-                                                                       task.budget.width)
-        result = search(task.root(), task.goal, oracle, task.actions, task.info.kinds, budget)
+        if timeout is not None:
+            task = replace(task, budget=replace(task.budget, seconds=float(timeout)))
+        result = search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
         self.last_result = result
         plan = None
         if result.state is not None:
