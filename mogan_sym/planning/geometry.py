@@ -34,13 +34,23 @@ def boxes_from_e1(below: np.ndarray, e1: np.ndarray, offsets: np.ndarray, fps: l
 
     ``below`` (N, 6) and ``e1`` (N, 2) stack the compound objects of all B queries; query b owns
     rows ``offsets[b]:offsets[b + 1]``. Each row gives one estimate of the new object's
-    mid-height; their mean and the object's height place it, never below the table and never
+    mid-height; the mean over the objects in its column and the object's height place it (with
+    nothing in its column it stands on the table, its box from perception like the first one's), never below the table and never
     resting above its compound's top ``tops[b]`` (a released object lands on something).
     """
     mid_est = ((below[:, 5] + e1[:, 0]) + (below[:, 2] - e1[:, 1])) / 2
-    mid = np.add.reduceat(mid_est, offsets[:-1]) / np.diff(offsets)
     h = np.array([f.height for f in fps])
     hx = np.array([f.half_x for f in fps])
     hy = np.array([f.half_y for f in fps])
+    # the objects in the new object's column (x-overlap) are the ones it lands on or in; where
+    # there are any, only their estimates count (those against other legs of a bridge are noise)
+    q = np.repeat(np.arange(len(fps)), np.diff(offsets))
+    lo, hi = (slot_x - hx)[q], (slot_x + hx)[q]
+    column = ((below[:, 0] < hi) & (lo < below[:, 3])).astype(float)
+    has = np.add.reduceat(column, offsets[:-1]) > 0
+    w = np.where(has[q], column, 1.0)
+    mid = np.add.reduceat(mid_est * w, offsets[:-1]) / np.add.reduceat(w, offsets[:-1])
+    # nothing in its column: it stands on the table, as the first object does (perception)
+    mid = np.where(has, mid, h / 2)
     bottom = np.clip(mid - h / 2, 0.0, tops)
     return np.stack([slot_x - hx, -hy, bottom, slot_x + hx, hy, bottom + h], axis=1)

@@ -176,6 +176,7 @@ class Goal:
     constraints: list[Constraint]
     use_all: bool
     info: TaskInfo
+    max_risk: float = 0.5  # a placement predicted to collapse with this probability is cut
 
     def finished(self, s: State) -> bool:
         """Whether ``s`` may end a plan (everything placed, or anything when not ``use_all``)."""

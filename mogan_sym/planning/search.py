@@ -2,7 +2,8 @@
 
 Each round pops the ``width`` most promising states (highest optimistic bound, deeper first,
 lower predicted collapse risk first) and asks the oracle once for all their children, so the
-oracle sees wide batches. A child predicted to collapse is cut; a child whose bound cannot
+oracle sees wide batches. A child predicted to collapse (or whose collapse probability reaches
+the goal's ``max_risk``) is cut; a child whose bound cannot
 beat the best plan found so far, or whose constraints can no longer hold, is not expanded;
 identical objects in swapped order give one merged state. The result says honestly what it
 is: ``optimal`` (under the oracle and the goal's bound), ``best-within-budget``, or ``no-plan``
@@ -147,7 +148,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             graph.add_node(cid, plan=plans[cid], size=child.size, height=round(child.height, 4),
                            collapsed=child.collapsed)
             graph.add_edge(pid, cid, object=q.name, action=labels[q.action], p_collapse=round(o.p_collapse, 4))
-            if child.collapsed:
+            if child.collapsed or o.p_collapse >= goal.max_risk:
                 stats.cut_collapse += 1
                 continue
             if goal.finished(child):

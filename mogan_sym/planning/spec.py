@@ -7,6 +7,7 @@ objects: [pole, ring_12, ring_9, cup_10_5, ball_1]
 define: []                         # inline objects, in the inventory's object format
 actions: {slots: [center], orientations: [up]}   # default: the mode's
 use_all: true                      # every object must be placed (default)
+max_risk: 0.5                      # cut placements predicted to collapse with this probability
 objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01}
 constraints:                       # any number
   - {quantity: occluded, min: 1}
@@ -81,6 +82,7 @@ class SpecFile(_Strict):
     define: list[dict[str, Any]] = []
     actions: ActionsSpec = ActionsSpec()
     use_all: bool = True
+    max_risk: float = Field(default=0.5, gt=0, le=1)
     objective: ObjectiveSpec | None = None
     constraints: list[dict[str, Any]] = []
     model: str = "mogan"
@@ -257,5 +259,5 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
     if spec.seed in spec.verify.seeds:
         raise SpecError(where, f"verify.seeds: {spec.seed} is the search's seed; verification needs seeds the search never saw")
     return Task(where, spec.task or Path(where).stem, inventory, spec.mode, tuple(spec.objects),
-                action_grid(slots, orientations), Goal(objective, constraints, spec.use_all, info), info, model,
+                action_grid(slots, orientations), Goal(objective, constraints, spec.use_all, info, spec.max_risk), info, model,
                 budget, spec.seed, tuple(spec.verify.seeds), raw)
