@@ -12,7 +12,7 @@ from mogan_sym.collect import collect
 from mogan_sym.errors import MoganError
 from mogan_sym.learn import LEARNED, prediction_table
 from mogan_sym.models.checkpoint import card_path
-from mogan_sym.plan_report import bridge_text, plan_markdown, plan_text, plot_plans, robust_text
+from mogan_sym.plan_report import bridge_text, plan_markdown, plot_plans, robust_text
 from mogan_sym.plan_runs import run_bridges, run_plans
 from mogan_sym.report import plot_tables, table_text
 

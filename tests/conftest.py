@@ -1,9 +1,8 @@
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from mogan_sym.actions import Action, Orientation, Slot
+from mogan_sym.actions import Action, Orientation
 from mogan_sym.inventory import Inventory, load_inventory
 from mogan_sym.world import Scene
 

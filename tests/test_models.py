@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import torch
 from torch_geometric.data import Batch
-from torch_geometric.loader import DataLoader
 
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import ModelError, load_model, save_model

@@ -4,7 +4,6 @@ encoder of linear layers 256, 256, 64; decoder mirrored)."""
 from __future__ import annotations
 
 import hashlib
-import io
 import time
 
 import numpy as np

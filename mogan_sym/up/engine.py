@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import unified_planning as up
 from unified_planning.engines import (Engine, PlanGenerationResult, PlanGenerationResultStatus, ValidationResultStatus)
 from unified_planning.engines.mixins import OneshotPlannerMixin
 from unified_planning.model import ProblemKind

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Collection, Sequence
 
 import numpy as np
@@ -283,7 +283,7 @@ class Scene:
             raise KeyError(f"{name!r} is not in this scene")
         if name in self._placed:
             raise ValueError(f"{name!r} is already placed")
-        c, ph = self.client, self.inventory.physics
+        ph = self.inventory.physics
         body = self._bodies[name]
         before = self.snapshot()
         noise = np.clip((self.rng if rng is None else rng).normal(0.0, ph.placement_noise, size=2),
