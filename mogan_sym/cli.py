@@ -19,3 +19,9 @@ def run_main(main: Callable[[], int]) -> None:
         print("interrupted: what was written so far is kept; re-run the same command to resume", file=sys.stderr)
         sys.exit(130)
     sys.exit(code)
+
+
+def size_range(text: str) -> list[int]:
+    """``"2-5"`` -> [2, 3, 4, 5]; ``"4"`` -> [4] (argparse type for --sizes)."""
+    lo, _, hi = text.partition("-")
+    return list(range(int(lo), int(hi or lo) + 1))

@@ -12,17 +12,12 @@ from __future__ import annotations
 import argparse
 import json
 
-from mogan_sym.cli import run_main
-
-
-def _sizes(text: str) -> list[int]:
-    lo, _, hi = text.partition("-")
-    return list(range(int(lo), int(hi or lo) + 1))
+from mogan_sym.cli import run_main, size_range
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", default="2-9", type=_sizes)
+    ap.add_argument("--sizes", default="2-9", type=size_range)
     ap.add_argument("--sets", type=int, default=3, help="object sets per size")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--restore", action="store_true")

@@ -18,12 +18,7 @@ import argparse
 import json
 from pathlib import Path
 
-from mogan_sym.cli import run_main
-
-
-def _sizes(text: str) -> list[int]:
-    lo, _, hi = text.partition("-")
-    return list(range(int(lo), int(hi or lo) + 1))
+from mogan_sym.cli import run_main, size_range
 
 
 def main() -> int:
@@ -32,7 +27,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--plot", default=None, help="where to write the plot (default results/<what>.png)")
     ap.add_argument("--models", default="mogan,mds")
-    ap.add_argument("--sizes", type=_sizes, default=[2, 3, 4, 5])
+    ap.add_argument("--sizes", type=size_range, default=[2, 3, 4, 5])
     ap.add_argument("--configs", type=int, default=10, help="object sets per size")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-random", action="store_true", help="leave out the random-plan row")
