@@ -1,0 +1,49 @@
+"""The plan-success protocol's pieces: enumeration, the robust optimum, the judge, the table."""
+
+from __future__ import annotations
+
+import pytest
+
+from mogan_sym.inventory import load_inventory
+from mogan_sym.plan_eval import (ObjectSet, _enumerate_job, enumerate_set, judged, optimum, plan_state,
+                                 task_specs, tolerance)
+from mogan_sym.plan_report import plan_rows
+from mogan_sym.plan_runs import run_plans
+from mogan_sym.planning.spec import task_from_dict
+
+
+def test_enumeration_finds_every_standing_order():
+    fin, placements = enumerate_set(load_inventory(), ("pole", "ring_9"), seed=0)
+    heights = sorted(round(s.height, 2) for s in fin)
+    assert heights == [0.17, 0.19] and placements == 4  # ring over the pole, or the pole on the ring
+
+
+def test_cube_on_ball_is_no_standing_order():
+    orders, _ = _enumerate_job(("ball_1", "cube"), 0)
+    assert [[s.names for s in o][0] for o in orders] == [("cube", "ball_1")]
+
+
+def test_optimum_judge_and_tolerances():
+    orders, _ = _enumerate_job(("pole", "ring_9"), 0)
+    obj_set = ObjectSet(2, 0, ("pole", "ring_9"), orders)
+    specs = task_specs(obj_set, 0)
+    tall = task_from_dict(specs["tallest"], "t")
+    short = task_from_dict(specs["shortest"], "s")
+    assert optimum(tall, orders) == pytest.approx(0.19, abs=0.005)
+    assert optimum(short, orders) == pytest.approx(0.17, abs=0.005)
+    assert tolerance(tall) == 0.01 and tolerance(task_from_dict(specs["occluding"], "o")) == 0.0
+    assert judged(tall, 0.185, True, 0.19) and not judged(tall, 0.17, True, 0.19)
+    assert not judged(tall, 0.19, False, 0.19)  # a collapse never succeeds
+    assert judged(short, 0.175, True, 0.17) and not judged(short, 0.19, True, 0.17)
+    assert specs["height"]["objective"]["value"] in (pytest.approx(0.17, abs=0.005), pytest.approx(0.19, abs=0.005))
+    assert plan_state(tall, [("ring_9", "center/up"), ("pole", "center/up")]).names == ("ring_9", "pole")
+
+
+def test_run_plans_counts_every_task_once():
+    r = run_plans(["mogan", "random"], [2], 1, seed=3, workers=1)
+    for model in ("mogan", "random"):
+        cells = [c["2"] for c in r["results"][model].values()]
+        assert len(cells) == 6 and all(c["total"] == 1 for c in cells)
+        assert all(c["success"] + c["no_plan"] + c["failure"] == 1 for c in cells)
+    rows = plan_rows(r["results"])
+    assert rows[0][:2] == ["mogan", "2"] and rows[-1][1] == "all"
