@@ -90,6 +90,9 @@ def gap(task: Task, measured: float | None, optimum: float | None) -> float | No
 def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
           graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False) -> Report:
     t0 = time.perf_counter()
+    for out in (render, graph):  # where the user asked for files, make room before the work
+        if out is not None:
+            Path(out).parent.mkdir(parents=True, exist_ok=True)
     oracle = make_oracle(task, oracle_kind)
     if via_up:
         from mogan_sym.up.engine import solve_with_up  # unified-planning loads only when asked

@@ -66,9 +66,10 @@ def execute(task: Task, plan: State, seed: int, render: str | Path | None = None
             if pl.e3:
                 break
         frame = scene.render()
-        if render is not None:
-            Image.fromarray(frame.rgb).save(render)
-    seen = {n for n, m in segment_by_mask(frame).items() if m.sum() >= VISIBLE_PIXELS}
+    segments = segment_by_mask(frame)
+    if render is not None:
+        _save_view(render, frame.rgb, [segments[n] for n in measured.names if n in segments])
+    seen = {n for n, m in segments.items() if m.sum() >= VISIBLE_PIXELS}
     visible = sum(n in seen for n in measured.names)
     goal = task.goal
     complete = measured.size == plan.size  # execution stops at a collapse
@@ -76,3 +77,14 @@ def execute(task: Task, plan: State, seed: int, render: str | Path | None = None
     value = goal.objective.measure(measured) if complete else None
     return Verification(seed, not violated, value, violated, steps, visible, measured)
 
+
+
+def _save_view(path: str | Path, rgb: np.ndarray, masks: list[np.ndarray], pad: int = 30, scale: int = 3) -> None:
+    """The top camera's image around the built compound, enlarged (the full frame if nothing shows)."""
+    img = rgb
+    if masks:
+        rows, cols = np.nonzero(np.any(masks, axis=0))
+        r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, rgb.shape[0])
+        c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, rgb.shape[1])
+        img = np.kron(rgb[r0:r1, c0:c1], np.ones((scale, scale, 1), dtype=rgb.dtype))
+    Image.fromarray(img).save(path)

@@ -41,6 +41,9 @@ def main() -> int:
 
         for path in write_pddl(task, args.pddl):
             print(f"wrote {path}", file=sys.stderr)
+    if args.render and args.no_verify:
+        print("note: --render shows the compound the verification builds; with --no-verify nothing is built",
+              file=sys.stderr)
     report = solve(task, args.oracle, verify=not args.no_verify, render=args.render, graph=args.graph,
                    against_sim=args.against_sim, via_up=args.up)
     if args.json:
