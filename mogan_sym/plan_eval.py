@@ -77,19 +77,12 @@ def enumerate_set(inv: Inventory, objects: tuple[str, ...], seed: int) -> tuple[
     finished: list[State] = []
     try:
         while frontier:
-            queries, seen = [], set()
-            for s in frontier:
-                tried = set()
-                for name in s.left:
-                    if kinds[name] in tried:
-                        continue
-                    tried.add(kinds[name])
-                    for a in task.actions:
-                        queries.append(Query(s, name, a))
+            queries = [Query(s, name, a) for s in frontier for name, a, _ in s.successors(task.actions, kinds)]
+            seen = set()
             out = sim.predict(queries)
             frontier = []
             for q, o in zip(queries, out):
-                c = q.state.child(q.name, q.action, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds)
+                c = q.state.then(q.name, q.action, o, kinds)
                 if c.collapsed or c.key in seen:
                     continue
                 seen.add(c.key)
@@ -201,12 +194,7 @@ def random_plan(task: Task, rng: random.Random) -> State:
     """A random order of the task's objects with random actions (its 'predicted' geometry is unused)."""
     names = list(task.objects)
     rng.shuffle(names)
-    s = task.root()
-    for n in names:
-        a = rng.choice(task.actions)
-        s = s.child(n, a, np.zeros(6), np.zeros((s.size, 2)), np.zeros((s.size, 4)), np.zeros((s.size, 4), bool),
-                    False, 0.0, task.info.kinds)
-    return s
+    return plan_state(task, [(n, str(rng.choice(task.actions))) for n in names])
 
 
 def sim_optimum(task: Task, seconds: float) -> tuple[float | None, str]:

@@ -73,7 +73,7 @@ def brute_force(task, oracle) -> tuple[float | None, list[State]]:
                 s = task.root()
                 for name, a in zip(order, acts):
                     o = oracle.predict([Query(s, name, a)])[0]
-                    s = s.child(name, a, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds)
+                    s = s.then(name, a, o, kinds)
                     if s.collapsed:
                         break
                 if s.collapsed or s.size != m or goal.violated(s):

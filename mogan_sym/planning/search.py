@@ -24,7 +24,7 @@ import networkx as nx
 from mogan_sym.actions import Action
 from mogan_sym.planning.goals import Goal
 from mogan_sym.planning.oracle import Oracle, Query
-from mogan_sym.planning.state import State, _kinds_key
+from mogan_sym.planning.state import State
 
 EPS = 1e-9
 Status = Literal["optimal", "best-within-budget", "no-plan"]
@@ -69,21 +69,6 @@ class SearchResult:
         return self.state.plan() if self.state is not None else []
 
 
-def _children(s: State, actions: Sequence[Action], kinds: Mapping[str, str]):
-    """(name, action, child key) for every distinct kind left and every action."""
-    tried: set[str] = set()
-    for name in s.left:
-        kind = kinds[name]
-        if kind in tried:
-            continue
-        tried.add(kind)
-        rest = list(s.left)
-        rest.remove(name)
-        left_key = _kinds_key(tuple(rest), kinds)
-        for a in actions:
-            yield name, a, (s.key[0] + ((kind, a),), left_key)
-
-
 def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], kinds: Mapping[str, str],
            budget: Budget = Budget()) -> SearchResult:
     """The best plan from ``root`` under ``oracle`` for ``goal`` (see the module docstring)."""
@@ -122,7 +107,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
         pending: set[tuple] = set()
         for s in batch:
             stats.expanded += 1
-            for name, a, key in _children(s, actions, kinds):
+            for name, a, key in s.successors(actions, kinds):
                 if key in ids:
                     stats.merged += 1
                     graph.add_edge(ids[s.key], ids[key], object=name, action=labels[a])
@@ -140,7 +125,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
         stats.oracle_calls += 1
         stats.generated += len(queries)
         for q, o in zip(queries, outcomes):
-            child = q.state.child(q.name, q.action, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds)
+            child = q.state.then(q.name, q.action, o, kinds)
             cid = len(ids)
             pid = ids[q.state.key]
             ids[child.key] = cid

@@ -42,18 +42,38 @@ class State:
         left = tuple(sorted(objects))
         return State((), (), np.zeros((0, 6)), (), (), (), left, False, (), ((), _kinds_key(left, kinds)))
 
+    def child_key(self, name: str, action: Action, kinds: Mapping[str, str]) -> tuple:
+        """The merge key of the state after placing ``name`` with ``action``."""
+        rest = list(self.left)
+        rest.remove(name)
+        return self.key[0] + ((kinds[name], action),), _kinds_key(tuple(rest), kinds)
+
+    def successors(self, actions, kinds: Mapping[str, str]):
+        """(name, action, child key) for one object of every distinct kind left and every action."""
+        tried: set[str] = set()
+        for name in self.left:
+            if kinds[name] in tried:
+                continue
+            tried.add(kinds[name])
+            for a in actions:
+                yield name, a, self.child_key(name, a, kinds)
+
+    def then(self, name: str, action: Action, outcome, kinds: Mapping[str, str]) -> "State":
+        """The state after placing ``name`` with ``action`` as an oracle's ``Outcome`` says."""
+        o = outcome
+        return self.child(name, action, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds)
+
     def child(self, name: str, action: Action, box: np.ndarray, e1: np.ndarray, e2: np.ndarray, hit: np.ndarray,
               collapsed: bool, p_collapse: float, kinds: Mapping[str, str]) -> "State":
         """The state after placing ``name`` with ``action`` and the given outcome."""
         left = tuple(n for n in self.left if n != name)
-        seq = self.key[0] + ((kinds[name], action),)
         return State(self.names + (name,), self.actions + (action,),
                      np.vstack([self.boxes, np.asarray(box, dtype=float).reshape(1, 6)]),
                      self.e1 + (np.asarray(e1, dtype=float).reshape(-1, 2),),
                      self.e2 + (np.asarray(e2, dtype=float).reshape(-1, 4),),
                      self.hit + (np.asarray(hit, dtype=bool).reshape(-1, 4),),
                      left, self.collapsed or collapsed, self.p_steps + (float(p_collapse),),
-                     (seq, _kinds_key(left, kinds)), max(self.top, float(box[5])) if self.names else float(box[5]))
+                     self.child_key(name, action, kinds), max(self.top, float(box[5])) if self.names else float(box[5]))
 
     def __hash__(self) -> int:
         return hash(self.key)
