@@ -22,7 +22,7 @@ from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.plan_eval import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, judged, optimum, random_plan,
                                  sample_sets, sim_optimum, task_specs, verify_many)
-from mogan_sym.planning.spec import task_from_dict
+from mogan_sym.planning.spec import model_path, task_from_dict
 from mogan_sym.solve import plan
 from mogan_sym.verify import execute
 
@@ -84,7 +84,7 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                 else:
                     if m not in oracles:
                         frame = frame if frame is not None else photograph(task.inventory, task.objects, task.seed)
-                        oracles[m] = LearnedOracle(task.model.parent.parent / m / "model.pt", task.inventory,
+                        oracles[m] = LearnedOracle(model_path(m, task.mode), task.inventory,
                                                    task.objects, task.actions, frame)
                     r = plan(task, oracles[m])
                     state, secs = r.state, r.stats.seconds
@@ -164,7 +164,7 @@ def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2)
         task = task_from_dict(spec, spec["task"])
         frame = photograph(task.inventory, task.objects, task.seed)
         for m in models:
-            oracle = LearnedOracle(task.model.parent.parent / m / "model.pt", task.inventory, task.objects,
+            oracle = LearnedOracle(model_path(m, task.mode), task.inventory, task.objects,
                                    task.actions, frame)
             r = plan(task, oracle)
             results[m]["total"] += 1

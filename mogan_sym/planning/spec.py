@@ -130,7 +130,8 @@ def _loc(err: ValidationError) -> str:
     return f"{where}: {msg}" if where else msg
 
 
-def _model_path(name: str, mode: str, base: Path) -> Path:
+def model_path(name: str, mode: str, base: Path = Path(".")) -> Path:
+    """A model named in a spec: a path to a model.pt, or a name under learned/<mode>/."""
     if name.endswith(".pt") or "/" in name:
         p = Path(name)
         return p if p.is_absolute() or p.exists() else (base / p)
@@ -254,7 +255,7 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
     objective = parse_objective(where, spec.objective, info)
     constraints = [parse_constraint(where, i, c, info, tuple(s.name for s in slots))
                    for i, c in enumerate(spec.constraints)]
-    model = _model_path(spec.model, spec.mode, base)
+    model = model_path(spec.model, spec.mode, base)
     budget = Budget(spec.budget.expansions, spec.budget.seconds, spec.budget.width)
     if spec.seed in spec.verify.seeds:
         raise SpecError(where, f"verify.seeds: {spec.seed} is the search's seed; verification needs seeds the search never saw")
