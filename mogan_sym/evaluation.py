@@ -40,6 +40,11 @@ def prediction(learned: Path = LEARNED) -> dict[str, dict]:
     return out
 
 
+def keyed(tables: dict[str, dict]) -> dict:
+    """{panel: {model: {size: errors}}} with string sizes, for JSON."""
+    return {p: {m: {str(k): v for k, v in t.items()} for m, t in tabs.items()} for p, tabs in tables.items()}
+
+
 def success_rate(results: dict, model: str) -> float:
     cells = [c for per in results[model].values() for c in per.values()]
     return sum(c["success"] for c in cells) / max(sum(c["total"] for c in cells), 1)
@@ -59,8 +64,7 @@ def report(out_dir: Path, quick: bool = False, seed: int = 0, configs: int = 10,
     else:
         sizes = [2, 3, 4, 5]
         pred = prediction()
-        numbers["prediction"] = {p: {m: {str(k): v for k, v in t.items()} for m, t in tabs.items()}
-                                 for p, tabs in pred.items()}
+        numbers["prediction"] = keyed(pred)
         plot_tables(out_dir / "prediction.png", pred)
         doc += ["## Prediction error (paper Table IV layout)", "", "```",
                 table_text("Linear towers: test error by tower size (E1, E2 in dm; E3 collapse probability)",

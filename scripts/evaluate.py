@@ -43,7 +43,7 @@ def main() -> int:
     if a.what == "prediction":
         result = ev.prediction()
         if a.json:
-            tables = {p: {m: {str(k): v for k, v in t.items()} for m, t in tabs.items()} for p, tabs in result.items()}
+            tables = ev.keyed(result)
             print(json.dumps({**tables["linear"], "bridge": tables["bridge"]}))
         else:
             print(table_text("Linear towers: test error by tower size (E1, E2 in dm; E3 collapse probability)",
