@@ -6,6 +6,11 @@ photographs them where they lie (their crops are stored once per episode), then 
 a random order with random actions of the mode until the compound collapses, the object falls,
 or the set is used up -- the paper's exploration cycle.
 
+Policy ``undo`` (any mode) keeps compounds standing: a placement that collapses is kept as a
+data point, then undone, and another object is tried (``UNDO_TRIES`` per step); its episodes
+draw at least half the set. Random exploration gives 46 of 5000 linear points at size 8, 5 at
+size 10 and none past 11; this policy reaches the whole set.
+
 Policy ``legs`` (nonlinear modes) is that cycle with a curiosity for bridges: every second
 episode first puts the two objects of the most similar height at the two outer slots, then goes
 on at random. Random exploration rarely builds even legs (30 of 3000 points in ``data/bridge``
@@ -32,7 +37,8 @@ from mogan_sym.perception import crop_objects, segment_by_mask
 from mogan_sym.world import Scene
 
 CHUNK_EPISODES = 8
-POLICIES = ("random", "legs")
+POLICIES = ("random", "legs", "undo")
+UNDO_TRIES = 3  # policy undo: collapsed tries at one step before the episode ends
 
 
 def _order(inventory: Inventory, mode: str, chosen: list[str], policy: str, episode: int,
@@ -55,11 +61,47 @@ def _order(inventory: Inventory, mode: str, chosen: list[str], policy: str, epis
     return list(zip(legs, [int(a) for a in leg_actions])) + list(zip(rest, picks[2:]))
 
 
-def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy: str = "random") -> EpisodeRecord:
-    """Episode ``episode`` of the dataset seeded ``seed`` (a pure function of its arguments)."""
+def _undo_steps(scene: Scene, names: list[str], n_actions: int, rng: np.random.Generator):
+    """Policy ``undo``: (object, action index) tries; ``send(placement)`` reports each outcome.
+
+    A try that collapses is kept as a data point, then undone (the scene restored to before it)
+    and another object is tried; after ``UNDO_TRIES`` collapsed tries at one step, or when the
+    set is used up, the episode ends. Compounds stand far longer than under random exploration.
+    """
+    left = [str(n) for n in rng.permutation(names)]
+    while left:
+        saved = scene.save()
+        failed: list[str] = []
+        stood = False
+        for _ in range(UNDO_TRIES):
+            name = next((n for n in left if n not in failed), None)
+            if name is None:
+                break
+            pl = yield name, int(rng.integers(n_actions))
+            if not pl.e3:
+                left.remove(name)
+                stood = True
+                break
+            failed.append(name)
+            scene.restore(saved)
+        scene.forget(saved)
+        if not stood:
+            return
+
+
+def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy: str = "random",
+                repeat: int = 0) -> EpisodeRecord:
+    """Episode ``episode`` of the dataset seeded ``seed`` (a pure function of its arguments).
+
+    ``repeat`` > 0 replays the same objects, spawn places, order and actions under placement
+    noise of its own (seeded by (seed, episode, repeat)): the spread between repeats is the
+    data's floor, what no model of these features can predict.
+    """
     rng = np.random.default_rng(np.random.SeedSequence([seed, episode]))
+    noise = np.random.default_rng(np.random.SeedSequence([seed, episode, repeat])) if repeat else None
     pool = inventory.instances(inventory.mode(mode).set)
-    n = int(rng.integers(2, len(pool) + 1))
+    # policy undo keeps compounds standing; it draws at least half the set so that they grow tall
+    n = int(rng.integers(len(pool) // 2 if policy == "undo" else 2, len(pool) + 1))
     chosen = [pool[i].name for i in sorted(rng.choice(len(pool), size=n, replace=False))]
     actions = inventory.actions(mode)
     cam = inventory.camera
@@ -67,7 +109,7 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
                                                "pt_new_pos", "pt_new_quat", "pt_new_aabb")}
     rows: dict[str, list] = {k: [] for k in ("cp_obj", "cp_action", "cp_pos", "cp_quat", "cp_aabb",
                                              "cp_aabb_after", "e1", "e2", "e2_hit")}
-    with Scene(inventory, chosen, seed=int(rng.integers(2**31))) as scene:
+    with Scene(inventory, chosen, seed=int(rng.integers(2**31)), park=policy != "undo") as scene:
         frame = scene.render()
         crops = crop_objects(frame, segment_by_mask(frame), cam.crop_window, cam.crop_size)
         index = {name: i for i, name in enumerate(chosen)}
@@ -78,8 +120,15 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
             "obj_home": np.array([scene.state(nm).position for nm in chosen]),
         }
         placed_actions: list[int] = []
-        for name, a in _order(inventory, mode, chosen, policy, episode, rng):
-            pl = scene.place(name, actions[a])
+        steps = (_undo_steps(scene, chosen, len(actions), rng) if policy == "undo"
+                 else iter(_order(inventory, mode, chosen, policy, episode, rng)))
+        pl = None
+        while True:
+            try:
+                name, a = steps.send(pl) if policy == "undo" and pl is not None else next(steps)
+            except StopIteration:
+                break
+            pl = scene.place(name, actions[a], rng=noise)
             k = len(pl.before.names)
             if k >= 1:
                 new = pl.after.states[-1]
@@ -95,6 +144,10 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
                                      ("cp_aabb_after", pl.after.states[i].aabb), ("e1", pl.e1[i]),
                                      ("e2", pl.e2[i]), ("e2_hit", pl.e2_hit[i])):
                         rows[key].append(val)
+            if policy == "undo":
+                if not pl.e3:
+                    placed_actions.append(a)
+                continue
             placed_actions.append(a)
             if pl.e3:
                 break
@@ -116,11 +169,11 @@ _WORKER_INVENTORY: dict[str, Inventory] = {}
 
 
 def _chunk_job(inventory_path: str, mode: str, seed: int, chunk: int, chunk_episodes: int,
-               policy: str) -> dict[str, np.ndarray]:
+               policy: str, repeat: int = 0) -> dict[str, np.ndarray]:
     inv = _WORKER_INVENTORY.get(inventory_path)
     if inv is None:
         inv = _WORKER_INVENTORY[inventory_path] = load_inventory(inventory_path)
-    eps = [run_episode(inv, mode, seed, e, policy) for e in range(chunk * chunk_episodes, (chunk + 1) * chunk_episodes)]
+    eps = [run_episode(inv, mode, seed, e, policy, repeat) for e in range(chunk * chunk_episodes, (chunk + 1) * chunk_episodes)]
     return pack_chunk(eps)
 
 
@@ -141,7 +194,7 @@ def _check_config(folder: Path, manifest: dict, config: dict) -> None:
 
 def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", workers: int | None = None,
             inventory_path: str | Path = DEFAULT_INVENTORY, chunk_episodes: int = CHUNK_EPISODES,
-            progress: bool = True, policy: str = "random") -> CollectResult:
+            progress: bool = True, policy: str = "random", repeat: int = 0) -> CollectResult:
     """Collect (or finish collecting) ``points`` data points into ``out``; resumable and deterministic."""
     if points < 1:
         raise DatasetError("--points", "must be at least 1")
@@ -157,6 +210,8 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
               "chunk_episodes": chunk_episodes}
     if policy != "random":  # folders collected before policies existed stay valid
         config["policy"] = policy
+    if repeat:
+        config["repeat"] = repeat
     manifest = read_manifest(folder)
     if manifest is None:
         manifest = {**config, "points": points, "chunks": {}, "inventory": str(inventory_path),
@@ -189,7 +244,7 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
                 while str(next_chunk) in done:
                     next_chunk += 1
                 pending[pool.submit(_chunk_job, str(inventory_path), mode, seed, next_chunk, chunk_episodes,
-                                      policy)] = next_chunk
+                                      policy, repeat)] = next_chunk
                 next_chunk += 1
             if not pending:
                 break

@@ -8,10 +8,10 @@ import json
 import time
 from pathlib import Path
 
-from mogan_sym.collect import collect
-from mogan_sym.errors import MoganError
-from mogan_sym.learn import LEARNED, prediction_table
-from mogan_sym.models.checkpoint import card_path
+from mogan_sym.learn import LEARNED
+from mogan_sym.models.metrics import overall
+from mogan_sym.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
+from mogan_sym.testset import DEFAULT_TEST
 from mogan_sym.plan_report import bridge_text, plan_markdown, plot_plans, robust_text
 from mogan_sym.plan_runs import run_bridges, run_plans
 from mogan_sym.report import plot_tables, table_text
@@ -21,23 +21,45 @@ FOLDER = {"linear": "linear", "bridge": "nonlinear"}
 QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "threshold": 0.90}
 
 
-def _ensure_data(card: Path) -> str:
-    try:
-        d = json.loads(card.read_text())["data"]
-    except (OSError, json.JSONDecodeError, KeyError) as e:
-        raise MoganError(str(card), f"unreadable model card ({e})") from None
-    collect(d["folder"], int(d["points"]), seed=int(d["seed"]), mode=d["mode"], progress=True,
-            policy=d.get("policy", "random"))
-    return d["folder"]
+MODES = {"linear": "linear", "bridge": "nonlinear"}
 
 
-def prediction(learned: Path = LEARNED) -> dict[str, dict]:
-    """{panel: {model: {size: errors}}} on each shipped model's own test episodes."""
-    out = {}
+def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:
+    """{panel: {model: score}} on the fixed test sets (:func:`mogan_sym.prediction.score`)."""
+    out: dict[str, dict[str, dict]] = {}
     for panel, models in PANELS.items():
-        paths = [learned / FOLDER[panel] / m / "model.pt" for m in models]
-        out[panel] = prediction_table(_ensure_data(card_path(paths[0])), paths)
+        tg = TestGraphs(MODES[panel], test)
+        out[panel] = {}
+        for m in models:
+            s = score(learned / FOLDER[panel] / m / "model.pt", tg)
+            out[panel][s["name"]] = s
     return out
+
+
+def prediction(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST,
+               details: dict | None = None) -> dict[str, dict]:
+    """{panel: {model: {size: errors with floor_dm}}} on the fixed test sets."""
+    details = details or prediction_details(learned, test)
+    return {panel: {m: s["table"] for m, s in models.items()} for panel, models in details.items()}
+
+
+def prediction_text(details: dict[str, dict[str, dict]]) -> str:
+    """The prediction tables, the worst kind pairs and the error by depth, as printed text."""
+    pred = prediction(details=details)
+    out = [table_text("Linear towers, fixed test set: error by tower size (E1, E2 in dm; E3 = mean |p - label|)",
+                      pred["linear"], paper=True), "",
+           table_text("Bridge set (3 slots x 2 orientations), fixed test set: error by compound size",
+                      pred["bridge"]), ""]
+    for panel, models in details.items():
+        for name, s in models.items():
+            worst = ", ".join(f"{k} {v['e1_dm']:.3f} (n={v['n']})" for k, v in worst_pairs(s["pairs"]))
+            key = ", ".join(f"{k} {s['pairs'][k]['e1_dm']:.3f}" for k in KEY_PAIRS if k in s["pairs"])
+            depth = " ".join(f"{d}:{v['e1_dm']:.3f}" for d, v in s["depth"].items())
+            brier = overall(s["table"])["brier"]
+            out += [f"{panel} {name}: worst below|placed pairs (E1 dm vs the object placed on): {worst}",
+                    f"{panel} {name}: plan-deciding pairs: {key or '-'}",
+                    f"{panel} {name}: E1 by depth below the top: {depth}; E3 Brier {brier:.3f}"]
+    return "\n".join(out)
 
 
 def keyed(tables: dict[str, dict]) -> dict:
@@ -63,14 +85,14 @@ def report(out_dir: Path, quick: bool = False, seed: int = 0, configs: int = 10,
         sizes, configs, seed = QUICK["sizes"], QUICK["configs"], QUICK["seed"]
     else:
         sizes = [2, 3, 4, 5]
-        pred = prediction()
+        details = prediction_details()
+        pred = prediction(details=details)
         numbers["prediction"] = keyed(pred)
+        numbers["prediction_breakdown"] = {p: {m: {"pairs": s["pairs"], "depth": s["depth"]} for m, s in ms.items()}
+                                           for p, ms in details.items()}
         plot_tables(out_dir / "prediction.png", pred)
-        doc += ["## Prediction error (paper Table IV layout)", "", "```",
-                table_text("Linear towers: test error by tower size (E1, E2 in dm; E3 collapse probability)",
-                           pred["linear"], paper=True), "",
-                table_text("Bridge set: test error by compound size", pred["bridge"]), "```", "",
-                "![prediction error](prediction.png)", ""]
+        doc += ["## Prediction error on the fixed test sets (paper Table IV layout)", "", "```",
+                prediction_text(details), "```", "", "![prediction error](prediction.png)", ""]
     plans = run_plans(["mogan", "mds", "random"], sizes, configs, seed, workers)
     numbers["plans"] = plans
     plot_plans(out_dir / "plans.png", plans["results"])
@@ -95,6 +117,7 @@ def report(out_dir: Path, quick: bool = False, seed: int = 0, configs: int = 10,
                 "with a 12 s budget, and a task whose optimum it could not prove counts as unproven, never as a "
                 "success. Search seconds per cell are in report.json.", "", plan_markdown(larger["results"]), ""]
     numbers["mogan_success"] = rate
+    numbers["random_success"] = success_rate(plans["results"], "random")
     numbers["seconds"] = round(time.perf_counter() - t0, 1)
     doc += [f"Total wall time: {numbers['seconds']} s.", ""]
     (out_dir / "REPORT.md").write_text("\n".join(doc))

@@ -11,7 +11,7 @@ from pathlib import Path
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import dataset_inventory
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
-from mogan_sym.models.checkpoint import card_path, load_autoencoder, load_model, save_model
+from mogan_sym.models.checkpoint import card_path, load_autoencoder, load_model, save_model, write_card
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
@@ -20,9 +20,9 @@ LEARNED = Path(__file__).resolve().parent.parent / "learned"
 AE_PATH = LEARNED / "autoencoder" / "model.pt"
 
 
-def dataset_splits(data: str | Path, ae: AutoEncoder, edges: str, seed: int = 42):
-    """(train, val, test) graphs of a dataset folder, and the dataset with its action list."""
-    ds = load_dataset(data)
+def dataset_splits(data: str | Path, ae: AutoEncoder, edges: str, seed: int = 42, points: int | None = None):
+    """(train, val, test) graphs of a dataset folder (its first ``points``), the dataset, its actions."""
+    ds = load_dataset(data, points)
     inv = dataset_inventory(ds)
     actions = inv.actions(ds.mode)
     graphs = dataset_graphs(ds, ae, actions, edges)
@@ -31,12 +31,15 @@ def dataset_splits(data: str | Path, ae: AutoEncoder, edges: str, seed: int = 42
 
 def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "chain:prev",
                    ae_path: str | Path = AE_PATH, cfg: TrainConfig = TrainConfig(), measure_batch1: bool = False,
-                   progress: bool = True, command: str | None = None) -> dict:
-    """Train ``model`` on ``data``, write ``out`` (.pt) and its card; returns the card."""
+                   progress: bool = True, command: str | None = None, points: int | None = None,
+                   test_set: str | Path | None = None, **model_config) -> dict:
+    """Train ``model`` (with ``model_config``) on ``data`` (its first ``points``), write ``out``
+    (.pt) and its card; returns the card. With ``test_set`` the card also holds the errors on
+    the fixed test set (:mod:`mogan_sym.testset`)."""
     ae = load_autoencoder(ae_path)
-    (train, val, test), ds, actions = dataset_splits(data, ae, edges, cfg.seed)
+    (train, val, test), ds, actions = dataset_splits(data, ae, edges, cfg.seed, points)
     cfg = replace(cfg, model=model, edges=edges)
-    net, info = train_model(train, val, feature_dim(actions), cfg, progress=progress)
+    net, info = train_model(train, val, feature_dim(actions), cfg, progress=progress, **model_config)
     table = errors_by_size(net, test)
     if measure_batch1:
         b1 = batch1_seconds_per_epoch(net, train)
@@ -46,28 +49,21 @@ def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "
         "data": {"folder": str(data), "seed": ds.manifest["seed"], "mode": ds.mode, "points": len(ds),
                  "policy": ds.manifest.get("policy", "random"),
                  "sha256": ds.sha256(), "split": {"train": len(train), "val": len(val), "test": len(test)}},
+        "architecture": {k: v for k, v in net.config.items() if k != "feat_dim"},
         "train": info,
         "metrics": {"test": overall(table), "test_by_size": {str(k): v for k, v in table.items()}},
         "command": command or "python " + " ".join(shlex.quote(a) for a in sys.argv),
     }
     save_model(out, net, edges=edges, actions=[str(a) for a in actions], ae_sha256=state_sha256(ae), card=card)
+    if test_set is not None:
+        from mogan_sym.prediction import TestGraphs, score
+
+        s = score(out, TestGraphs(ds.mode, test_set, ae))
+        card["metrics"]["testset"] = {"folder": str(test_set), "by_size": {str(k): v for k, v in s["table"].items()},
+                                      "depth": {str(k): v for k, v in s["depth"].items()}}
+        write_card(Path(out), {**card, "model": net.name, "edges": edges, "ae_sha256": state_sha256(ae),
+                               "parameters": net.parameter_count()})
     return {**card, "parameters": net.parameter_count()}
-
-
-def prediction_table(data: str | Path, models: list[str | Path], ae_path: str | Path = AE_PATH,
-                     seed: int = 42) -> dict[str, dict[int, dict[str, float]]]:
-    """{model name: {tower size: errors}} on the dataset's test episodes, per shipped checkpoint."""
-    ae = load_autoencoder(ae_path)
-    sha = state_sha256(ae)
-    out: dict[str, dict[int, dict[str, float]]] = {}
-    cache: dict[str, list] = {}
-    for path in models:
-        net, meta = load_model(path, sha)
-        if meta["edges"] not in cache:
-            (_, _, test), _, _ = dataset_splits(data, ae, meta["edges"], seed)
-            cache[meta["edges"]] = test
-        out[net.name] = errors_by_size(net, cache[meta["edges"]])
-    return out
 
 
 def fixture_metrics(model_path: str | Path, fixture: str | Path, ae_path: str | Path = AE_PATH) -> dict[str, float]:

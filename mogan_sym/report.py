@@ -11,10 +11,14 @@ PAPER_MOGAN_E3 = {1: 0.010, 2: 0.099, 3: 0.149, 4: 0.177, 5: 0.177, 6: 0.184, 7:
 
 
 def table_text(title: str, tables: dict[str, dict[int, dict[str, float]]], paper: bool = False) -> str:
-    """A fixed-width table: one row per tower size, E1/E2/E3 for each model side by side."""
+    """A fixed-width table: one row per tower size, E1/E2/E3 for each model side by side, then the
+    data's floor of E1 (where measured) and the paper's figures."""
     models = list(tables)
     sizes = sorted({k for t in tables.values() for k in t})
     head = f"{'size':>4} " + " ".join(f"{m + ' E1':>10} {m + ' E2':>10} {m + ' E3':>10} {'n':>5}" for m in models)
+    floor = {k: v.get("floor_dm") for t in tables.values() for k, v in t.items() if v.get("floor_dm") is not None}
+    if floor:
+        head += f" {'floor E1':>9}"
     if paper:
         head += f" {'paper E1':>9} {'paper E3':>9}"
     lines = [title, head]
@@ -28,6 +32,8 @@ def table_text(title: str, tables: dict[str, dict[int, dict[str, float]]], paper
             e1 = "-" if v["e1_dm"] is None else f"{v['e1_dm']:.3f}"
             e2 = "-" if v["e2_dm"] is None else f"{v['e2_dm']:.3f}"
             row += f"{e1:>10} {e2:>10} {v['e3']:>10.3f} {v['n']:>5} "
+        if floor:
+            row += f"{floor[k]:>9.3f} " if k in floor else " " * 10
         if paper:
             row += f"{PAPER_MOGAN_E1.get(k, float('nan')):>9.3f} {PAPER_MOGAN_E3.get(k, float('nan')):>9.3f}"
         lines.append(row.rstrip())
@@ -54,6 +60,58 @@ def plot_tables(path: str | Path, panels: dict[str, dict[str, dict[int, dict[str
             ax.set_xlabel("tower size")
             ax.set_title(f"{title}: {label}")
             ax.legend(fontsize=7)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _lines(ax, series: dict[str, dict[str, float]], title: str, xlabel: str) -> None:
+    for label, by_size in series.items():
+        ks = sorted(by_size, key=int)
+        ax.plot([int(k) for k in ks], [by_size[k] for k in ks], marker="o", label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("E1 error (dm)")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+
+
+def plot_curve(path: str | Path, rows: dict[str, dict[str, dict]]) -> None:
+    """Learning curve: E1 by size on the fixed test set, one line per training-set size."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    series = {f"{int(n):,} points": {k: v["e1_dm"] for k, v in t.items() if v["e1_dm"] is not None}
+              for n, t in rows.items()}
+    ax.plot(list(PAPER_MOGAN_E1), list(PAPER_MOGAN_E1.values()), "k--", label="paper MOGAN")
+    _lines(ax, series, "MOGAN E1 on the fixed test set by training-set size", "tower size")
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_training(path: str | Path, curve: list[dict], sizes: tuple[str, ...] = ("1", "2", "4", "6", "8")) -> None:
+    """Train and validation E1 per size against epochs (a card's ``train.curve``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, split in zip(axes, ("train", "val")):
+        for k in sizes:
+            pts = [(c["epoch"], c[split][k]) for c in curve if k in c[split]]
+            if pts:
+                ax.plot(*zip(*pts), label=f"size {k}")
+        ax.set_xlabel("epoch")
+        ax.set_ylabel("E1 error (dm)")
+        ax.set_yscale("log")
+        ax.set_title(f"{split} E1 by tower size")
+        ax.legend(fontsize=7)
     fig.tight_layout()
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

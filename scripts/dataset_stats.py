@@ -26,6 +26,8 @@ def main() -> int:
           f"collapse rate {s['collapse_rate']:.3f}")
     print("points per compound size: " + ", ".join(f"{k}: {v}" for k, v in s["points_per_size"].items()))
     print("placed object kinds: " + ", ".join(f"{k} {v:.1%}" for k, v in s["placed_kind_share"].items()))
+    print("below|placed pairs (points/standing): " + ", ".join(f"{k} {v['points']}/{v['standing']}"
+                                                             for k, v in s["pairs"].items()))
     return 0
 
 

@@ -1,15 +1,18 @@
 #!/usr/bin/env python
 """Evaluate the shipped models, judged in simulation.
 
-    python scripts/evaluate.py prediction [--json] [--plot results/prediction.png]
+    python scripts/evaluate.py prediction [--test data/test] [--json] [--plot results/prediction.png]
     python scripts/evaluate.py plans [--models mogan,mds] [--sizes 2-5] [--configs 10] [--seed S] [--json]
     python scripts/evaluate.py bridge [--json]
     python scripts/evaluate.py all [--quick]          # -> results/REPORT.md
 
-``prediction``: test error per tower size (paper Table IV). ``plans``: plan success per task and
+``prediction``: error per tower size on the fixed test sets (paper Table IV; collect them once
+with scripts/collect_testset.py) beside the data's floor, then the worst (object below, object
+placed) kind pairs and the error by depth below the top. ``plans``: plan success per task and
 size (paper Table III) with a random-plan row. ``bridge``: the ablation (paper Table V).
 ``all`` runs everything into results/REPORT.md; ``--quick`` (fixed seed, 54 tasks at sizes
-2-4, 3 bridges) exits 1 if MOGAN's plan success is below 90 %.
+2-4, 3 bridges) exits 1 if MOGAN's plan success is below the gate (evaluation.QUICK) or not
+ahead of random orders.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ def main() -> int:
     ap.add_argument("--no-random", action="store_true", help="leave out the random-plan row")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default="results")
+    ap.add_argument("--test", default="data/test", help="the fixed test sets (scripts/collect_testset.py)")
     a = ap.parse_args()
     from mogan_sym import evaluation as ev
     from mogan_sym.plan_report import bridge_text, plan_text, plot_plans, robust_text
@@ -41,15 +45,13 @@ def main() -> int:
 
     out = Path(a.out)
     if a.what == "prediction":
-        result = ev.prediction()
+        details = ev.prediction_details(test=a.test)
+        result = ev.prediction(details=details)
         if a.json:
             tables = ev.keyed(result)
             print(json.dumps({**tables["linear"], "bridge": tables["bridge"]}))
         else:
-            print(table_text("Linear towers: test error by tower size (E1, E2 in dm; E3 collapse probability)",
-                             result["linear"], paper=True))
-            print()
-            print(table_text("Bridge set (3 slots x 2 orientations): test error by compound size", result["bridge"]))
+            print(ev.prediction_text(details))
         plot_tables(a.plot or out / "prediction.png", result)
         return 0
     if a.what == "plans":
@@ -70,10 +72,14 @@ def main() -> int:
             print(bridge_text(r["results"]))
         return 0
     numbers = ev.report(out, quick=a.quick, seed=a.seed, configs=a.configs)
-    rate = numbers["mogan_success"]
-    print(f"wrote {out / 'REPORT.md'}: MOGAN plan success {rate:.1%} ({numbers['seconds']} s)")
+    rate, chance = numbers["mogan_success"], numbers["random_success"]
+    print(f"wrote {out / 'REPORT.md'}: MOGAN plan success {rate:.1%}, random orders {chance:.1%} "
+          f"({numbers['seconds']} s)")
     if a.quick and rate < ev.QUICK["threshold"]:
         print(f"error: MOGAN plan success {rate:.1%} is below {ev.QUICK['threshold']:.0%}", flush=True)
+        return 1
+    if a.quick and rate <= chance:
+        print(f"error: MOGAN plan success {rate:.1%} is not ahead of random orders ({chance:.1%})", flush=True)
         return 1
     return 0
 

@@ -1,5 +1,10 @@
 #!/usr/bin/env python
-"""Train an effect model: python scripts/train.py --model mogan|mds|mogaan|moffan --data data/linear"""
+"""Train an effect model: python scripts/train.py --model mogan|mds|mogaan|moffan --data data/linear
+
+MOGAN's architecture options (README "Learning" has what each measured): ``--e1 rise`` (the
+telescoped rise, shipped), ``--position``, ``--readout gru``, ``--layers N``, ``--no-embed``;
+``--paper`` is the paper's configuration (2 GCN layers, no residual embedding, MSE, step decay).
+"""
 
 from __future__ import annotations
 
@@ -13,20 +18,33 @@ from mogan_sym.models.train import TrainConfig
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", choices=sorted(MODELS), default="mogan")
     ap.add_argument("--data", required=True, help="dataset folder (scripts/collect.py --out)")
+    ap.add_argument("--points", type=int, default=None, help="train on the first N points only (default all)")
     ap.add_argument("--out", help="checkpoint path (default learned/<mode>/<model>/model.pt)")
     ap.add_argument("--edges", default=None, help="edge rule <chain|alg1|alg1_all>:<prev|next|both> "
                                                    "(default chain:prev linear, alg1_all:prev nonlinear)")
+    ap.add_argument("--test-set", default=None, help="also score on this fixed test set (scripts/collect_testset.py)")
     ap.add_argument("--ae", default=str(AE_PATH))
     ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
     ap.add_argument("--lr", type=float, default=TrainConfig.lr)
+    ap.add_argument("--schedule", choices=["step", "cosine"], default=TrainConfig.schedule,
+                    help="learning rate: step (x0.95 every 2 epochs) or cosine (to 0 over --max-epochs)")
     ap.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs)
-    ap.add_argument("--max-seconds", type=float, default=TrainConfig.max_seconds)
+    ap.add_argument("--patience", type=int, default=TrainConfig.patience, help="epochs without improvement")
+    ap.add_argument("--max-seconds", type=float, default=TrainConfig.max_seconds, help="wall-clock cap")
     ap.add_argument("--seed", type=int, default=TrainConfig.seed)
     ap.add_argument("--regression", choices=["l1", "mse"], default=TrainConfig.regression,
                     help="E1/E2 loss beside the sign loss (default l1; the paper used mse)")
+    ap.add_argument("--curve-every", type=int, default=0, help="record train/val E1 by size every N epochs")
+    ap.add_argument("--e1", choices=["node", "rise"], default=None, help="MOGAN: E1 per node, or telescoped rises")
+    ap.add_argument("--readout", choices=["pool", "gru"], default=None, help="MOGAN: pooling, or + a GRU")
+    ap.add_argument("--position", action="store_true", help="MOGAN: nodes carry their depth and index")
+    ap.add_argument("--layers", type=int, default=None, help="MOGAN: graph layers (default 2)")
+    ap.add_argument("--hidden", type=int, default=None, help="graph layer width (MOGAN default 32)")
+    ap.add_argument("--no-embed", action="store_true", help="MOGAN: no residual per-node layer")
+    ap.add_argument("--paper", action="store_true", help="the paper's MOGAN: --no-embed --regression mse, step decay")
     ap.add_argument("--measure-batch1", action="store_true", help="also time an epoch at batch size 1")
     a = ap.parse_args()
     from mogan_sym.data import load_dataset
@@ -34,12 +52,24 @@ def main() -> int:
     mode = load_dataset(a.data).mode
     edges = a.edges or ("chain:prev" if mode == "linear" else "alg1_all:prev")
     out = a.out or f"learned/{mode}/{a.model}/model.pt"
-    cfg = replace(TrainConfig(), batch_size=a.batch_size, lr=a.lr, max_epochs=a.max_epochs,
-                  max_seconds=a.max_seconds, seed=a.seed, regression=a.regression)
-    card = train_and_save(a.data, a.model, out, edges, a.ae, cfg, measure_batch1=a.measure_batch1)
+    cfg = replace(TrainConfig(), batch_size=a.batch_size, lr=a.lr, max_epochs=a.max_epochs, patience=a.patience,
+                  max_seconds=a.max_seconds, seed=a.seed, regression="mse" if a.paper else a.regression,
+                  schedule="step" if a.paper else a.schedule, curve_every=a.curve_every)
+    options = {"e1": a.e1, "readout": a.readout, "layers": a.layers, "hidden": a.hidden}
+    model_config = {k: v for k, v in options.items() if v is not None}
+    if a.position:
+        model_config["position"] = True
+    if a.no_embed or a.paper:
+        model_config["embed"] = False
+    card = train_and_save(a.data, a.model, out, edges, a.ae, cfg, measure_batch1=a.measure_batch1, points=a.points,
+                          test_set=a.test_set, **model_config)
     t, m = card["train"], card["metrics"]["test"]
     print(f"{a.model} ({card['parameters']} parameters, edges {edges}): {t['epochs']} epochs in {t['seconds']:.0f} s, "
           f"test E1 {m['e1_dm']:.4f} dm, E2 {m['e2_dm']:.4f} dm, E3 {m['e3']:.4f} -> {out}")
+    if "testset" in card["metrics"]:
+        rows = card["metrics"]["testset"]["by_size"]
+        print("fixed test set E1 (dm) by size: " + " ".join(f"{k}:{v['e1_dm']:.3f}" for k, v in rows.items()
+                                                           if v["e1_dm"] is not None))
     if "speedup_per_epoch_vs_batch1" in t:
         print(f"epoch: {t['seconds_per_epoch']:.2f} s at batch {a.batch_size}, {t['batch1_seconds_per_epoch']:.1f} s "
               f"at batch 1 (x{t['speedup_per_epoch_vs_batch1']:.1f})")

@@ -128,3 +128,55 @@ def test_stats(reference, inventory):
     assert s["points"] == POINTS and sum(s["points_per_size"].values()) == POINTS
     assert 0 < s["collapse_rate"] < 1
     assert sum(s["placed_kind_share"].values()) == pytest.approx(1.0)
+
+
+def test_policy_undo_keeps_collapses_as_points_and_builds_on_the_standing_compound():
+    from mogan_sym.collect import run_episode
+    from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
+
+    inv = load_inventory(DEFAULT_INVENTORY)
+    eps = [run_episode(inv, "linear", 5, e, "undo") for e in range(3)]
+    tall = max(int(ep.points["pt_k"].max()) for ep in eps)
+    assert tall >= 6  # random exploration rarely passes 4 (README: 46 of 5000 points at size 8)
+    collapsed = [ep for ep in eps if ep.points["pt_e3"][:-1].any()]
+    assert collapsed, "some try collapsed before the end of an episode and was undone"
+    for ep in collapsed:
+        k = ep.points["pt_k"]
+        rows = np.concatenate([[0], np.cumsum(k)])
+        for p in np.flatnonzero(ep.points["pt_e3"][:-1]):
+            # the next try starts from the compound before the collapse: same objects, same boxes
+            assert k[p + 1] == k[p]
+            here, nxt = slice(rows[p], rows[p + 1]), slice(rows[p + 1], rows[p + 2])
+            assert ep.rows["cp_obj"][here].tolist() == ep.rows["cp_obj"][nxt].tolist()
+            assert np.allclose(ep.rows["cp_aabb"][here], ep.rows["cp_aabb"][nxt], atol=2e-3)
+    assert run_episode(inv, "linear", 5, 1, "undo").points["pt_k"].tolist() == eps[1].points["pt_k"].tolist()
+
+
+def test_a_repeat_replays_the_same_objects_and_order_under_other_noise():
+    from mogan_sym.collect import run_episode
+    from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
+    inv = load_inventory(DEFAULT_INVENTORY)
+    a, b = run_episode(inv, "linear", 9, 3), run_episode(inv, "linear", 9, 3, repeat=1)
+    n = min(len(a.points["pt_k"]), len(b.points["pt_k"]))
+    assert n >= 1
+    assert a.points["pt_new"][:n].tolist() == b.points["pt_new"][:n].tolist()
+    assert np.array_equal(a.objects["obj_crop"], b.objects["obj_crop"])
+    assert not np.array_equal(a.points["pt_release"][:n], b.points["pt_release"][:n])
+
+
+def test_the_floor_is_the_spread_between_repeats_of_the_same_placements():
+    from types import SimpleNamespace
+
+    from mogan_sym.testset import floor_by_size
+
+    def point(e1, names=("pole",), e3=False):
+        return SimpleNamespace(episode=0, k=len(names), names=names, new="ring_8", action=0, e3=e3,
+                               e1=np.array(e1, dtype=float))
+
+    same = [point([[0.01, 0.02]])]
+    assert floor_by_size([same, same, same])[1]["floor_dm"] == 0.0
+    shifted = [point([[0.01 + 0.002, 0.02 - 0.002]])]
+    assert np.isclose(floor_by_size([same, shifted])[1]["floor_dm"], 0.02 / np.sqrt(2))
+    # a repeat that collapsed, or placed other objects, is not compared
+    assert floor_by_size([same, [point([[0.5, 0.5]], e3=True)]]) == {}
+    assert floor_by_size([same, [point([[0.5, 0.5]], names=("cube",))]]) == {}

@@ -138,3 +138,47 @@ def test_checkpoint_roundtrip_and_clear_errors(tmp_path):
         load_model(tmp_path / "text.pt")
     with pytest.raises(ModelError, match="no such checkpoint"):
         load_model(tmp_path / "missing.pt")
+
+
+def test_prefixes_hold_each_graphs_first_nodes_and_their_edges():
+    from mogan_sym.models.prefix import prefixes
+
+    rng = np.random.default_rng(3)
+    gs = [graph(k, rng, "chain:both") for k in (1, 3, 2, 4)]
+    b = Batch.from_data_list(gs)
+    pref, g_of, j_of = prefixes(b.x, b.edge_index, b.batch, b.num_graphs)
+    assert list(zip(g_of.tolist(), j_of.tolist())) == [(1, 1), (1, 2), (2, 1), (3, 1), (3, 2), (3, 3)]
+    for p, (g, j) in enumerate(zip(g_of.tolist(), j_of.tolist())):
+        nodes = pref.x[pref.batch == p]
+        assert torch.equal(nodes, gs[g].x[:j]) and torch.equal(pref.new[p], gs[g].x[j])
+        first = int((pref.batch < p).sum())
+        edges = {(int(s) - first, int(t) - first) for s, t in pref.edge_index.T if pref.batch[s] == p}
+        assert edges == {(int(s), int(t)) for s, t in compound_edges(j, "chain:both").T}
+
+
+def test_telescoped_e1_is_the_rise_plus_the_rises_above_each_node():
+    from mogan_sym.models.prefix import telescope
+
+    # one graph of 4 nodes: rises of prefixes j = 1, 2, 3 are 1, 2, 4; the new object's is 10
+    e1 = telescope(torch.tensor([[10.0, -10.0]]), torch.tensor([[1.0, -1.0], [2.0, -2.0], [4.0, -4.0]]),
+                   torch.tensor([0, 0, 0]), torch.tensor([1, 2, 3]), torch.zeros(4, dtype=torch.long), 1)
+    assert e1[:, 0].tolist() == [17.0, 16.0, 14.0, 10.0] and e1[:, 1].tolist() == [-17.0, -16.0, -14.0, -10.0]
+
+
+def test_a_rise_model_answers_deep_nodes_with_its_own_prefix_predictions():
+    rng = np.random.default_rng(4)
+    model = make_model("mogan", F, e1="rise", position=True, readout="gru").eval()
+    g = graph(5, rng)
+    with torch.no_grad():
+        full = model(Batch.from_data_list([g])).e1
+        rises = []
+        for j in range(1, 6):  # prefix j: nodes 0..j-1 with node j (or the new object) placed
+            new = g.x[j] if j < 5 else g.new[0]
+            h = make_graph(g.x[:j].numpy(), new.numpy(), "chain:prev")
+            model.train()  # in training a rise model answers for the last node only
+            p = model(Batch.from_data_list([h]))
+            model.eval()
+            assert p.e1.shape == (1, 2) and p.e1_index.tolist() == [j - 1]
+            rises.append(p.e1[0])
+    for i in range(5):
+        assert torch.allclose(full[i], sum(rises[i:]), atol=1e-5)

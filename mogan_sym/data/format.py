@@ -165,12 +165,13 @@ def read_manifest(folder: Path) -> dict | None:
 class Dataset:
     """A collected dataset: the first ``manifest['points']`` points of its episodes."""
 
-    def __init__(self, folder: Path, manifest: dict, chunks: list[dict[str, np.ndarray]]) -> None:
+    def __init__(self, folder: Path, manifest: dict, chunks: list[dict[str, np.ndarray]],
+                 points: int | None = None) -> None:
         self.folder = folder
         self.manifest = manifest
         self._chunks = chunks
         self._index: list[tuple[int, int, int]] = []  # (chunk, episode-in-chunk, point-in-chunk)
-        want = int(manifest["points"])
+        want = int(manifest["points"]) if points is None else points
         for c, ch in enumerate(chunks):
             for e in range(len(ch["ep_id"])):
                 for p in range(int(ch["ep_pt"][e]), int(ch["ep_pt"][e + 1])):
@@ -248,14 +249,18 @@ def load_chunk(path: Path, sha256: str | None = None) -> dict[str, np.ndarray]:
         raise DatasetError(str(path), f"corrupt chunk ({e})") from None
 
 
-def load_dataset(folder: str | Path) -> Dataset:
-    """The dataset collected in ``folder`` (as far as its manifest's ``points``)."""
+def load_dataset(folder: str | Path, points: int | None = None) -> Dataset:
+    """The dataset collected in ``folder`` (as far as its manifest's ``points``), or only its
+    first ``points`` points (the same points, and hash, as a collection of that size with the
+    same seed: episode *e* depends only on (seed, *e*))."""
     folder = Path(folder)
     manifest = read_manifest(folder)
     if manifest is None:
         raise DatasetError(str(folder), f"no {MANIFEST}: not a dataset folder (run scripts/collect.py)")
+    if points is not None and not 0 < points <= int(manifest["points"]):
+        raise DatasetError(str(folder / MANIFEST), f"points: asked for the first {points} of {manifest['points']}")
     chunks = []
-    need = int(manifest["points"])
+    need = int(manifest["points"]) if points is None else points
     have = 0
     for cid in range(len(manifest["chunks"])):
         entry = manifest["chunks"].get(str(cid))
@@ -263,7 +268,7 @@ def load_dataset(folder: str | Path) -> Dataset:
             break
         chunks.append(load_chunk(folder / entry["file"], entry["sha256"]))
         have += int(entry["points"])
-    return Dataset(folder, manifest, chunks)
+    return Dataset(folder, manifest, chunks, need)
 
 
 def dataset_inventory(ds: Dataset):

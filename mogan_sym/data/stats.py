@@ -1,4 +1,5 @@
-"""Dataset statistics: points per compound size, collapse rate, share of each object kind."""
+"""Dataset statistics: points per compound size, collapse rate, share of each object kind, and
+coverage: points per (object below, object placed) kind pair and per size."""
 
 from __future__ import annotations
 
@@ -12,10 +13,16 @@ def dataset_stats(ds: Dataset, inventory: Inventory) -> dict:
     """Counts of a dataset, as one JSON-able dict."""
     sizes: Counter[int] = Counter()
     kinds: Counter[str] = Counter()
+    pairs: Counter[str] = Counter()
+    standing: Counter[str] = Counter()
     collapses = 0
     for p in ds:
         sizes[p.k] += 1
-        kinds[inventory.instance(p.new).kind] += 1
+        kind = inventory.instance(p.new).kind
+        kinds[kind] += 1
+        pair = f"{inventory.instance(p.names[-1]).kind}|{kind}"
+        pairs[pair] += 1
+        standing[pair] += not p.e3
         collapses += p.e3
     n = len(ds)
     return {
@@ -25,4 +32,6 @@ def dataset_stats(ds: Dataset, inventory: Inventory) -> dict:
         "largest_compound": max(sizes) if sizes else 0,
         "collapse_rate": collapses / n if n else 0.0,
         "placed_kind_share": {k: kinds[k] / n for k in sorted(kinds)},
+        # (kind of the object placed on, kind placed): points, and how many of them stood
+        "pairs": {k: {"points": pairs[k], "standing": standing[k]} for k in sorted(pairs)},
     }

@@ -21,6 +21,8 @@ class Prediction:
     e2: torch.Tensor
     hit: torch.Tensor
     e3: torch.Tensor
+    # nodes ``e1`` answers for when it does not answer for every node (a rise model in training)
+    e1_index: torch.Tensor | None = None
 
 
 class EffectModel(nn.Module):

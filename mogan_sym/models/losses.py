@@ -31,8 +31,13 @@ def effect_loss(p: Prediction, batch, regression: str = "l1") -> tuple[torch.Ten
     stable = (batch.e3 < 0.5)[batch.batch]
     if not bool(stable.any()):
         stable = torch.ones_like(stable)
-    e1, e2, hit = p.e1[stable], p.e2[stable], p.hit[stable]
-    t1, t2, th = batch.e1[stable], batch.e2[stable], batch.hit[stable]
+    e2, hit = p.e2[stable], p.hit[stable]
+    t2, th = batch.e2[stable], batch.hit[stable]
+    if p.e1_index is None:
+        e1, t1 = p.e1[stable], batch.e1[stable]
+    else:
+        keep = stable[p.e1_index]
+        e1, t1 = p.e1[keep], batch.e1[p.e1_index[keep]]
     parts = {
         "e1": REGRESSION[regression](e1, t1) + sign_loss(e1, t1),
         "e2": REGRESSION[regression](e2, t2) + sign_loss(e2, t2),

@@ -1,40 +1,87 @@
-"""MOGAN: two graph convolutions over the compound; mean and max of the node latents;
+"""MOGAN: graph convolutions over the compound; mean and max of the node latents;
 [new object, pooled, queried node latent] through a 3-layer linear decoder; LeakyReLU.
 
-One deliberate addition to the paper: a small residual per-node layer (features + MLP(features))
-before the graph layers. A GCN layer adds a node's features to its neighbours' with one weight
-matrix, which blurs which object is which; re-mapping the features first let the layers keep
-them apart: measured on the linear data (same budget), test E1 at tower sizes 2/5/6 went from
-0.140/0.419/0.502 dm to 0.101/0.318/0.374 (README, "Learning").
+The paper's network is ``Mogan(embed=False, layers=2)`` trained with MSE (``--paper``). What is
+added, each measured against it on the same data and budget (README, "Learning"):
+
+* ``embed``: a small residual per-node layer (features + MLP(features)) before the graph
+  layers. A GCN layer adds a node's features to its neighbours' with one weight matrix, which
+  blurs which object is which.
+* ``position``: each node also carries its depth below the compound's top and its index from
+  the bottom (/10), so a node knows where in the compound it is.
+* ``readout="gru"``: a bidirectional GRU over the node latents in placement order beside the
+  pooling; each node's decoder input then sums up everything above and below it.
+* ``e1="rise"``: the E1 network predicts only the new object's rise over the compound's last
+  object, and every node's E1 is the telescoped sum of rises over the compound's prefixes
+  (:mod:`mogan_sym.models.prefix`); trained on the last node of every placement.
 """
 
 from __future__ import annotations
 
 import torch
 from torch import nn
+from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 from torch_geometric.data import Batch
 from torch_geometric.nn import GCNConv, global_max_pool, global_mean_pool
+from torch_geometric.utils import scatter, to_dense_batch
 
-from mogan_sym.models.base import ThreeNetModel, mlp
+from mogan_sym.models.base import Prediction, ThreeNetModel, mlp
+from mogan_sym.models.prefix import graph_layout, prefixes, telescope
+
+READOUTS = ("pool", "gru")
+E1_MODES = ("node", "rise")
+
+
+def node_positions(batch_vec: torch.Tensor, num_graphs: int) -> torch.Tensor:
+    """(N, 2): each node's depth below its compound's top and its index from the bottom, /10."""
+    sizes, first = graph_layout(batch_vec, num_graphs)
+    idx = torch.arange(batch_vec.numel()) - first[batch_vec]
+    return torch.stack([sizes[batch_vec] - 1 - idx, idx], dim=1).float() / 10.0
 
 
 class GraphEffectNet(nn.Module):
-    """One effect network; ``conv`` builds each graph layer (GCNConv here, GATConv in MOGAAN)."""
+    """One effect network; ``conv`` builds each graph layer (GCNConv here, GATConv in MOGAAN).
 
-    def __init__(self, feat_dim: int, out_dim: int, hidden: int, decoder: tuple[int, int], conv=GCNConv) -> None:
+    ``per_graph`` answers once per graph, from its last node (the rise), instead of per node.
+    """
+
+    def __init__(self, feat_dim: int, out_dim: int, hidden: int, decoder: tuple[int, int], conv=GCNConv,
+                 layers: int = 2, embed: bool = True, position: bool = False, readout: str = "pool",
+                 per_graph: bool = False) -> None:
         super().__init__()
-        self.embed = mlp([feat_dim, hidden, feat_dim])
-        self.conv1 = conv(feat_dim, hidden)
+        self.position, self.readout, self.per_graph = position, readout, per_graph
+        f = feat_dim + (2 if position else 0)
+        self.embed = mlp([f, hidden, f]) if embed else None
+        self.conv1 = conv(f, hidden)  # named as in the first shipped checkpoints
         self.conv2 = conv(hidden, hidden)
+        self.more = nn.ModuleList([conv(hidden, hidden) for _ in range(layers - 2)])
         self.act = nn.LeakyReLU()
-        self.decoder = mlp([feat_dim + 3 * hidden, decoder[0], decoder[1], out_dim])
+        self.gru = nn.GRU(hidden, hidden // 2, batch_first=True, bidirectional=True) if readout == "gru" else None
+        width = feat_dim + 3 * hidden + (hidden if readout == "gru" else 0)
+        self.decoder = mlp([width, decoder[0], decoder[1], out_dim])
 
     def forward(self, x: torch.Tensor, new: torch.Tensor, batch: Batch) -> torch.Tensor:
-        x = x + self.embed(x)
-        h = self.act(self.conv1(x, batch.edge_index))
-        h = self.act(self.conv2(h, batch.edge_index))
-        pooled = torch.cat([global_mean_pool(h, batch.batch), global_max_pool(h, batch.batch)], dim=1)
-        return self.decoder(torch.cat([new[batch.batch], pooled[batch.batch], h], dim=1))
+        b, n_graphs = batch.batch, batch.num_graphs
+        if self.position:
+            x = torch.cat([x, node_positions(b, n_graphs)], dim=1)
+        if self.embed is not None:
+            x = x + self.embed(x)
+        h = x
+        for conv in (self.conv1, self.conv2, *self.more):
+            h = self.act(conv(h, batch.edge_index))
+        pooled = torch.cat([global_mean_pool(h, b, n_graphs), global_max_pool(h, b, n_graphs)], dim=1)
+        parts = [h]
+        if self.gru is not None:
+            dense, mask = to_dense_batch(h, b, batch_size=n_graphs)
+            sizes = mask.sum(1)
+            packed = pack_padded_sequence(dense, sizes.cpu(), batch_first=True, enforce_sorted=False)
+            seq, _ = pad_packed_sequence(self.gru(packed)[0], batch_first=True, total_length=dense.shape[1])
+            parts.append(seq[mask])
+        node = torch.cat(parts, dim=1)
+        if self.per_graph:
+            sizes, first = graph_layout(b, n_graphs)
+            return self.decoder(torch.cat([new, pooled, node[first + sizes - 1]], dim=1))
+        return self.decoder(torch.cat([new[b], pooled[b], node], dim=1))
 
 
 class Mogan(ThreeNetModel):
@@ -43,10 +90,38 @@ class Mogan(ThreeNetModel):
     name = "mogan"
     conv = GCNConv
 
-    def __init__(self, feat_dim: int, hidden: int = 32, decoder: tuple[int, int] = (96, 48)) -> None:
-        super().__init__(feat_dim, hidden=hidden, decoder=list(decoder))
+    def __init__(self, feat_dim: int, hidden: int = 32, decoder: tuple[int, int] = (96, 48), layers: int = 2,
+                 embed: bool = True, position: bool = False, readout: str = "pool", e1: str = "node") -> None:
+        if readout not in READOUTS or e1 not in E1_MODES or layers < 2:
+            raise ValueError(f"readout {readout!r} / e1 {e1!r}: expected one of {READOUTS} / {E1_MODES}, "
+                             f"and at least 2 layers")
+        super().__init__(feat_dim, hidden=hidden, decoder=list(decoder), layers=layers, embed=embed,
+                         position=position, readout=readout, e1=e1)
         self.hidden, self.decoder = hidden, tuple(decoder)
+        self.opts = {"layers": layers, "embed": embed, "position": position, "readout": readout}
+        self.e1_mode = e1
         self.build()
 
     def make_net(self, out_dim: int) -> nn.Module:
-        return GraphEffectNet(self.feat_dim, out_dim, self.hidden, self.decoder, type(self).conv)
+        return GraphEffectNet(self.feat_dim, out_dim, self.hidden, self.decoder, type(self).conv, **self.opts)
+
+    def build(self) -> None:
+        super().build()
+        if self.e1_mode == "rise":
+            self.net_e1 = GraphEffectNet(self.feat_dim, 2, self.hidden, self.decoder, type(self).conv,
+                                         per_graph=True, **self.opts)
+
+    def forward(self, batch: Batch) -> Prediction:
+        if self.e1_mode == "node":
+            return super().forward(batch)
+        x, new = self.normed(batch)
+        e2 = self.net_e2(x, new, batch)
+        e3 = scatter(self.net_e3(x, new, batch)[:, 0], batch.batch, dim=0, dim_size=batch.num_graphs, reduce="mean")
+        rise = self.net_e1(x, new, batch)
+        sizes, first = graph_layout(batch.batch, batch.num_graphs)
+        if self.training:  # the rise is learned on each placement's last node
+            return Prediction(rise, e2[:, :4], e2[:, 4:], e3, e1_index=first + sizes - 1)
+        pref, g_of, j_of = prefixes(x, batch.edge_index, batch.batch, batch.num_graphs)
+        rise_pref = self.net_e1(pref.x, pref.new, pref) if pref.num_graphs else rise[:0]
+        e1 = telescope(rise, rise_pref, g_of, j_of, batch.batch, batch.num_graphs)
+        return Prediction(e1, e2[:, :4], e2[:, 4:], e3)

@@ -24,12 +24,14 @@ class TrainConfig:
     lr: float = 3e-3  # the paper's 1e-4 was for batch size 1; tuned here for batches of 32
     weight_decay: float = 0.0
     regression: str = "l1"  # E1/E2 loss beside the sign loss: "l1" (shipped) or the paper's "mse"
+    schedule: str = "step"  # "step": x gamma every step_epochs; "cosine": to 0 over max_epochs
     gamma: float = 0.95
     step_epochs: int = 2
     max_epochs: int = 400
     patience: int = 30
     max_seconds: float = 160.0
     seed: int = 42
+    curve_every: int = 0  # record train/validation E1 by size every this many epochs (0: never)
 
 
 def split_by_episode(graphs: list, seed: int = 42, val: float = 0.1, test: float = 0.1) -> tuple[list, list, list]:
@@ -72,7 +74,12 @@ def train_model(train: list, val: list, feat_dim: int, cfg: TrainConfig = TrainC
     model = make_model(cfg.model, feat_dim, **model_config)
     model.set_stats(*_stats(train))
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-    sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.step_epochs, gamma=cfg.gamma)
+    if cfg.schedule == "cosine":
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.max_epochs)
+    else:
+        sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.step_epochs, gamma=cfg.gamma)
+    curve: list[dict] = []
+    probe = train[:: max(1, len(train) // max(len(val), 1))]  # a train sample as large as val
     loader = DataLoader(train, batch_size=cfg.batch_size, shuffle=True,
                         generator=torch.Generator().manual_seed(cfg.seed))
     groups = model.stopping_groups()
@@ -93,6 +100,9 @@ def train_model(train: list, val: list, feat_dim: int, cfg: TrainConfig = TrainC
         sched.step()
         epoch_times.append(time.perf_counter() - t)
         parts = mean_loss(model, val, cfg.regression)
+        if cfg.curve_every and (epoch % cfg.curve_every == 0 or epoch == 1):
+            curve.append({"epoch": epoch, "lr": opt.param_groups[0]["lr"],
+                          "train": _e1_by_size(model, probe), "val": _e1_by_size(model, val)})
         for g, keys in groups.items():
             v = sum(parts[k] for k in keys)
             if v < best[g]:
@@ -111,7 +121,13 @@ def train_model(train: list, val: list, feat_dim: int, cfg: TrainConfig = TrainC
     return model, {"config": asdict(cfg), "epochs": epoch, "best_epoch": {g or "all": e for g, e in best_epoch.items()},
                    "val_loss": {g or "all": v for g, v in best.items()},
                    "seconds": time.perf_counter() - start, "seconds_per_epoch": float(np.mean(epoch_times)),
-                   "train_points": len(train), "val_points": len(val)}
+                   "train_points": len(train), "val_points": len(val), "curve": curve}
+
+
+def _e1_by_size(model: EffectModel, graphs: list) -> dict[str, float]:
+    from mogan_sym.models.metrics import errors_by_size
+
+    return {str(k): v["e1_dm"] for k, v in errors_by_size(model, graphs).items() if v["e1_dm"] is not None}
 
 
 def batch1_seconds_per_epoch(model: EffectModel, train: list, steps: int = 400, lr: float = 1e-4) -> float:

@@ -8,7 +8,6 @@ PyG's per-graph collation. The first object's box comes from perception, not fro
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
@@ -23,6 +22,7 @@ from mogan_sym.models.autoencoder import state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder, load_model
 from mogan_sym.models.features import DM, encode_objects, with_actions
 from mogan_sym.models.graph import compound_edges
+from mogan_sym.models.prefix import GraphBatch
 from mogan_sym.oracles.observe import footprints, object_crops
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.perception.crops import segment_by_mask
@@ -30,17 +30,6 @@ from mogan_sym.planning.geometry import Footprint, boxes_from_e1, first_box
 from mogan_sym.planning.oracle import Outcome, Query
 
 CHUNK = 8192  # graphs per forward pass
-
-
-@dataclass
-class _Graphs:
-    """The attributes the effect models read from a PyG batch."""
-
-    x: torch.Tensor
-    new: torch.Tensor
-    edge_index: torch.Tensor
-    batch: torch.Tensor
-    num_graphs: int
 
 
 class LearnedOracle:
@@ -110,7 +99,7 @@ class LearnedOracle:
         counts = np.array([e.shape[1] for e in edges])
         ei = np.concatenate(edges, axis=1) + np.repeat(offsets[:-1], counts)[None, :]
         batch = np.repeat(np.arange(len(queries)), sizes)
-        g = _Graphs(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(ei),
+        g = GraphBatch(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(ei),
                     torch.from_numpy(batch), len(queries))
         with torch.inference_mode():
             p = self.model(g)

@@ -1,0 +1,83 @@
+"""Telescoping E1 over a compound's prefixes (MOGAN's ``e1="rise"`` mode).
+
+For compound objects 0..k-1 in placement order and a new object n,
+
+    top_n - top_i       = (top_n - top_{k-1})       + sum_{j=i+1}^{k-1} (top_j - top_{j-1})
+    bottom_i - bottom_n = (bottom_{k-1} - bottom_n) + sum_{j=i+1}^{k-1} (bottom_{j-1} - bottom_j)
+
+and each bracket is the E1 of one placement against the object placed just before it -- its
+*rise*. So a network that predicts only the rise of a placement over the compound's last object
+gives every node's E1 when it is also run on the compound's own prefixes (objects 0..j-1 with
+object j as the new one). A deep node's E1 becomes a sum of rises, each learned from what is
+plentiful in the data (the last object of every point), instead of one regression that has to
+carry the heights of everything above a node through a few graph layers. It holds exactly as
+long as nothing below moves when an object is placed -- true of every placement that did not
+collapse, up to the settling noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+
+@dataclass
+class GraphBatch:
+    """The attributes the effect networks read from a PyG batch (also the learned oracle's)."""
+
+    x: torch.Tensor
+    new: torch.Tensor
+    edge_index: torch.Tensor
+    batch: torch.Tensor
+    num_graphs: int
+
+
+def graph_layout(batch_vec: torch.Tensor, num_graphs: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """(sizes (B,), first node index (B,)) of a batch whose nodes are grouped by graph."""
+    sizes = torch.bincount(batch_vec, minlength=num_graphs)
+    return sizes, torch.cumsum(sizes, 0) - sizes
+
+
+def prefixes(x: torch.Tensor, edge_index: torch.Tensor, batch_vec: torch.Tensor,
+             num_graphs: int) -> tuple[GraphBatch, torch.Tensor, torch.Tensor]:
+    """Every proper prefix of every graph as a batch of its own.
+
+    Prefix (g, j), j = 1..k_g-1, holds graph g's nodes 0..j-1 (and the edges among them) with
+    node j as its new object. Returns the batch, each prefix's graph ``g`` and its ``j``.
+    """
+    sizes, first = graph_layout(batch_vec, num_graphs)
+    per = (sizes - 1).clamp_min(0)
+    n_pref = int(per.sum())
+    g_of = torch.repeat_interleave(torch.arange(num_graphs), per)
+    j_of = torch.arange(n_pref) - torch.repeat_interleave(torch.cumsum(per, 0) - per, per) + 1
+    p_of_node = torch.repeat_interleave(torch.arange(n_pref), j_of)
+    local = torch.arange(int(j_of.sum())) - torch.repeat_interleave(torch.cumsum(j_of, 0) - j_of, j_of)
+    nodes = first[g_of][p_of_node] + local
+    # edges: each edge of graph g, once per prefix of g that holds both its ends
+    src, dst = edge_index
+    g_edge = batch_vec[src]
+    reach = torch.maximum(src, dst) - first[g_edge] + 1  # the shortest prefix holding the edge
+    reps = (sizes[g_edge] - reach).clamp_min(0)  # prefixes j = reach..k-1
+    e_id = torch.repeat_interleave(torch.arange(src.numel()), reps)
+    j_e = reach[e_id] + torch.arange(int(reps.sum())) - torch.repeat_interleave(torch.cumsum(reps, 0) - reps, reps)
+    pref_start = torch.cumsum(per, 0) - per  # first prefix id of each graph
+    p_e = pref_start[g_edge[e_id]] + j_e - 1
+    node_start = torch.cumsum(j_of, 0) - j_of  # first node of each prefix in the prefix batch
+    shift = node_start[p_e] - first[g_edge[e_id]]
+    ei = torch.stack([src[e_id] + shift, dst[e_id] + shift])
+    return GraphBatch(x[nodes], x[first[g_of] + j_of], ei, p_of_node, n_pref), g_of, j_of
+
+
+def telescope(rise_new: torch.Tensor, rise_pref: torch.Tensor, g_of: torch.Tensor, j_of: torch.Tensor,
+              batch_vec: torch.Tensor, num_graphs: int) -> torch.Tensor:
+    """Per-node E1 (N, 2) from the rise of each graph's new object (B, 2) and of each prefix."""
+    sizes, first = graph_layout(batch_vec, num_graphs)
+    # R[g, j] = rise of prefix (g, j) at flat row first[g] + j (row first[g] holds 0)
+    rows = torch.zeros(batch_vec.numel(), rise_new.shape[1], dtype=rise_new.dtype)
+    rows = rows.index_put((first[g_of] + j_of,), rise_pref)
+    incl = torch.cumsum(rows, 0)
+    before = incl[first] - rows[first]  # cumulative sum before each graph's first row
+    within = incl - before[batch_vec]  # sum_{j=1}^{i} R[g, j] for node i
+    total = within[first + sizes - 1]  # sum over all j of graph g
+    return rise_new[batch_vec] + total[batch_vec] - within

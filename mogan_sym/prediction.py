@@ -1,0 +1,68 @@
+"""Prediction error on the fixed test sets (:mod:`mogan_sym.testset`): per size beside the data's
+floor, by depth below the top, and by (object below, object placed) kind pair."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from mogan_sym.data.format import Dataset, dataset_inventory
+from mogan_sym.learn import AE_PATH
+from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
+from mogan_sym.models.checkpoint import load_autoencoder, load_model
+from mogan_sym.models.features import dataset_graphs
+from mogan_sym.models.metrics import NodeErrors, by_depth, node_errors, table_from
+from mogan_sym.testset import DEFAULT_TEST, floors, scored_parts, size_rule
+
+# the interactions that decide plans: a ring over a ball, pole or cup, a ball into a cup, a cup on a ring
+KEY_PAIRS = ("ball|ring", "pole|ring", "cup|ring", "cup|ball", "ring|cup")
+
+
+class TestGraphs:
+    """The scored test graphs of one mode, built once per edge rule, with each graph's kind pair."""
+
+    def __init__(self, mode: str, test: str | Path = DEFAULT_TEST, ae: AutoEncoder | None = None) -> None:
+        self.mode = mode
+        self.ae = ae or load_autoencoder(AE_PATH)
+        self.parts: dict[str, Dataset] = scored_parts(test, mode)
+        self.floor = floors(test, mode)
+        self._graphs: dict[str, tuple[list, list[str]]] = {}
+
+    def graphs(self, edges: str) -> tuple[list, list[str]]:
+        if edges not in self._graphs:
+            graphs, pairs = [], []
+            for part, ds in self.parts.items():
+                inv = dataset_inventory(ds)
+                keep = [i for i, p in enumerate(ds) if size_rule(self.mode, part, p.k)]
+                all_g = dataset_graphs(ds, self.ae, inv.actions(ds.mode), edges)
+                for i in keep:
+                    p = ds[i]
+                    graphs.append(all_g[i])
+                    pairs.append(f"{inv.instance(p.names[-1]).kind}|{inv.instance(p.new).kind}")
+            self._graphs[edges] = (graphs, pairs)
+        return self._graphs[edges]
+
+
+def pair_table(err: NodeErrors, pairs: list[str]) -> dict[str, dict[str, float]]:
+    """{"below|placed": {e1_dm, n}}: |E1 error| against the object placed on (stable placements)."""
+    top = (err.depth == 0) & ~err.collapsed
+    kinds = np.array(pairs)[err.graph[top]]
+    e1 = err.e1[top]
+    return {k: {"e1_dm": float(e1[kinds == k].mean()), "n": int((kinds == k).sum())} for k in sorted(set(kinds))}
+
+
+def score(model_path: str | Path, tg: TestGraphs) -> dict:
+    """{"table": {size: {e1_dm, e2_dm, e3, brier, n, floor_dm}}, "depth": ..., "pairs": ...}."""
+    net, meta = load_model(model_path, state_sha256(tg.ae))
+    graphs, pairs = tg.graphs(meta["edges"])
+    err = node_errors(net, graphs)
+    table = table_from(err)
+    for k, row in table.items():
+        row["floor_dm"] = tg.floor.get(k, {}).get("floor_dm")
+    return {"name": net.name, "table": table, "depth": by_depth(err), "pairs": pair_table(err, pairs)}
+
+
+def worst_pairs(pairs: dict[str, dict[str, float]], n: int = 6, least: int = 10) -> list[tuple[str, dict]]:
+    rows = [(k, v) for k, v in pairs.items() if v["n"] >= least]
+    return sorted(rows, key=lambda kv: -kv[1]["e1_dm"])[:n]

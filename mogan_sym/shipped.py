@@ -1,0 +1,57 @@
+"""What ships in ``learned/``: each model's data (and the command that collects it), edges,
+architecture options and training configuration -- one place for ``scripts/ship_models.py``,
+the learning curve and README."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from mogan_sym.models.train import TrainConfig
+
+
+@dataclass(frozen=True)
+class Shipped:
+    mode: str  # learned/<mode>/<model>/
+    model: str
+    data: str
+    collect: str  # the command that makes ``data``
+    edges: str
+    options: dict = field(default_factory=dict)
+    config: TrainConfig = TrainConfig()
+
+    def command(self) -> str:
+        opts = " ".join(_flag(k, v) for k, v in self.options.items())
+        c = self.config
+        return (f"python scripts/train.py --model {self.model} --data {self.data} --edges {self.edges} {opts} "
+                f"--schedule {c.schedule} --max-epochs {c.max_epochs} --patience {c.patience} "
+                f"--max-seconds {c.max_seconds:g} --lr {c.lr:g} --out learned/{self.mode}/{self.model}/model.pt"
+                ).replace("  ", " ")
+
+
+def _flag(key: str, value) -> str:
+    if value is True:
+        return f"--{key}"
+    if value is False and key == "embed":
+        return "--no-embed"
+    return f"--{key} {value}"
+
+
+LINEAR_DATA = "data/linear50k"
+LINEAR_COLLECT = "python scripts/collect.py --points 50000 --seed 0 --out data/linear50k"
+BRIDGE_DATA = "data/bridge_legs"
+BRIDGE_COLLECT = "python scripts/collect.py --points 4000 --seed 0 --out data/bridge_legs --mode nonlinear --policy legs"
+
+# every shipped model trains for at most 25 minutes on 2 cores (the issue's budget is 30)
+LINEAR_CONFIG = TrainConfig(schedule="cosine", max_epochs=60, patience=60, max_seconds=1500.0, curve_every=5)
+BRIDGE_CONFIG = TrainConfig(schedule="cosine", max_epochs=150, patience=150, max_seconds=1500.0, curve_every=10)
+MOGAN_OPTIONS = {"e1": "rise"}
+
+SHIPPED_LINEAR_MOGAN = Shipped("linear", "mogan", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", MOGAN_OPTIONS,
+                               LINEAR_CONFIG)
+SHIPPED: tuple[Shipped, ...] = (
+    SHIPPED_LINEAR_MOGAN,
+    Shipped("linear", "mds", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", {}, LINEAR_CONFIG),
+    Shipped("nonlinear", "mogan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, BRIDGE_CONFIG),
+    Shipped("nonlinear", "mogaan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, BRIDGE_CONFIG),
+    Shipped("nonlinear", "moffan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", {}, BRIDGE_CONFIG),
+)

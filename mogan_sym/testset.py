@@ -1,0 +1,118 @@
+"""The fixed held-out test sets: every model, data size and exploration policy is scored on them.
+
+``python scripts/collect_testset.py`` collects, per mode, with seeds no training set uses:
+
+* linear ``random`` -- random exploration, the paper's distribution (sizes 1-8 are scored here);
+* linear ``tall`` -- policy ``undo`` (compounds that keep standing; sizes 9-14 are scored here);
+* nonlinear ``random`` and ``legs`` -- random and bridge-curious exploration (both scored);
+* ``repeat1``, ``repeat2`` (and ``tall_repeat1``) -- the first episodes of ``random`` (``tall``)
+  replayed with the same objects, spawn places, order and actions under placement noise of
+  their own. They give the data's **floor**: for every node of a placement that stood in every
+  repeat, the mean pairwise |E1_a - E1_b| / sqrt(2) (for Gaussian noise that is the expected
+  |E1 - its mean|, the least error any predictor of these features can have on average).
+
+Every part is an ordinary resumable dataset folder (``<out>/<mode>/<part>``), so an interrupted
+collection resumes and a finished one is checked by its manifest.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mogan_sym.collect import collect
+from mogan_sym.data import load_dataset
+from mogan_sym.data.format import Dataset
+from mogan_sym.errors import DatasetError
+
+DEFAULT_TEST = Path("data/test")
+TALL = 9  # sizes from here on are scored on the tall part
+
+
+@dataclass(frozen=True)
+class Part:
+    name: str
+    seed: int
+    points: int
+    policy: str = "random"
+    repeat: int = 0
+
+
+PARTS: dict[str, tuple[Part, ...]] = {
+    "linear": (Part("random", 900001, 3000), Part("tall", 900002, 2000, "undo"),
+               Part("repeat1", 900001, 1000, repeat=1), Part("repeat2", 900001, 1000, repeat=2),
+               Part("tall_repeat1", 900002, 1000, "undo", repeat=1)),
+    "nonlinear": (Part("random", 900011, 1500), Part("legs", 900012, 1000, "legs"),
+                  Part("repeat1", 900011, 500, repeat=1), Part("repeat2", 900011, 500, repeat=2)),
+}
+SCORED = {"linear": ("random", "tall"), "nonlinear": ("random", "legs")}
+FLOORS = {"linear": (("random", "repeat1", "repeat2"), ("tall", "tall_repeat1")),
+          "nonlinear": (("random", "repeat1", "repeat2"),)}
+
+
+def collect_testset(out: str | Path = DEFAULT_TEST, workers: int | None = None, progress: bool = True) -> dict:
+    """Collect (or finish) every part; returns {mode: {part: (points, sha256)}}."""
+    result: dict = {}
+    for mode, parts in PARTS.items():
+        for p in parts:
+            r = collect(Path(out) / mode / p.name, p.points, seed=p.seed, mode=mode, workers=workers,
+                        progress=progress, policy=p.policy, repeat=p.repeat)
+            result.setdefault(mode, {})[p.name] = (r.points, r.sha256)
+    return result
+
+
+def load_part(folder: str | Path, mode: str, part: str) -> Dataset:
+    path = Path(folder) / mode / part
+    if not (path / "manifest.json").exists():
+        raise DatasetError(str(path), "no test set here: run python scripts/collect_testset.py "
+                                      f"--out {folder}")
+    return load_dataset(path)
+
+
+def scored_parts(folder: str | Path, mode: str) -> dict[str, Dataset]:
+    return {p: load_part(folder, mode, p) for p in SCORED[mode]}
+
+
+def size_rule(mode: str, part: str, k: int) -> bool:
+    """Which part a size is scored on: linear sizes 1-8 on ``random``, 9-14 on ``tall``; every
+    size of both nonlinear parts."""
+    if mode != "linear":
+        return True
+    return k >= TALL if part == "tall" else k < TALL
+
+
+def _points_by_key(ds: Dataset) -> dict[tuple, object]:
+    out, count = {}, defaultdict(int)
+    for p in ds:
+        i = count[p.episode]
+        count[p.episode] += 1
+        out[(p.episode, i)] = p
+    return out
+
+
+def floor_by_size(datasets: list[Dataset]) -> dict[int, dict[str, float]]:
+    """{size: {floor_dm, pairs}}: the E1 spread between repeats of the same ordered objects."""
+    maps = [_points_by_key(d) for d in datasets]
+    acc: dict[int, list[float]] = defaultdict(list)
+    for key, p0 in maps[0].items():
+        same = [m.get(key) for m in maps]
+        if any(q is None or q.names != p0.names or q.new != p0.new or q.action != p0.action
+               or q.e3 for q in same):
+            continue
+        e1 = np.stack([q.e1 for q in same]) * 10.0  # (repeats, k, 2) in dm
+        spread = [np.abs(e1[a] - e1[b]).mean(1) / np.sqrt(2) for a in range(len(same)) for b in range(a)]
+        acc[p0.k].extend(np.mean(spread, axis=0).tolist())
+    return {k: {"floor_dm": float(np.mean(v)), "nodes": len(v)} for k, v in sorted(acc.items())}
+
+
+def floors(folder: str | Path, mode: str) -> dict[int, dict[str, float]]:
+    """The floor per size, each size from the repeats of the part it is scored on."""
+    out: dict[int, dict[str, float]] = {}
+    for group in FLOORS[mode]:
+        for k, v in floor_by_size([load_part(folder, mode, p) for p in group]).items():
+            if size_rule(mode, group[0], k):
+                out[k] = v
+    return out

@@ -1,0 +1,27 @@
+"""Named model configurations tried against each other on the same data and budget
+(``scripts/compare_models.py``); README "Learning" reports what each measured."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Variant:
+    model: str
+    options: dict = field(default_factory=dict)
+    regression: str = "l1"
+    note: str = ""
+
+
+VARIANTS: dict[str, Variant] = {
+    "paper": Variant("mogan", {"embed": False}, "mse", "the paper's MOGAN: 2 GCNConv, mean+max pooling, MSE"),
+    "mogan-v1": Variant("mogan", {}, note="shipped until 2026-12-14: + residual per-node layer, L1"),
+    "deep4": Variant("mogan", {"layers": 4, "position": True}, note="4 GCN layers, depth/index node features"),
+    "gru": Variant("mogan", {"position": True, "readout": "gru"},
+                   note="depth/index features, bidirectional GRU readout along the compound"),
+    "rise": Variant("mogan", {"e1": "rise"}, note="E1 as telescoped rises over the compound's prefixes"),
+    "rise-gru": Variant("mogan", {"e1": "rise", "position": True, "readout": "gru"},
+                        note="telescoped rises + depth/index features + GRU readout"),
+    "mds": Variant("mds", note="the paper's baseline (padded MLP)"),
+}

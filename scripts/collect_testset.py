@@ -1,0 +1,31 @@
+#!/usr/bin/env python
+"""Collect the fixed held-out test sets (both modes, every part): python scripts/collect_testset.py
+
+Seeds no training set uses; random exploration, a tall slice from policy undo, and repeats of
+the same ordered objects under other placement noise (the data's floor). Resumes when re-run.
+Ends with one line per part: ``<mode>/<part> <N> points sha256 <hex>``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from mogan_sym.cli import run_main
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="data/test", help="test set folder (default data/test)")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    a = ap.parse_args()
+    from mogan_sym.testset import collect_testset
+
+    for mode, parts in collect_testset(a.out, a.workers, progress=not a.quiet).items():
+        for part, (n, sha) in parts.items():
+            print(f"{mode}/{part} {n} points sha256 {sha}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(main)

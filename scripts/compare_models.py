@@ -1,0 +1,72 @@
+#!/usr/bin/env python
+"""Train named model variants on the same data, split, epochs and schedule; compare them.
+
+    python scripts/compare_models.py --data data/linear50k --points 10000 --epochs 60 \\
+        [--variants paper,mogan-v1,deep4,gru,rise,rise-gru] [--out results/compare.json]
+
+Prints validation and test-split E1 (dm) by size for each (choose on validation).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+
+from mogan_sym.cli import run_main
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--points", type=int, default=None)
+    ap.add_argument("--epochs", type=int, default=60)
+    ap.add_argument("--schedule", choices=["step", "cosine"], default="cosine")
+    ap.add_argument("--lr", type=float, default=3e-3)
+    ap.add_argument("--variants", default="paper,mogan-v1,deep4,gru,rise,rise-gru")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--out", default="results/compare.json")
+    a = ap.parse_args()
+    import torch
+
+    from mogan_sym.learn import AE_PATH, dataset_splits
+    from mogan_sym.models.checkpoint import load_autoencoder
+    from mogan_sym.models.features import feature_dim
+    from mogan_sym.models.metrics import errors_by_size
+    from mogan_sym.models.train import TrainConfig, train_model
+    from mogan_sym.variants import VARIANTS
+
+    torch.set_num_threads(a.threads)
+    ae = load_autoencoder(AE_PATH)
+    names = [v for v in a.variants.split(",") if v]
+    unknown = [v for v in names if v not in VARIANTS]
+    if unknown:
+        from mogan_sym.errors import MoganError
+
+        raise MoganError("--variants", f"unknown {', '.join(unknown)} (known: {', '.join(VARIANTS)})")
+    (train, val, test), ds, actions = dataset_splits(a.data, ae, "chain:prev" if "linear" in str(a.data) else
+                                                     "alg1_all:prev", points=a.points)
+    out_path = Path(a.out)
+    results = json.loads(out_path.read_text()) if out_path.exists() else {}
+    for name in names:
+        v = VARIANTS[name]
+        cfg = replace(TrainConfig(), model=v.model, regression=v.regression, schedule=a.schedule, lr=a.lr,
+                      max_epochs=a.epochs, patience=a.epochs, max_seconds=1e9)
+        net, info = train_model(train, val, feature_dim(actions), cfg, progress=False, **v.options)
+        row = {"variant": name, "note": v.note, "parameters": net.parameter_count(), "points": len(ds),
+               "epochs": info["epochs"], "seconds": round(info["seconds"], 1), "best_epoch": info["best_epoch"],
+               "val": {str(k): r for k, r in errors_by_size(net, val).items()},
+               "test": {str(k): r for k, r in errors_by_size(net, test).items()},
+               "train": {str(k): r for k, r in errors_by_size(net, train[:: max(1, len(train) // len(val))]).items()}}
+        results[f"{name}@{len(ds)}"] = row
+        out_path.parent.mkdir(parents=True, exist_ok=True)
+        out_path.write_text(json.dumps(results, indent=1))
+        fmt = lambda t: " ".join(f"{k}:{r['e1_dm']:.3f}" for k, r in t.items() if r["e1_dm"] is not None and int(k) <= 8)
+        print(f"{name} ({row['parameters']} params, {row['epochs']} epochs, {row['seconds']} s)\n"
+              f"  val   {fmt(row['val'])}\n  test  {fmt(row['test'])}\n  train {fmt(row['train'])}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(main)
