@@ -38,6 +38,8 @@ def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "
     the fixed test set (:mod:`mogan_sym.testset`)."""
     ae = load_autoencoder(ae_path)
     (train, val, test), ds, actions = dataset_splits(data, ae, edges, cfg.seed, points)
+    if model_config.get("stack_prior") is True:  # heights from depth_min need the camera's height
+        model_config = {**model_config, "stack_prior": float(dataset_inventory(ds).camera.height)}
     cfg = replace(cfg, model=model, edges=edges)
     net, info = train_model(train, val, feature_dim(actions), cfg, progress=progress, **model_config)
     table = errors_by_size(net, test)

@@ -24,11 +24,13 @@ class Shipped:
         c = self.config
         return (f"python scripts/train.py --model {self.model} --data {self.data} --edges {self.edges} {opts} "
                 f"--schedule {c.schedule} --max-epochs {c.max_epochs} --patience {c.patience} "
-                f"--max-seconds {c.max_seconds:g} --lr {c.lr:g} --out learned/{self.mode}/{self.model}/model.pt"
+                f"--max-seconds {c.max_seconds:g} --lr {c.lr:g} "
+                + (f"--curve-every {c.curve_every} " if c.curve_every else "") + f"--out learned/{self.mode}/{self.model}/model.pt"
                 ).replace("  ", " ")
 
 
 def _flag(key: str, value) -> str:
+    key = key.replace("_", "-")
     if value is True:
         return f"--{key}"
     if value is False and key == "embed":

@@ -23,5 +23,13 @@ VARIANTS: dict[str, Variant] = {
     "rise": Variant("mogan", {"e1": "rise"}, note="E1 as telescoped rises over the compound's prefixes"),
     "rise-gru": Variant("mogan", {"e1": "rise", "position": True, "readout": "gru"},
                         note="telescoped rises + depth/index features + GRU readout"),
+    "rise-wide": Variant("mogan", {"e1": "rise", "hidden": 64, "decoder": (192, 96)},
+                         note="telescoped rises, graph layers 64 wide, decoder 192-96 (~4x parameters)"),
+    "rise-gru-wide": Variant("mogan", {"e1": "rise", "position": True, "readout": "gru", "hidden": 64,
+                                       "decoder": (192, 96)}, note="rise-gru, 64 wide, decoder 192-96"),
+    "rise-stack": Variant("mogan", {"e1": "rise", "stack_prior": 1.0},
+                          note="telescoped rises as residuals over 'rests on top' (heights from depth_min)"),
+    "rise-gru-stack": Variant("mogan", {"e1": "rise", "stack_prior": 1.0, "position": True, "readout": "gru"},
+                              note="rise-stack + depth/index features + GRU readout"),
     "mds": Variant("mds", note="the paper's baseline (padded MLP)"),
 }

@@ -2,7 +2,7 @@
 """Train an effect model: python scripts/train.py --model mogan|mds|mogaan|moffan --data data/linear
 
 MOGAN's architecture options (README "Learning" has what each measured): ``--e1 rise`` (the
-telescoped rise, shipped), ``--position``, ``--readout gru``, ``--layers N``, ``--no-embed``;
+telescoped rise), ``--stack-prior``, ``--position``, ``--readout gru``, ``--layers N``, ``--no-embed``;
 ``--paper`` is the paper's configuration (2 GCN layers, no residual embedding, MSE, step decay).
 """
 
@@ -41,6 +41,8 @@ def main() -> int:
     ap.add_argument("--e1", choices=["node", "rise"], default=None, help="MOGAN: E1 per node, or telescoped rises")
     ap.add_argument("--readout", choices=["pool", "gru"], default=None, help="MOGAN: pooling, or + a GRU")
     ap.add_argument("--position", action="store_true", help="MOGAN: nodes carry their depth and index")
+    ap.add_argument("--stack-prior", action="store_true",
+                    help="MOGAN with --e1 rise: learn the rise as a residual over 'rests on top'")
     ap.add_argument("--layers", type=int, default=None, help="MOGAN: graph layers (default 2)")
     ap.add_argument("--hidden", type=int, default=None, help="graph layer width (MOGAN default 32)")
     ap.add_argument("--no-embed", action="store_true", help="MOGAN: no residual per-node layer")
@@ -59,6 +61,8 @@ def main() -> int:
     model_config = {k: v for k, v in options.items() if v is not None}
     if a.position:
         model_config["position"] = True
+    if a.stack_prior:
+        model_config["stack_prior"] = True
     if a.no_embed or a.paper:
         model_config["embed"] = False
     card = train_and_save(a.data, a.model, out, edges, a.ae, cfg, measure_batch1=a.measure_batch1, points=a.points,

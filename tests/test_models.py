@@ -182,3 +182,20 @@ def test_a_rise_model_answers_deep_nodes_with_its_own_prefix_predictions():
             rises.append(p.e1[0])
     for i in range(5):
         assert torch.allclose(full[i], sum(rises[i:]), atol=1e-5)
+
+
+def test_the_stack_prior_puts_an_object_on_top_of_the_last_one_by_perceived_heights():
+    model = make_model("mogan", F, e1="rise", stack_prior=1.0).eval()
+    last = model.net_e1.decoder[-1]
+    torch.nn.init.zeros_(last.weight)
+    torch.nn.init.zeros_(last.bias)  # the network adds nothing: the prior alone
+    heights = [0.10, 0.05, 0.02]
+    nodes = np.zeros((3, F), dtype=np.float32)
+    nodes[:, 4] = 1.0 - np.array(heights)  # depth_min of an object resting on the table
+    new = np.zeros(F, dtype=np.float32)
+    new[4] = 1.0 - 0.03
+    with torch.no_grad():
+        e1 = model(Batch.from_data_list([make_graph(nodes, new, "chain:prev")])).e1.numpy()
+    # boxes (m): [0, .10], [.10, .15], [.15, .17], new [.17, .20]; E1 in dm
+    want = [[2.0 - 1.0, 0.0 - 1.7], [2.0 - 1.5, 1.0 - 1.7], [2.0 - 1.7, 1.5 - 1.7]]
+    assert np.allclose(e1, want, atol=1e-4)

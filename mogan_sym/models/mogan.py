@@ -14,6 +14,10 @@ added, each measured against it on the same data and budget (README, "Learning")
 * ``e1="rise"``: the E1 network predicts only the new object's rise over the compound's last
   object, and every node's E1 is the telescoped sum of rises over the compound's prefixes
   (:mod:`mogan_sym.models.prefix`); trained on the last node of every placement.
+* ``stack_prior`` (with ``e1="rise"``; the camera's height in m): the rise is predicted as a
+  residual over "rests on top of the last object", (h_new, -h_last), each object's height read
+  from its perceived ``depth_min`` (column ``depth_col``) as camera height - depth_min. The
+  network then learns only where objects nest, slide or tip, not the heights themselves.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from torch_geometric.nn import GCNConv, global_max_pool, global_mean_pool
 from torch_geometric.utils import scatter, to_dense_batch
 
 from mogan_sym.models.base import Prediction, ThreeNetModel, mlp
+from mogan_sym.models.features import DM
 from mogan_sym.models.prefix import graph_layout, prefixes, telescope
 
 READOUTS = ("pool", "gru")
@@ -91,12 +96,16 @@ class Mogan(ThreeNetModel):
     conv = GCNConv
 
     def __init__(self, feat_dim: int, hidden: int = 32, decoder: tuple[int, int] = (96, 48), layers: int = 2,
-                 embed: bool = True, position: bool = False, readout: str = "pool", e1: str = "node") -> None:
+                 embed: bool = True, position: bool = False, readout: str = "pool", e1: str = "node",
+                 stack_prior: float | None = None, depth_col: int = 4) -> None:
         if readout not in READOUTS or e1 not in E1_MODES or layers < 2:
             raise ValueError(f"readout {readout!r} / e1 {e1!r}: expected one of {READOUTS} / {E1_MODES}, "
                              f"and at least 2 layers")
         super().__init__(feat_dim, hidden=hidden, decoder=list(decoder), layers=layers, embed=embed,
-                         position=position, readout=readout, e1=e1)
+                         position=position, readout=readout, e1=e1, stack_prior=stack_prior, depth_col=depth_col)
+        if stack_prior is not None and e1 != "rise":
+            raise ValueError("stack_prior needs e1='rise'")
+        self.stack_prior, self.depth_col = stack_prior, depth_col
         self.hidden, self.decoder = hidden, tuple(decoder)
         self.opts = {"layers": layers, "embed": embed, "position": position, "readout": readout}
         self.e1_mode = e1
@@ -111,17 +120,27 @@ class Mogan(ThreeNetModel):
             self.net_e1 = GraphEffectNet(self.feat_dim, 2, self.hidden, self.decoder, type(self).conv,
                                          per_graph=True, **self.opts)
 
+    def rise(self, x: torch.Tensor, new: torch.Tensor, batch) -> torch.Tensor:
+        """(B, 2) rise of each graph's new object over its last node, in dm (normed inputs)."""
+        out = self.net_e1(x, new, batch)
+        if self.stack_prior is None:
+            return out
+        c = self.depth_col
+        height = lambda f: (self.stack_prior - (f[:, c] * self.x_std[c] + self.x_mean[c])) * DM
+        sizes, first = graph_layout(batch.batch, batch.num_graphs)
+        return out + torch.stack([height(new), -height(x[first + sizes - 1])], dim=1)
+
     def forward(self, batch: Batch) -> Prediction:
         if self.e1_mode == "node":
             return super().forward(batch)
         x, new = self.normed(batch)
         e2 = self.net_e2(x, new, batch)
         e3 = scatter(self.net_e3(x, new, batch)[:, 0], batch.batch, dim=0, dim_size=batch.num_graphs, reduce="mean")
-        rise = self.net_e1(x, new, batch)
+        rise = self.rise(x, new, batch)
         sizes, first = graph_layout(batch.batch, batch.num_graphs)
         if self.training:  # the rise is learned on each placement's last node
             return Prediction(rise, e2[:, :4], e2[:, 4:], e3, e1_index=first + sizes - 1)
         pref, g_of, j_of = prefixes(x, batch.edge_index, batch.batch, batch.num_graphs)
-        rise_pref = self.net_e1(pref.x, pref.new, pref) if pref.num_graphs else rise[:0]
+        rise_pref = self.rise(pref.x, pref.new, pref) if pref.num_graphs else rise[:0]
         e1 = telescope(rise, rise_pref, g_of, j_of, batch.batch, batch.num_graphs)
         return Prediction(e1, e2[:, :4], e2[:, 4:], e3)
