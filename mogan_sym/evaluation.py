@@ -62,6 +62,23 @@ def prediction_text(details: dict[str, dict[str, dict]]) -> str:
     return "\n".join(out)
 
 
+def learning_curve_section(out_dir: Path) -> list[str]:
+    """The learning curve's table (and plot) if ``scripts/learning_curve.py`` wrote one beside
+    the report, else the command that makes it."""
+    path = out_dir / "learning_curve.json"
+    head = ["## Learning curve (MOGAN E1 in dm on the fixed test set by training-set size)", ""]
+    if not path.exists():
+        return head + ["Not run: `python scripts/learning_curve.py --data data/linear50k "
+                       f"--out {out_dir / 'learning_curve'}`.", ""]
+    rows = json.loads(path.read_text())
+    sizes = sorted({int(k) for t in rows.values() for k in t})
+    lines = ["| points | " + " | ".join(str(k) for k in sizes) + " |", "|---|" + "---|" * len(sizes)]
+    for n, t in rows.items():
+        cells = [t.get(str(k), {}).get("e1_dm") for k in sizes]
+        lines.append(f"| {int(n):,} | " + " | ".join("-" if c is None else f"{c:.3f}" for c in cells) + " |")
+    return head + lines + ["", "![learning curve](learning_curve.png)", ""]
+
+
 def keyed(tables: dict[str, dict]) -> dict:
     """{panel: {model: {size: errors}}} with string sizes, for JSON."""
     return {p: {m: {str(k): v for k, v in t.items()} for m, t in tabs.items()} for p, tabs in tables.items()}
@@ -93,6 +110,7 @@ def report(out_dir: Path, quick: bool = False, seed: int = 0, configs: int = 10,
         plot_tables(out_dir / "prediction.png", pred)
         doc += ["## Prediction error on the fixed test sets (paper Table IV layout)", "", "```",
                 prediction_text(details), "```", "", "![prediction error](prediction.png)", ""]
+        doc += learning_curve_section(out_dir)
     plans = run_plans(["mogan", "mds", "random"], sizes, configs, seed, workers)
     numbers["plans"] = plans
     plot_plans(out_dir / "plans.png", plans["results"])

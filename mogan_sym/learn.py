@@ -11,7 +11,7 @@ from pathlib import Path
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import dataset_inventory
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
-from mogan_sym.models.checkpoint import card_path, load_autoencoder, load_model, save_model, write_card
+from mogan_sym.models.checkpoint import card_path, load_autoencoder, load_model, save_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
@@ -58,14 +58,24 @@ def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "
     }
     save_model(out, net, edges=edges, actions=[str(a) for a in actions], ae_sha256=state_sha256(ae), card=card)
     if test_set is not None:
-        from mogan_sym.prediction import TestGraphs, score
-
-        s = score(out, TestGraphs(ds.mode, test_set, ae))
-        card["metrics"]["testset"] = {"folder": str(test_set), "by_size": {str(k): v for k, v in s["table"].items()},
-                                      "depth": {str(k): v for k, v in s["depth"].items()}}
-        write_card(Path(out), {**card, "model": net.name, "edges": edges, "ae_sha256": state_sha256(ae),
-                               "parameters": net.parameter_count()})
+        card["metrics"]["testset"] = record_testset(out, test_set, ae_path)
     return {**card, "parameters": net.parameter_count()}
+
+
+def record_testset(model_path: str | Path, test_set: str | Path, ae_path: str | Path = AE_PATH) -> dict:
+    """Write the checkpoint's errors on the fixed test set (by size, by depth) into its card."""
+    import json
+
+    from mogan_sym.prediction import TestGraphs, score
+
+    path = card_path(model_path)
+    card = json.loads(path.read_text())
+    s = score(model_path, TestGraphs(card["data"]["mode"], test_set, load_autoencoder(ae_path)))
+    rec = {"folder": str(test_set), "by_size": {str(k): v for k, v in s["table"].items()},
+           "depth": {str(k): v for k, v in s["depth"].items()}}
+    card["metrics"]["testset"] = rec
+    path.write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
+    return rec
 
 
 def fixture_metrics(model_path: str | Path, fixture: str | Path, ae_path: str | Path = AE_PATH) -> dict[str, float]:

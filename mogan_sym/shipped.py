@@ -41,11 +41,11 @@ def _flag(key: str, value) -> str:
 LINEAR_DATA = "data/linear50k"
 LINEAR_COLLECT = "python scripts/collect.py --points 50000 --seed 0 --out data/linear50k"
 BRIDGE_DATA = "data/bridge_legs"
-BRIDGE_COLLECT = "python scripts/collect.py --points 4000 --seed 0 --out data/bridge_legs --mode nonlinear --policy legs"
+BRIDGE_COLLECT = "python scripts/collect.py --points 12000 --seed 0 --out data/bridge_legs --mode nonlinear --policy legs"
 
 # every shipped model trains for at most 25 minutes on 2 cores (the budget is 30)
 LINEAR_CONFIG = TrainConfig(schedule="cosine", max_epochs=60, patience=60, max_seconds=1500.0, curve_every=5)
-BRIDGE_CONFIG = TrainConfig(schedule="cosine", max_epochs=150, patience=150, max_seconds=1500.0, curve_every=10)
+BRIDGE_CONFIG = TrainConfig(schedule="cosine", max_epochs=80, patience=80, max_seconds=1500.0, curve_every=5)
 MOGAN_OPTIONS = {"e1": "rise"}
 
 SHIPPED_LINEAR_MOGAN = Shipped("linear", "mogan", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", MOGAN_OPTIONS,

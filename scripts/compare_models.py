@@ -45,8 +45,10 @@ def main() -> int:
         from mogan_sym.errors import MoganError
 
         raise MoganError("--variants", f"unknown {', '.join(unknown)} (known: {', '.join(VARIANTS)})")
-    (train, val, test), ds, actions = dataset_splits(a.data, ae, "chain:prev" if "linear" in str(a.data) else
-                                                     "alg1_all:prev", points=a.points)
+    from mogan_sym.data import load_dataset
+
+    edges = "chain:prev" if load_dataset(a.data).mode == "linear" else "alg1_all:prev"
+    (train, val, test), ds, actions = dataset_splits(a.data, ae, edges, points=a.points)
     out_path = Path(a.out)
     results = json.loads(out_path.read_text()) if out_path.exists() else {}
     for name in names:

@@ -22,8 +22,10 @@ def main() -> int:
     ap.add_argument("--mode", help="train only this mode's models")
     ap.add_argument("--test", default="data/test", help="the fixed test sets (scripts/collect_testset.py)")
     ap.add_argument("--results", default="results", help="where the training-curve plots go")
+    ap.add_argument("--score-only", action="store_true",
+                    help="train nothing: record the test-set and fixture errors of the checkpoints in their cards")
     a = ap.parse_args()
-    from mogan_sym.learn import LEARNED, record_fixture, train_and_save
+    from mogan_sym.learn import LEARNED, record_fixture, record_testset, train_and_save
     from mogan_sym.report import plot_training
     from mogan_sym.shipped import SHIPPED
 
@@ -31,7 +33,14 @@ def main() -> int:
         if (a.only and a.only != s.model) or (a.mode and a.mode != s.mode):
             continue
         out = LEARNED / s.mode / s.model / "model.pt"
-        card = train_and_save(s.data, s.model, out, s.edges, cfg=s.config, command=s.command(), test_set=a.test,
+        test = a.test if Path(a.test, s.mode).is_dir() else None
+        if a.score_only:
+            fx = record_fixture(out, FIXTURES[s.mode])
+            if test:
+                record_testset(out, test)
+            print(f"{s.mode}/{s.model}: fixture E1 {fx['e1_dm']:.3f}" + (" (+ test set)" if test else ""))
+            continue
+        card = train_and_save(s.data, s.model, out, s.edges, cfg=s.config, command=s.command(), test_set=test,
                               **s.options)
         fx = record_fixture(out, FIXTURES[s.mode])
         plot_training(Path(a.results) / f"training_{s.mode}_{s.model}.png", card["train"]["curve"])
