@@ -24,7 +24,12 @@ def main() -> int:
     ap.add_argument("--results", default="results", help="where the training-curve plots go")
     ap.add_argument("--score-only", action="store_true",
                     help="train nothing: record the test-set and fixture errors of the checkpoints in their cards")
+    ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's own)")
     a = ap.parse_args()
+    if a.threads:
+        import torch
+
+        torch.set_num_threads(a.threads)
     from mogan_sym.learn import LEARNED, record_fixture, record_testset, train_and_save
     from mogan_sym.report import plot_training
     from mogan_sym.shipped import SHIPPED

@@ -51,7 +51,7 @@ def main() -> int:
     a = ap.parse_args()
     from mogan_sym.data import load_dataset
 
-    mode = load_dataset(a.data).mode
+    mode = load_dataset(a.data, a.points).mode
     edges = a.edges or ("chain:prev" if mode == "linear" else "alg1_all:prev")
     out = a.out or f"learned/{mode}/{a.model}/model.pt"
     cfg = replace(TrainConfig(), batch_size=a.batch_size, lr=a.lr, max_epochs=a.max_epochs, patience=a.patience,

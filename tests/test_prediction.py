@@ -1,0 +1,54 @@
+"""Prediction error on the fixed test sets: the layout `evaluate.py prediction --json` prints,
+the floor beside it, and the breakdowns (here on the fixture shards standing in for the parts)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mogan_sym.testset import PARTS
+
+ROOT = Path(__file__).resolve().parent.parent
+SHARD = {"linear": ROOT / "tests/fixtures/linear_shard", "nonlinear": ROOT / "tests/fixtures/bridge_shard"}
+
+
+@pytest.fixture(scope="module")
+def test_set(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("test_set")
+    for mode, parts in PARTS.items():
+        for p in parts:
+            (root / mode).mkdir(exist_ok=True)
+            (root / mode / p.name).symlink_to(SHARD[mode], target_is_directory=True)
+    return root
+
+
+def test_prediction_json_has_floor_beside_each_size(test_set):
+    out = subprocess.run([sys.executable, "scripts/evaluate.py", "prediction", "--json", "--test", str(test_set),
+                          "--plot", str(test_set / "p.png")], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout)
+    assert set(got) == {"mogan", "mds", "bridge"} and set(got["bridge"]) == {"mogan", "mogaan", "moffan"}
+    row = got["mogan"]["1"]
+    assert {"e1_dm", "e2_dm", "e3", "brier", "n", "floor_dm"} <= set(row)
+    # the stand-in repeats are the same points: the floor is 0; the tall part scores no size < 9
+    assert row["floor_dm"] == 0.0
+    assert sum(r["n"] for r in got["mogan"].values()) == 100  # every fixture point, once
+    assert 0.0 <= row["brier"] <= row["e3"] <= 1.0
+
+
+def test_prediction_text_names_worst_pairs_and_depth(test_set):
+    from mogan_sym import evaluation as ev
+
+    text = ev.prediction_text(ev.prediction_details(test=test_set))
+    assert "floor E1" in text and "worst below|placed pairs" in text and "E1 by depth below the top: 0:" in text
+
+
+def test_a_missing_test_set_is_one_line_naming_the_folder(tmp_path):
+    out = subprocess.run([sys.executable, "scripts/evaluate.py", "prediction", "--test", str(tmp_path / "none")],
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines()[-1].startswith(f"error: {tmp_path / 'none'}/linear/random: no test set")
