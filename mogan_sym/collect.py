@@ -7,8 +7,8 @@ a random order with random actions of the mode until the compound collapses, the
 or the set is used up -- the paper's exploration cycle.
 
 Policy ``undo`` (any mode) keeps compounds standing: a placement that collapses is kept as a
-data point, then undone, and another object is tried (``UNDO_TRIES`` per step); its episodes
-draw at least half the set. Random exploration gives 46 of 5000 linear points at size 8, 5 at
+data point, then undone, and another object is tried, until one stands or none is left; its
+episodes take the whole set. Random exploration gives 46 of 5000 linear points at size 8, 5 at
 size 10 and none past 11; this policy reaches the whole set.
 
 Policy ``legs`` (nonlinear modes) is that cycle with a curiosity for bridges: every second
@@ -38,7 +38,6 @@ from mogan_sym.world import Scene
 
 CHUNK_EPISODES = 8
 POLICIES = ("random", "legs", "undo")
-UNDO_TRIES = 3  # policy undo: collapsed tries at one step before the episode ends
 
 
 def _order(inventory: Inventory, mode: str, chosen: list[str], policy: str, episode: int,
@@ -64,29 +63,24 @@ def _order(inventory: Inventory, mode: str, chosen: list[str], policy: str, epis
 def _undo_steps(scene: Scene, names: list[str], n_actions: int, rng: np.random.Generator):
     """Policy ``undo``: (object, action index) tries; ``send(placement)`` reports each outcome.
 
-    A try that collapses is kept as a data point, then undone (the scene restored to before it)
-    and another object is tried; after ``UNDO_TRIES`` collapsed tries at one step, or when the
-    set is used up, the episode ends. Compounds stand far longer than under random exploration.
+    At every step the objects left are tried in a fresh random order: a try that collapses is
+    kept as a data point, then undone (the scene restored to before it) and the next object is
+    tried. The episode ends when the set is used up or no object left stands on the compound.
     """
-    left = [str(n) for n in rng.permutation(names)]
+    left = [str(n) for n in names]
     while left:
         saved = scene.save()
-        failed: list[str] = []
-        stood = False
-        for _ in range(UNDO_TRIES):
-            name = next((n for n in left if n not in failed), None)
-            if name is None:
-                break
+        stood = None
+        for name in [str(n) for n in rng.permutation(left)]:
             pl = yield name, int(rng.integers(n_actions))
             if not pl.e3:
-                left.remove(name)
-                stood = True
+                stood = name
                 break
-            failed.append(name)
             scene.restore(saved)
         scene.forget(saved)
-        if not stood:
+        if stood is None:
             return
+        left.remove(stood)
 
 
 def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy: str = "random",
@@ -100,8 +94,8 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
     rng = np.random.default_rng(np.random.SeedSequence([seed, episode]))
     noise = np.random.default_rng(np.random.SeedSequence([seed, episode, repeat])) if repeat else None
     pool = inventory.instances(inventory.mode(mode).set)
-    # policy undo keeps compounds standing; it draws at least half the set so that they grow tall
-    n = int(rng.integers(len(pool) // 2 if policy == "undo" else 2, len(pool) + 1))
+    # policy undo keeps compounds standing and takes the whole set, so that they can grow tall
+    n = len(pool) if policy == "undo" else int(rng.integers(2, len(pool) + 1))
     chosen = [pool[i].name for i in sorted(rng.choice(len(pool), size=n, replace=False))]
     actions = inventory.actions(mode)
     cam = inventory.camera
