@@ -5,8 +5,9 @@
         [--epochs 60] [--test data/test] [--out results/learning_curve]
 
 Each size trains the shipped MOGAN configuration on the first N points (same epochs and schedule)
-into <out>/mogan_<N>/model.pt (kept: a finished size is not retrained), then scores it; writes
-<out>.json and <out>.png and prints the table.
+into <out>/mogan_<N>/model.pt (kept: a finished size is not retrained), then scores it; the size
+the shipped MOGAN was trained on (same data folder, all of it) is the shipped checkpoint itself.
+Writes <out>.json and <out>.png and prints the table.
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ def main() -> int:
     ap.add_argument("--test", default="data/test")
     ap.add_argument("--out", default="results/learning_curve")
     a = ap.parse_args()
-    from mogan_sym.learn import train_and_save
+    from mogan_sym.learn import LEARNED, train_and_save
+    from mogan_sym.models.checkpoint import card_path
     from mogan_sym.prediction import TestGraphs, score
     from mogan_sym.report import plot_curve
     from mogan_sym.shipped import SHIPPED_LINEAR_MOGAN
@@ -37,9 +39,14 @@ def main() -> int:
     cfg = ship.config if a.epochs is None else replace(ship.config, max_epochs=a.epochs)
     tg = TestGraphs("linear", a.test)
     rows: dict[str, dict] = {}
+    shipped = LEARNED / "linear" / "mogan" / "model.pt"
+    card = json.loads(card_path(shipped).read_text()) if card_path(shipped).exists() else {"data": {}}
     for n in [int(p) for p in a.points.split(",") if p]:
         path = base / f"mogan_{n}" / "model.pt"
-        if not (path.exists() and path.with_name("card.json").exists()):
+        if (a.epochs is None and card["data"].get("points") == n
+                and Path(card["data"].get("folder", "")).resolve() == Path(a.data).resolve()):
+            path = shipped
+        elif not (path.exists() and path.with_name("card.json").exists()):
             train_and_save(a.data, "mogan", path, ship.edges, cfg=cfg, points=n, progress=False,
                            command=f"python scripts/learning_curve.py --data {a.data} --points {n}", **ship.options)
         rows[str(n)] = score(path, tg)["table"]

@@ -45,10 +45,11 @@ def main() -> int:
                 record_testset(out, test)
             print(f"{s.mode}/{s.model}: fixture E1 {fx['e1_dm']:.3f}" + (" (+ test set)" if test else ""))
             continue
-        card = train_and_save(s.data, s.model, out, s.edges, cfg=s.config, command=s.command(), test_set=test,
-                              **s.options)
+        card = train_and_save(s.data, s.model, out, s.edges, cfg=s.config, command=s.command(), **s.options)
         fx = record_fixture(out, FIXTURES[s.mode])
         plot_training(Path(a.results) / f"training_{s.mode}_{s.model}.png", card["train"]["curve"])
+        if test:  # last: an unfinished test set is one line, and the checkpoint is already saved
+            record_testset(out, test)
         m = card["metrics"]["test"]
         print(f"{s.mode}/{s.model}: {card['parameters']} parameters, {card['train']['seconds']:.0f} s, test E1 "
               f"{m['e1_dm']:.3f} dm, E2 {m['e2_dm']:.3f} dm, E3 {m['e3']:.3f}; fixture E1 {fx['e1_dm']:.3f}", flush=True)

@@ -52,3 +52,31 @@ def test_a_missing_test_set_is_one_line_naming_the_folder(tmp_path):
                          cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
     assert out.stderr.strip().splitlines()[-1].startswith(f"error: {tmp_path / 'none'}/linear/random: no test set")
+
+
+def test_compare_models_trains_each_variant_on_the_same_split(tmp_path):
+    out = tmp_path / "compare.json"
+    r = subprocess.run([sys.executable, "scripts/compare_models.py", "--data", str(SHARD["linear"]), "--epochs", "2",
+                        "--variants", "rise,paper", "--out", str(out)], cwd=ROOT, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    got = json.loads(out.read_text())
+    assert set(got) == {"rise@100", "paper@100"}
+    assert got["rise@100"]["parameters"] != got["paper@100"]["parameters"]  # the paper's has no residual layer
+    assert got["rise@100"]["val"].keys() == got["paper@100"]["val"].keys()  # one split for both
+    bad = subprocess.run([sys.executable, "scripts/compare_models.py", "--data", str(SHARD["linear"]),
+                          "--variants", "nope"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "--variants: unknown nope" in bad.stderr
+
+
+def test_learning_curve_scores_each_training_size_on_the_test_set(test_set, tmp_path):
+    out = tmp_path / "curve"
+    r = subprocess.run([sys.executable, "scripts/learning_curve.py", "--data", str(SHARD["linear"]), "--points",
+                        "50,100", "--epochs", "2", "--test", str(test_set), "--out", str(out)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(Path(f"{out}.json").read_text())
+    assert set(rows) == {"50", "100"} and Path(f"{out}.png").stat().st_size > 0
+    cards = [json.loads((out / f"mogan_{n}" / "card.json").read_text()) for n in (50, 100)]
+    assert [c["data"]["points"] for c in cards] == [50, 100]
+    assert cards[0]["architecture"]["e1"] == "rise"  # the shipped configuration
