@@ -9,7 +9,8 @@ or the set is used up -- the paper's exploration cycle.
 Policy ``undo`` (any mode) keeps compounds standing: a placement that collapses is kept as a
 data point, then undone, and another object is tried, until one stands or none is left; its
 episodes take the whole set. Random exploration gives 46 of 5000 linear points at size 8, 5 at
-size 10 and none past 11; this policy reaches the whole set.
+size 10 and none past 11; this policy reached 12 (the test set's ``tall`` part; a ball on top
+with no cup or ring left ends it).
 
 Policy ``legs`` (nonlinear modes) is that cycle with a curiosity for bridges: every second
 episode first puts the two objects of the most similar height at the two outer slots, then goes

@@ -22,14 +22,11 @@ FOLDER = {"linear": "linear", "bridge": "nonlinear"}
 QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "threshold": 0.85}
 
 
-MODES = {"linear": "linear", "bridge": "nonlinear"}
-
-
 def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:
     """{panel: {model: score}} on the fixed test sets (:func:`mogan_sym.prediction.score`)."""
     out: dict[str, dict[str, dict]] = {}
     for panel, models in PANELS.items():
-        tg = TestGraphs(MODES[panel], test)
+        tg = TestGraphs(FOLDER[panel], test)  # the folder under learned/ is the mode
         out[panel] = {}
         for m in models:
             s = score(learned / FOLDER[panel] / m / "model.pt", tg)
