@@ -82,3 +82,30 @@ def test_learned_search_equals_brute_force(objects, objective):
         assert r.status == "no-plan"
     else:
         assert r.status == "optimal" and r.score == pytest.approx(best)
+
+
+def test_learned_oracle_caches_prefix_rises_per_state_without_changing_a_prediction():
+    import numpy as np
+    import torch
+
+    from mogan_sym.models.features import DM
+    from mogan_sym.models.prefix import GraphBatch
+    from mogan_sym.planning.oracle import Query
+
+    task = task_from_dict({"objects": ["pole", "ring_12", "cup_6_5", "ball_1"], "objective": {"maximize": "height"}},
+                          "case.yaml")
+    oracle = make_oracle(task, "learned")
+    assert oracle.model.e1_mode == "rise"  # the shipped MOGAN
+    s = task.root()
+    for name in ("cup_6_5", "ring_12", "pole"):  # a three-object compound, grown through the oracle
+        s = s.then(name, task.actions[0], oracle.predict([Query(s, name, task.actions[0])])[0], task.info.kinds)
+    got = oracle.predict([Query(s, "ball_1", task.actions[0])])[0]
+    assert s.key in oracle._offset_cache  # computed once for the state, kept for its other children
+    # the model's own forward, prefixes and all, on the same graph
+    x = oracle.table[[oracle.obj[n] for n in s.names], [oracle.act[a] for a in s.actions]]
+    new = oracle.table[[oracle.obj["ball_1"]], [oracle.act[task.actions[0]]]]
+    g = GraphBatch(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(oracle._state_edges(
+        Query(s, "ball_1", task.actions[0]))), torch.zeros(3, dtype=torch.long), 1)
+    with torch.no_grad():
+        want = oracle.model(g).e1.numpy() / DM
+    assert np.allclose(got.e1, want, atol=1e-6)

@@ -130,7 +130,18 @@ class Mogan(ThreeNetModel):
         sizes, first = graph_layout(batch.batch, batch.num_graphs)
         return out + torch.stack([height(new), -height(x[first + sizes - 1])], dim=1)
 
-    def forward(self, batch: Batch) -> Prediction:
+    def compound_offsets(self, batch) -> torch.Tensor:
+        """(N, 2): for each node i of each compound, the sum of its prefixes' rises above i --
+        what a new object's rise is added to (rise mode). Compounds shared by many queries (a
+        planner's children of one state) need it once; pass it to :meth:`forward`."""
+        x = (batch.x - self.x_mean) / self.x_std
+        pref, g_of, j_of = prefixes(x, batch.edge_index, batch.batch, batch.num_graphs)
+        rise_pref = self.rise(pref.x, pref.new, pref) if pref.num_graphs else x.new_zeros((0, 2))
+        return telescope(x.new_zeros((batch.num_graphs, 2)), rise_pref, g_of, j_of, batch.batch, batch.num_graphs)
+
+    def forward(self, batch: Batch, offsets: torch.Tensor | None = None) -> Prediction:
+        """Effects of each graph's new object; ``offsets`` (rise mode, from
+        :meth:`compound_offsets` of the same compounds) skips recomputing the prefixes."""
         if self.e1_mode == "node":
             return super().forward(batch)
         x, new = self.normed(batch)
@@ -140,7 +151,6 @@ class Mogan(ThreeNetModel):
         sizes, first = graph_layout(batch.batch, batch.num_graphs)
         if self.training:  # the rise is learned on each placement's last node
             return Prediction(rise, e2[:, :4], e2[:, 4:], e3, e1_index=first + sizes - 1)
-        pref, g_of, j_of = prefixes(x, batch.edge_index, batch.batch, batch.num_graphs)
-        rise_pref = self.rise(pref.x, pref.new, pref) if pref.num_graphs else rise[:0]
-        e1 = telescope(rise, rise_pref, g_of, j_of, batch.batch, batch.num_graphs)
-        return Prediction(e1, e2[:, :4], e2[:, 4:], e3)
+        if offsets is None:
+            offsets = self.compound_offsets(batch)
+        return Prediction(rise[batch.batch] + offsets, e2[:, :4], e2[:, 4:], e3)

@@ -63,6 +63,7 @@ class LearnedOracle:
         table = [with_actions(feats, [a] * len(objects), ordered) for a in range(n_a)]
         self.table = np.stack(table, axis=1).astype(np.float32)  # (objects, actions, F)
         self._edges: dict[tuple, np.ndarray] = {}
+        self._offset_cache: dict[tuple, torch.Tensor] = {}
 
     def _state_edges(self, q: Query) -> np.ndarray:
         key = q.state.key
@@ -71,6 +72,28 @@ class LearnedOracle:
             e = compound_edges(q.state.size, self.edges, q.state.boxes)
             self._edges[key] = e
         return e
+
+    def _offsets(self, queries: list[Query], x: np.ndarray, edges: list[np.ndarray]) -> torch.Tensor:
+        """Each query's compound offsets (a rise model's sums of prefix rises), computed once
+        per state and kept: all children of a state share them."""
+        sizes = [q.state.size for q in queries]
+        starts = np.concatenate([[0], np.cumsum(sizes)])
+        todo: dict[tuple, int] = {}
+        for i, q in enumerate(queries):
+            if q.state.key not in self._offset_cache and q.state.key not in todo:
+                todo[q.state.key] = i
+        if todo:
+            idx = list(todo.values())
+            k = np.array([sizes[i] for i in idx])
+            first = np.concatenate([[0], np.cumsum(k)])
+            xs = np.concatenate([x[starts[i]:starts[i + 1]] for i in idx])
+            ei = np.concatenate([edges[i] + first[j] for j, i in enumerate(idx)], axis=1)
+            g = GraphBatch(torch.from_numpy(xs), torch.zeros((len(idx), xs.shape[1])), torch.from_numpy(ei),
+                           torch.from_numpy(np.repeat(np.arange(len(idx)), k)), len(idx))
+            off = self.model.compound_offsets(g)
+            for j, key in enumerate(todo):
+                self._offset_cache[key] = off[first[j]:first[j + 1]]
+        return torch.cat([self._offset_cache[q.state.key] for q in queries])
 
     def predict(self, queries: Sequence[Query]) -> list[Outcome]:
         out: list[Outcome | None] = [None] * len(queries)
@@ -100,9 +123,12 @@ class LearnedOracle:
         ei = np.concatenate(edges, axis=1) + np.repeat(offsets[:-1], counts)[None, :]
         batch = np.repeat(np.arange(len(queries)), sizes)
         g = GraphBatch(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(ei),
-                    torch.from_numpy(batch), len(queries))
+                       torch.from_numpy(batch), len(queries))
         with torch.inference_mode():
-            p = self.model(g)
+            if getattr(self.model, "e1_mode", "node") == "rise":  # prefix rises once per state
+                p = self.model(g, offsets=self._offsets(queries, x, edges))
+            else:
+                p = self.model(g)
         e1 = p.e1.numpy().astype(np.float64) / DM
         e2 = p.e2.numpy().astype(np.float64) / DM
         hit = p.hit.numpy() > 0.0
