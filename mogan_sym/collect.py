@@ -115,12 +115,13 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
             "obj_home": np.array([scene.state(nm).position for nm in chosen]),
         }
         placed_actions: list[int] = []
+        # both are generators: undo's is told each outcome, the fixed order ignores it
         steps = (_undo_steps(scene, chosen, len(actions), rng) if policy == "undo"
-                 else iter(_order(inventory, mode, chosen, policy, episode, rng)))
+                 else (s for s in _order(inventory, mode, chosen, policy, episode, rng)))
         pl = None
         while True:
             try:
-                name, a = steps.send(pl) if policy == "undo" and pl is not None else next(steps)
+                name, a = next(steps) if pl is None else steps.send(pl)
             except StopIteration:
                 break
             pl = scene.place(name, actions[a], rng=noise)
@@ -139,12 +140,9 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
                                      ("cp_aabb_after", pl.after.states[i].aabb), ("e1", pl.e1[i]),
                                      ("e2", pl.e2[i]), ("e2_hit", pl.e2_hit[i])):
                         rows[key].append(val)
-            if policy == "undo":
-                if not pl.e3:
-                    placed_actions.append(a)
-                continue
-            placed_actions.append(a)
-            if pl.e3:
+            if not pl.e3:
+                placed_actions.append(a)
+            elif policy != "undo":  # undo restores the scene and goes on
                 break
     dtypes = {"pt_k": np.int64, "pt_new": np.int64, "pt_action": np.int64, "pt_e3": bool, "pt_fell": bool,
               "cp_obj": np.int64, "cp_action": np.int64, "e2_hit": bool}

@@ -62,19 +62,27 @@ def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "
     return {**card, "parameters": net.parameter_count()}
 
 
+def _card_metrics(model_path: str | Path, key: str, record: dict) -> None:
+    """Put ``record`` under ``metrics.<key>`` of the checkpoint's card."""
+    import json
+
+    path = card_path(model_path)
+    card = json.loads(path.read_text())
+    card["metrics"][key] = record
+    path.write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
+
+
 def record_testset(model_path: str | Path, test_set: str | Path, ae_path: str | Path = AE_PATH) -> dict:
     """Write the checkpoint's errors on the fixed test set (by size, by depth) into its card."""
     import json
 
     from mogan_sym.prediction import TestGraphs, score
 
-    path = card_path(model_path)
-    card = json.loads(path.read_text())
-    s = score(model_path, TestGraphs(card["data"]["mode"], test_set, load_autoencoder(ae_path)))
+    mode = json.loads(card_path(model_path).read_text())["data"]["mode"]
+    s = score(model_path, TestGraphs(mode, test_set, load_autoencoder(ae_path)))
     rec = {"folder": str(test_set), "by_size": {str(k): v for k, v in s["table"].items()},
            "depth": {str(k): v for k, v in s["depth"].items()}}
-    card["metrics"]["testset"] = rec
-    path.write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
+    _card_metrics(model_path, "testset", rec)
     return rec
 
 
@@ -90,11 +98,6 @@ def fixture_metrics(model_path: str | Path, fixture: str | Path, ae_path: str | 
 
 def record_fixture(model_path: str | Path, fixture: str | Path, ae_path: str | Path = AE_PATH) -> dict[str, float]:
     """Write the checkpoint's errors on ``fixture`` into its card (tests check them)."""
-    import json
-
     m = fixture_metrics(model_path, fixture, ae_path)
-    path = card_path(model_path)
-    card = json.loads(path.read_text())
-    card["metrics"]["fixture"] = {"folder": str(fixture), **m}
-    path.write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
+    _card_metrics(model_path, "fixture", {"folder": str(fixture), **m})
     return m

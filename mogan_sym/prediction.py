@@ -34,12 +34,10 @@ class TestGraphs:
             graphs, pairs = [], []
             for part, ds in self.parts.items():
                 inv = dataset_inventory(ds)
-                keep = [i for i, p in enumerate(ds) if size_rule(self.mode, part, p.k)]
-                all_g = dataset_graphs(ds, self.ae, inv.actions(ds.mode), edges)
-                for i in keep:
-                    p = ds[i]
-                    graphs.append(all_g[i])
-                    pairs.append(f"{inv.instance(p.names[-1]).kind}|{inv.instance(p.new).kind}")
+                for p, g in zip(ds, dataset_graphs(ds, self.ae, inv.actions(ds.mode), edges)):
+                    if size_rule(self.mode, part, p.k):
+                        graphs.append(g)
+                        pairs.append(f"{inv.instance(p.names[-1]).kind}|{inv.instance(p.new).kind}")
             self._graphs[edges] = (graphs, pairs)
         return self._graphs[edges]
 

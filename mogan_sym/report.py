@@ -40,14 +40,25 @@ def table_text(title: str, tables: dict[str, dict[int, dict[str, float]]], paper
     return "\n".join(lines)
 
 
-def plot_tables(path: str | Path, panels: dict[str, dict[str, dict[int, dict[str, float]]]]) -> None:
-    """One row of E1/E2/E3-against-size plots per panel (linear, bridge)."""
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(panels), 3, figsize=(12, 3.4 * len(panels)), squeeze=False)
+    return plt
+
+
+def _save(fig, path: str | Path) -> None:
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    _pyplot().close(fig)
+
+
+def plot_tables(path: str | Path, panels: dict[str, dict[str, dict[int, dict[str, float]]]]) -> None:
+    """One row of E1/E2/E3-against-size plots per panel (linear, bridge)."""
+    fig, axes = _pyplot().subplots(len(panels), 3, figsize=(12, 3.4 * len(panels)), squeeze=False)
     for row, (title, tables) in enumerate(panels.items()):
         for col, (key, label) in enumerate((("e1_dm", "E1 error (dm)"), ("e2_dm", "E2 error (dm)"), ("e3", "E3 error"))):
             ax = axes[row][col]
@@ -60,48 +71,26 @@ def plot_tables(path: str | Path, panels: dict[str, dict[str, dict[int, dict[str
             ax.set_xlabel("tower size")
             ax.set_title(f"{title}: {label}")
             ax.legend(fontsize=7)
-    fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def _lines(ax, series: dict[str, dict[str, float]], title: str, xlabel: str) -> None:
-    for label, by_size in series.items():
-        ks = sorted(by_size, key=int)
-        ax.plot([int(k) for k in ks], [by_size[k] for k in ks], marker="o", label=label)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("E1 error (dm)")
-    ax.set_title(title)
-    ax.legend(fontsize=7)
+    _save(fig, path)
 
 
 def plot_curve(path: str | Path, rows: dict[str, dict[str, dict]]) -> None:
     """Learning curve: E1 by size on the fixed test set, one line per training-set size."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    series = {f"{int(n):,} points": {k: v["e1_dm"] for k, v in t.items() if v["e1_dm"] is not None}
-              for n, t in rows.items()}
+    fig, ax = _pyplot().subplots(figsize=(6, 4))
     ax.plot(list(PAPER_MOGAN_E1), list(PAPER_MOGAN_E1.values()), "k--", label="paper MOGAN")
-    _lines(ax, series, "MOGAN E1 on the fixed test set by training-set size", "tower size")
-    fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    for n, t in rows.items():
+        ks = [k for k in sorted(t, key=int) if t[k]["e1_dm"] is not None]
+        ax.plot([int(k) for k in ks], [t[k]["e1_dm"] for k in ks], marker="o", label=f"{int(n):,} points")
+    ax.set_xlabel("tower size")
+    ax.set_ylabel("E1 error (dm)")
+    ax.set_title("MOGAN E1 on the fixed test set by training-set size")
+    ax.legend(fontsize=7)
+    _save(fig, path)
 
 
 def plot_training(path: str | Path, curve: list[dict], sizes: tuple[str, ...] = ("1", "2", "4", "6", "8")) -> None:
     """Train and validation E1 per size against epochs (a card's ``train.curve``)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    fig, axes = _pyplot().subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, split in zip(axes, ("train", "val")):
         for k in sizes:
             pts = [(c["epoch"], c[split][k]) for c in curve if k in c[split]]
@@ -112,7 +101,4 @@ def plot_training(path: str | Path, curve: list[dict], sizes: tuple[str, ...] = 
         ax.set_yscale("log")
         ax.set_title(f"{split} E1 by tower size")
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)

@@ -41,7 +41,7 @@ def main() -> int:
     from mogan_sym import evaluation as ev
     from mogan_sym.plan_report import bridge_text, plan_text, plot_plans, robust_text
     from mogan_sym.plan_runs import run_bridges, run_plans
-    from mogan_sym.report import plot_tables, table_text
+    from mogan_sym.report import plot_tables
 
     out = Path(a.out)
     if a.what == "prediction":

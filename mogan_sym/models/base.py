@@ -72,11 +72,15 @@ class ThreeNetModel(EffectModel):
         self.net_e2 = self.make_net(8)
         self.net_e3 = self.make_net(1)
 
-    def forward(self, batch: Batch) -> Prediction:
-        x, new = self.normed(batch)
-        e2 = self.net_e2(x, new, batch)
+    def e2_e3(self, x: torch.Tensor, new: torch.Tensor, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
+        """(E2 with its hit logits (N, 8), E3 logits per placement (B,)) from normed inputs."""
         e3_nodes = self.net_e3(x, new, batch)[:, 0]
         e3 = scatter(e3_nodes, batch.batch, dim=0, dim_size=batch.num_graphs, reduce="mean")
+        return self.net_e2(x, new, batch), e3
+
+    def forward(self, batch: Batch) -> Prediction:
+        x, new = self.normed(batch)
+        e2, e3 = self.e2_e3(x, new, batch)
         return Prediction(self.net_e1(x, new, batch), e2[:, :4], e2[:, 4:], e3)
 
 

@@ -27,7 +27,7 @@ from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 from torch_geometric.data import Batch
 from torch_geometric.nn import GCNConv, global_max_pool, global_mean_pool
-from torch_geometric.utils import scatter, to_dense_batch
+from torch_geometric.utils import to_dense_batch
 
 from mogan_sym.models.base import Prediction, ThreeNetModel, mlp
 from mogan_sym.models.features import DM
@@ -134,7 +134,7 @@ class Mogan(ThreeNetModel):
         """(N, 2): for each node i of each compound, the sum of its prefixes' rises above i --
         what a new object's rise is added to (rise mode). Compounds shared by many queries (a
         planner's children of one state) need it once; pass it to :meth:`forward`."""
-        x = (batch.x - self.x_mean) / self.x_std
+        x, _ = self.normed(batch)
         pref, g_of, j_of = prefixes(x, batch.edge_index, batch.batch, batch.num_graphs)
         rise_pref = self.rise(pref.x, pref.new, pref) if pref.num_graphs else x.new_zeros((0, 2))
         return telescope(x.new_zeros((batch.num_graphs, 2)), rise_pref, g_of, j_of, batch.batch, batch.num_graphs)
@@ -145,11 +145,10 @@ class Mogan(ThreeNetModel):
         if self.e1_mode == "node":
             return super().forward(batch)
         x, new = self.normed(batch)
-        e2 = self.net_e2(x, new, batch)
-        e3 = scatter(self.net_e3(x, new, batch)[:, 0], batch.batch, dim=0, dim_size=batch.num_graphs, reduce="mean")
+        e2, e3 = self.e2_e3(x, new, batch)
         rise = self.rise(x, new, batch)
-        sizes, first = graph_layout(batch.batch, batch.num_graphs)
         if self.training:  # the rise is learned on each placement's last node
+            sizes, first = graph_layout(batch.batch, batch.num_graphs)
             return Prediction(rise, e2[:, :4], e2[:, 4:], e3, e1_index=first + sizes - 1)
         if offsets is None:
             offsets = self.compound_offsets(batch)
