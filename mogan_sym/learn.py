@@ -37,7 +37,7 @@ def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "
     (.pt) and its card; returns the card. With ``test_set`` the card also holds the errors on
     the fixed test set (:mod:`mogan_sym.testset`)."""
     ae = load_autoencoder(ae_path)
-    (train, val, test), ds, actions = dataset_splits(data, ae, edges, cfg.seed, points)
+    (train, val, test), ds, actions = dataset_splits(data, ae, edges, cfg.split_seed, points)
     if model_config.get("stack_prior") is True:  # heights from depth_min need the camera's height
         model_config = {**model_config, "stack_prior": float(dataset_inventory(ds).camera.height)}
     cfg = replace(cfg, model=model, edges=edges)

@@ -186,7 +186,7 @@ def verify_all(task: Task, state: State, seeds: Iterable[int]) -> list[tuple[boo
     out = []
     for sd in seeds:
         v = execute(task, state, sd)
-        out.append((v.success, v.value))
+        out.append((v.goal_met, v.value))  # the protocol judges the goal against the optimum, not a promise
     return out
 
 

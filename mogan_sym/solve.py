@@ -42,10 +42,16 @@ class Report:
     def verified(self) -> bool | None:
         return all(v.success for v in self.verifications) if self.verifications else None
 
+    @property
+    def optimal(self) -> bool | None:
+        """With ``against_sim``: whether the measured value is within tolerance of the simulator's optimum."""
+        return None if self.against_sim is None else self.against_sim.get("optimal")
+
     def exit_code(self) -> int:
         if self.result.state is None:
             return 2
-        return 1 if self.verified is False or self.result.up_valid is False else 0
+        failed = self.verified is False or self.result.up_valid is False or self.optimal is False
+        return 1 if failed else 0
 
     def to_dict(self) -> dict:
         r, obj = self.result, self.task.goal.objective
@@ -58,9 +64,11 @@ class Report:
         verified = None
         if self.verifications:
             first = self.verifications[0]
-            verified = {"success": bool(self.verified), "measured": {"value": first.to_dict()["value"],
-                                                                     "height": round(first.state.height, 4),
-                                                                     "visible": first.visible},
+            verified = {"success": bool(self.verified), "goal_met": all(v.goal_met for v in self.verifications),
+                        "promise_kept": None if first.promise_kept is None
+                        else all(v.promise_kept for v in self.verifications),
+                        "measured": {"value": first.to_dict()["value"], "height": round(first.state.height, 4),
+                                     "visible": first.visible},
                         "violated": first.violated, "steps": [st.to_dict() for st in first.steps],
                         "seeds": [{k: x for k, x in v.to_dict().items() if k != "steps"}
                                   for v in self.verifications]}
@@ -101,20 +109,33 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     else:
         result = plan(task, oracle)
     report = Report(task, oracle.name, result)
+    if graph is not None:
+        nx.write_graphml(result.graph, str(graph))
+    judge(report, verify, render, against_sim)
+    report.seconds = time.perf_counter() - t0
+    return report
+
+
+def judge(report: Report, verify: bool = True, render: str | Path | None = None, against_sim: bool = False) -> Report:
+    """Verify ``report``'s plan under every verification seed and, with ``against_sim``, compare
+    it with the simulator oracle's own optimum (the verdicts ``goal_met``, ``promise_kept``,
+    ``optimal``). Any plan can be judged: ``judge(Report(task, "mine", SearchResult(...)))``."""
+    task, result = report.task, report.result
     if result.state is not None and verify:
         for i, seed in enumerate(task.verify_seeds):
             report.verifications.append(execute(task, result.state, seed, render if i == 0 else None))
-    if graph is not None:
-        nx.write_graphml(result.graph, str(graph))
     if against_sim:
         sim = plan(task, SimOracle(task.inventory, task.objects, seed=task.seed))
         opt = None if sim.state is None else task.goal.objective.measure(sim.state)
         measured = report.verifications[0].value if report.verifications else None
         g = gap(task, measured, opt)
+        optimal = task.goal.objective.optimal(measured, opt)
+        if task.goal.objective.quantity is None:  # no objective: any verified plan is as good as any other
+            optimal = bool(report.verified) if report.verifications else None
         report.against_sim = {"status": sim.status, "optimum": None if opt is None else round(opt, 4),
-                              "gap": None if g is None else round(g, 4), "feasible": sim.state is not None,
-                              "plan": sim.plan, "seconds": round(sim.stats.seconds, 3)}
-    report.seconds = time.perf_counter() - t0
+                              "gap": None if g is None else round(g, 4), "optimal": optimal,
+                              "feasible": sim.state is not None, "plan": sim.plan,
+                              "seconds": round(sim.stats.seconds, 3)}
     return report
 
 
@@ -148,9 +169,11 @@ def text(report: Report) -> str:
     if report.verifications:
         for v in report.verifications:
             verdict = "SUCCESS" if v.success else "FAILED (" + "; ".join(v.violated) + ")"
-            val = f"measured {v.value:.3f} {unit}, " if v.value is not None else ""
-            lines.append(f"verified in PyBullet (noise seed {v.seed}): {verdict}; {val}height {v.state.height:.3f} m, "
-                         f"{v.visible}/{len(v.state.names)} objects visible from the top")
+            val = f"measured {v.value:.3f} {unit} (predicted {v.predicted:.3f}), " if v.value is not None else ""
+            kept = {None: "n/a", True: "yes", False: "NO"}[v.promise_kept]
+            lines.append(f"verified in PyBullet (noise seed {v.seed}): {verdict}; goal met: "
+                         f"{'yes' if v.goal_met else 'NO'}, promise kept: {kept}; {val}height "
+                         f"{v.state.height:.3f} m, {v.visible}/{len(v.state.names)} objects visible from the top")
         lines.append("  step object     top pred/meas (m)  bottom pred/meas   max|E1 err|  p(col)  collapsed")
         for j, stp in enumerate(report.verifications[0].steps):
             lines.append(f"  {j + 1:>4} {stp.object:<10} {stp.predicted_top:.3f} / {stp.measured_top:.3f}      "
@@ -162,7 +185,9 @@ def text(report: Report) -> str:
             lines.append(f"against the simulator's own search ({a['status']}, {a['seconds']} s): "
                          f"{'a plan exists' if a['feasible'] else 'no plan found'} (no objective to compare)")
         else:
+            verdict = {None: "optimal: unknown", True: "optimal: yes", False: "optimal: NO"}[a["optimal"]]
             lines.append(f"against the simulator's own search ({a['status']}, {a['seconds']} s): optimum "
-                         f"{a['optimum']}, gap {a['gap']} (measured value short of the optimum)")
+                         f"{a['optimum']}, gap {a['gap']} (measured value short of the optimum); {verdict} "
+                         f"(tolerance {t.goal.objective.tolerance:g} {unit})")
     lines.append(f"total {report.seconds:.2f} s")
     return "\n".join(lines)

@@ -35,18 +35,29 @@ class Step:
 
 @dataclass
 class Verification:
+    """One execution of a plan. ``goal_met``: no collapse, the constraints hold and a target
+    (if any) is met; ``promise_kept``: the measured objective value is the predicted one within
+    the objective's tolerance (None with no objective); ``success``: both."""
+
     seed: int
-    success: bool
+    goal_met: bool
+    promise_kept: bool | None
     value: float | None  # the objective's quantity, measured
-    violated: list[str]
+    predicted: float | None  # ... and as the plan predicted it
+    violated: list[str]  # what failed, the broken promise included
     steps: list[Step]
     visible: int  # placed objects the top camera sees at the end
     state: State = field(repr=False)
 
+    @property
+    def success(self) -> bool:
+        return self.goal_met and self.promise_kept is not False
+
     def to_dict(self) -> dict:
-        return {"seed": self.seed, "success": self.success,
-                "value": None if self.value is None else round(self.value, 4), "violated": self.violated,
-                "visible": self.visible, "height": round(self.state.height, 4),
+        r = lambda v: None if v is None else round(v, 4)  # noqa: E731
+        return {"seed": self.seed, "success": self.success, "goal_met": self.goal_met,
+                "promise_kept": self.promise_kept, "value": r(self.value), "predicted": r(self.predicted),
+                "violated": self.violated, "visible": self.visible, "height": round(self.state.height, 4),
                 "steps": [s.to_dict() for s in self.steps]}
 
 
@@ -71,11 +82,17 @@ def execute(task: Task, plan: State, seed: int, render: str | Path | None = None
         _save_view(render, frame.rgb, [segments[n] for n in measured.names if n in segments])
     seen = {n for n, m in segments.items() if m.sum() >= VISIBLE_PIXELS}
     visible = sum(n in seen for n in measured.names)
-    goal = task.goal
+    goal, obj = task.goal, task.goal.objective
     complete = measured.size == plan.size  # execution stops at a collapse
     violated = goal.violated(measured) if complete else ["collapse"]
-    value = goal.objective.measure(measured) if complete else None
-    return Verification(seed, not violated, value, violated, steps, visible, measured)
+    value = obj.measure(measured) if complete else None
+    predicted = obj.measure(plan)
+    kept = obj.promise_kept(predicted, value)
+    met = not violated
+    if kept is False and complete:
+        violated = violated + [f"promise: {obj.quantity.label()} measured {value:.3f}, predicted {predicted:.3f} "
+                               f"(tolerance {obj.tolerance:g} {obj.quantity.unit})"]
+    return Verification(seed, met, kept, value, predicted, violated, steps, visible, measured)
 
 
 

@@ -3,7 +3,13 @@
     python scripts/solve.py domains/bridge.yaml [--oracle learned|sim] [--seed N] [--json]
         [--render out.png] [--graph out.graphml] [--no-verify] [--up] [--against-sim] [--pddl DIR]
 
-Exit 0: a plan that verified (or was found, with --no-verify); 1: the plan failed verification;
+Verification judges three things: the goal is met (no collapse, the constraints hold, a target is
+hit within its tolerance), the promise is kept (the measured objective value is the predicted one
+within the objective's tolerance: 1 cm for lengths, exact for counts, or the spec's `tolerance`)
+and, with --against-sim, the plan is optimal (within tolerance of the simulator's own optimum).
+
+Exit 0: a plan that verified (or was found, with --no-verify); 1: the plan failed verification
+(goal not met, promise not kept, not optimal with --against-sim, or rejected by UP's validator);
 2: bad input or no plan.
 """
 
@@ -17,7 +23,8 @@ from mogan_sym.cli import run_main
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 epilog=__doc__.split("\n\n", 2)[2], formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("spec")
     ap.add_argument("--oracle", choices=("learned", "sim"), default="learned")
     ap.add_argument("--seed", type=int, default=None, help="the search's seed (default: the spec's)")

@@ -34,7 +34,8 @@ def main() -> int:
     ap.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs)
     ap.add_argument("--patience", type=int, default=TrainConfig.patience, help="epochs without improvement")
     ap.add_argument("--max-seconds", type=float, default=TrainConfig.max_seconds, help="wall-clock cap")
-    ap.add_argument("--seed", type=int, default=TrainConfig.seed)
+    ap.add_argument("--seed", type=int, default=TrainConfig.seed, help="initialisation and batch order (the episode "
+                    "split stays the same for every seed: ensemble members share validation and test data)")
     ap.add_argument("--regression", choices=["l1", "mse"], default=TrainConfig.regression,
                     help="E1/E2 loss beside the sign loss (default l1; the paper used mse)")
     ap.add_argument("--curve-every", type=int, default=0, help="record train/val E1 by size every N epochs")

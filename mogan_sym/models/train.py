@@ -30,7 +30,8 @@ class TrainConfig:
     max_epochs: int = 400
     patience: int = 30
     max_seconds: float = 160.0
-    seed: int = 42
+    seed: int = 42  # initialisation and batch order
+    split_seed: int = 42  # the episode split: fixed, so that ensemble members share validation and test data
     curve_every: int = 0  # record train/validation E1 by size every this many epochs (0: never)
 
 

@@ -25,7 +25,7 @@ class Objective:
     sense: Sense
     quantity: Quantity | None = None
     value: float | None = None  # target
-    tolerance: float = 0.0
+    tolerance: float = 0.0  # how far a target may be missed, and a measured value may differ from a promised one
 
     def measure(self, s: State) -> float | None:
         return None if self.quantity is None else self.quantity.value(s)
@@ -56,6 +56,25 @@ class Objective:
         if self.sense != "target":
             return True
         return abs(self.quantity.value(s) - self.value) <= self.tolerance + 1e-9
+
+    def promise_kept(self, predicted: float | None, measured: float | None) -> bool | None:
+        """Whether a measured value is the one the plan promised, within the tolerance (None:
+        nothing was promised, as with no objective)."""
+        if self.quantity is None or predicted is None:
+            return None
+        return measured is not None and abs(measured - predicted) <= self.tolerance + 1e-9
+
+    def optimal(self, measured: float | None, optimum: float | None) -> bool | None:
+        """Whether a measured value is within the tolerance of ``optimum`` (a target: misses it by
+        at most the tolerance more than the optimum does); None when either is unknown."""
+        if self.quantity is None or measured is None or optimum is None:
+            return None
+        tol = self.tolerance + 1e-9
+        if self.sense == "maximize":
+            return measured >= optimum - tol
+        if self.sense == "minimize":
+            return measured <= optimum + tol
+        return abs(measured - self.value) <= max(abs(optimum - self.value), self.tolerance) + tol
 
     def describe(self) -> str:
         if self.quantity is None:

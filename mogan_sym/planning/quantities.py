@@ -84,6 +84,12 @@ class Quantity:
     unit: ClassVar[str] = "m"
     Params: ClassVar[type[BaseModel]] = NoParams
 
+    @property
+    def default_tolerance(self) -> float:
+        """How far a measured value may differ from a promised one by default: 1 cm for
+        lengths, exact for counts."""
+        return 0.01 if self.unit == "m" else 0.0
+
     def __init__(self, params: BaseModel, task: TaskInfo) -> None:
         self.params = params
         self.task = task

@@ -70,7 +70,7 @@ class ObjectiveSpec(BaseModel):
     minimize: str | None = None
     target: str | None = None
     value: float | None = None
-    tolerance: float = Field(default=0.01, ge=0)
+    tolerance: float | None = Field(default=None, ge=0)  # default: 0.01 for lengths (m), 0 for counts
 
 
 class SpecFile(_Strict):
@@ -161,17 +161,18 @@ def parse_objective(where: str, spec: ObjectiveSpec | None, info: TaskInfo) -> O
     sense = senses[0]
     params = dict(spec.model_extra or {})
     q = _quantity(where, f"objective.{sense}", getattr(spec, sense), params, info)
+    tol = q.default_tolerance if spec.tolerance is None else spec.tolerance
     if sense != "target":
         if spec.value is not None:
             raise SpecError(where, f"objective.value: only a target takes a value (this objective is {sense})")
-        return Objective(sense, q)
+        return Objective(sense, q, tolerance=tol)
     if spec.value is None:
         raise SpecError(where, "objective.value: a target needs a value")
     lo, hi = q.limits()
-    if not lo - spec.tolerance <= spec.value <= hi + spec.tolerance:
+    if not lo - tol <= spec.value <= hi + tol:
         raise SpecError(where, f"objective.value: {spec.value:g} {q.unit} is outside what these objects allow "
                                f"for {q.label()} ({lo:.3f} to {hi:.3f}, e.g. all of them stacked)")
-    return Objective("target", q, spec.value, spec.tolerance)
+    return Objective("target", q, spec.value, tol)
 
 
 def parse_constraint(where: str, i: int, raw: dict, info: TaskInfo, slots: tuple[str, ...]) -> Constraint:
