@@ -1,33 +1,64 @@
-"""The unified-planning bridge: same plan as the native search, accepted by UP's validator."""
+"""The unified-planning bridge: every shipped domain solved through UP gives the native plan and
+passes UP's validator; the validator rejects a plan the model says collapses; the exported PDDL
+reads back with UP's own reader."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
+from unified_planning.engines import ValidationResultStatus
+from unified_planning.io import PDDLReader
+from unified_planning.plans import ActionInstance, SequentialPlan
+from unified_planning.shortcuts import PlanValidator
 
-from mogan_sym.planning.spec import load_spec
-from mogan_sym.solve import make_oracle, plan
+from mogan_sym.oracles.sim import SimOracle
+from mogan_sym.planning.spec import load_spec, task_from_dict
+from mogan_sym.solve import make_oracle, plan, solve
 from mogan_sym.up.engine import solve_with_up
-from mogan_sym.up.problem import PDDL_HEADER, write_pddl
+from mogan_sym.up.problem import PDDL_HEADER, build_problem, write_pddl
 
 ROOT = Path(__file__).resolve().parent.parent
+DOMAINS = sorted(p for p in (ROOT / "domains").glob("*.yaml") if p.name != "inventory.yaml")
 
 
-@pytest.mark.parametrize("name", ["occluded", "shortest", "bridge"])
-def test_up_path_equals_native_and_validates(name):
-    task = load_spec(ROOT / "domains" / f"{name}.yaml")
+@pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
+def test_every_domain_through_up_gives_the_native_plan_and_validates(path):
+    task = load_spec(path)
     oracle = make_oracle(task, "learned")
     native = plan(task, oracle)
     via_up = solve_with_up(task, oracle)
-    assert via_up.up_valid is True
+    assert via_up.up_valid is True, via_up.reason
     assert via_up.plan == native.plan and via_up.status == native.status
     assert via_up.state.height == pytest.approx(native.state.height)
 
 
-def test_pddl_export_says_what_it_drops(tmp_path):
-    task = load_spec(ROOT / "domains" / "tallest.yaml")
+def test_solve_with_up_on_the_distance_domain_exits_0():
+    report = solve(load_spec(ROOT / "domains" / "pair.yaml"), via_up=True, verify=False)
+    assert report.result.up_valid is True and report.exit_code() == 0
+
+
+def test_up_validator_rejects_a_cube_dropped_on_a_ball():
+    task = task_from_dict({"objects": ["ball_1", "cube"], "objective": {"maximize": "height"}}, "pair.yaml")
+    problem = build_problem(task, SimOracle(task.inventory, task.objects, seed=task.seed))
+    place = problem.action("place_up")
+    slot = problem.object(task.actions[0].slot.name)
+
+    def validate(order):
+        p = SequentialPlan([ActionInstance(place, (problem.object(n), slot)) for n in order])
+        with PlanValidator(problem_kind=problem.kind, plan_kind=p.kind) as v:
+            return v.validate(problem, p).status
+
+    assert validate(["cube", "ball_1"]) is ValidationResultStatus.VALID
+    assert validate(["ball_1", "cube"]) is ValidationResultStatus.INVALID
+
+
+@pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
+def test_pddl_export_reads_back_with_up(path, tmp_path):
+    task = load_spec(path)
     domain, problem = write_pddl(task, tmp_path)
-    text = domain.read_text()
-    assert text.startswith(PDDL_HEADER) and "(:action place_up" in text and "simulated" in text
-    assert "(placed pole)" in problem.read_text() or "placed pole" in problem.read_text()
+    assert domain.read_text().startswith(PDDL_HEADER) and "(:action place_up" in domain.read_text()
+    back = PDDLReader().parse_problem(str(domain), str(problem))
+    assert {o.name for o in back.all_objects} >= set(task.objects)
+    assert {a.name for a in back.actions} == {f"place_{a.orientation.value}" for a in task.actions}
+    assert len(back.goals) >= 1

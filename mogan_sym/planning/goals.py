@@ -28,7 +28,10 @@ class Objective:
     tolerance: float = 0.0  # how far a target may be missed, and a measured value may differ from a promised one
 
     def measure(self, s: State) -> float | None:
-        return None if self.quantity is None else self.quantity.value(s)
+        """The quantity's value on ``s`` (None: no objective, or not measurable on ``s``)."""
+        if self.quantity is None or not self.quantity.defined(s):
+            return None
+        return self.quantity.value(s)
 
     def score(self, s: State) -> float:
         if self.quantity is None:
@@ -131,6 +134,8 @@ class QuantityRange(Constraint):
         self.quantity = quantity
 
     def holds(self, s: State) -> bool:
+        if not self.quantity.defined(s):
+            return False
         v = self.quantity.value(s)
         return ((self.params.min is None or v >= self.params.min - 1e-9)
                 and (self.params.max is None or v <= self.params.max + 1e-9))
@@ -205,7 +210,10 @@ class Goal:
         """What a finished state fails: collapse, constraints, the target."""
         out = ["collapse"] if s.collapsed else []
         out += [c.describe() for c in self.constraints if not c.holds(s)]
-        if not self.objective.met(s):
+        q = self.objective.quantity
+        if q is not None and not q.defined(s):
+            out.append(f"{q.label()} cannot be measured (not every object it names is placed)")
+        elif not self.objective.met(s):
             out.append(self.objective.describe())
         return out
 

@@ -102,6 +102,10 @@ class Quantity:
         """Simple bounds of any value (used to refuse impossible targets before searching)."""
         return self.bounds(State.empty(tuple(self.task.kinds), self.task.kinds), self.task.reach(False))
 
+    def defined(self, s: State) -> bool:
+        """Whether ``value`` can be measured on ``s`` (e.g. a distance needs both objects placed)."""
+        return True
+
     def value(self, s: State) -> float:  # pragma: no cover - every quantity defines it
         raise NotImplementedError
 
@@ -216,6 +220,9 @@ class Distance(Quantity):
         if a == b:
             out.append(("between", "the two objects must differ"))
         return out
+
+    def defined(self, s: State) -> bool:
+        return all(n in s.names for n in self.params.between)
 
     def value(self, s: State) -> float:
         a, b = self.params.between

@@ -98,8 +98,9 @@ def build_problem(task: Task, oracle: Oracle) -> upm.Problem:
             act = Action(by_slot[s_exp.object().name], orientation)
             s = replay.state(steps_of(state, objs, (name, act)))
             box = s.boxes[-1]
-            v = objective.measure(s) if objective.quantity is not None else 0.0
-            holds = all(c.holds(s) for c in goal.constraints) and objective.met(s)
+            v = objective.measure(s)  # None on a partial state where it cannot be measured
+            holds = not [w for w in goal.violated(s) if w != "collapse"]
+            v = 0.0 if v is None else v
             env = _problem.environment.expression_manager
             return [env.Real(_real(box[5])), env.Real(_real(box[2])), env.Real(_real(s.height)),
                     env.Bool(s.collapsed), env.Real(_real(v)), env.Bool(holds)]
