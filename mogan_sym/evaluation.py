@@ -29,8 +29,11 @@ def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST)
         tg = TestGraphs(FOLDER[panel], test)  # the folder under learned/ is the mode
         out[panel] = {}
         for m in models:
-            s = score(learned / FOLDER[panel] / m / "model.pt", tg)
+            path = learned / FOLDER[panel] / m / "model.pt"
+            s = score(path, tg)
             out[panel][s["name"]] = s
+            if s["members"] > 1:  # what ships is the ensemble; its first member alone beside it
+                out[panel][f"{s['name']}-single"] = score(path, tg, ensemble=False)
     return out
 
 
@@ -56,8 +59,25 @@ def prediction_text(details: dict[str, dict[str, dict]]) -> str:
             brier = overall(s["table"])["brier"]
             out += [f"{panel} {name}: worst below|placed pairs (E1 dm vs the object placed on): {worst}",
                     f"{panel} {name}: plan-deciding pairs: {key or '-'}",
-                    f"{panel} {name}: E1 by depth below the top: {depth}; E3 Brier {brier:.3f}"]
+                    f"{panel} {name}: E1 by depth below the top: {depth}; E3 Brier {brier:.3f}",
+                    f"{panel} {name}: {calibration_text(s['calibration'])}"]
     return "\n".join(out)
+
+
+def calibration_text(cal: dict) -> str:
+    """One line: E3's expected calibration error with its reliability bins, and E1 interval coverage."""
+    r = cal["e3"]
+    bins = " ".join(f"[{b['lo']:.1f},{b['hi']:.1f}) n={b['n']} p={b['p_mean']:.2f} obs={b['rate']:.2f}"
+                    for b in r["bins"] if b["n"])
+    text = f"E3 ECE {r['ece']:.3f} (Brier {r['brier']:.3f}, n={r['n']}; bins: {bins})"
+    if "e1_coverage" in cal:
+        text += "; E1 interval coverage " + ", ".join(f"{lv}: {c:.3f}" for lv, c in cal["e1_coverage"].items())
+    return text
+
+
+def calibration_json(details: dict[str, dict[str, dict]]) -> dict:
+    """{panel: {model: calibration}} for ``evaluate.py prediction --json``."""
+    return {panel: {m: s["calibration"] for m, s in models.items()} for panel, models in details.items()}
 
 
 def learning_curve_section(out_dir: Path) -> list[str]:

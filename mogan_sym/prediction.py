@@ -10,7 +10,9 @@ import numpy as np
 from mogan_sym.data.format import Dataset, dataset_inventory
 from mogan_sym.learn import AE_PATH
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
-from mogan_sym.models.checkpoint import load_autoencoder, load_model
+from mogan_sym.models.calibration import coverage, reliability
+from mogan_sym.models.checkpoint import load_autoencoder
+from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import dataset_graphs
 from mogan_sym.models.metrics import NodeErrors, by_depth, node_errors, table_from
 from mogan_sym.testset import DEFAULT_TEST, floors, scored_parts, size_rule
@@ -50,15 +52,28 @@ def pair_table(err: NodeErrors, pairs: list[str]) -> dict[str, dict[str, float]]
     return {k: {"e1_dm": float(e1[kinds == k].mean()), "n": int((kinds == k).sum())} for k in sorted(set(kinds))}
 
 
-def score(model_path: str | Path, tg: TestGraphs) -> dict:
-    """{"table": {size: {e1_dm, e2_dm, e3, brier, n, floor_dm}}, "depth": ..., "pairs": ...}."""
-    net, meta = load_model(model_path, state_sha256(tg.ae))
+def score(model_path: str | Path, tg: TestGraphs, ensemble: bool = True) -> dict:
+    """{"table": {size: {e1_dm, e2_dm, e3, brier, n, floor_dm}}, "depth": ..., "pairs": ...,
+    "calibration": {"e3": reliability, "e1_coverage": ...}} of the checkpoint (with ``ensemble``,
+    of its ensemble, as the planner uses it)."""
+    net, meta = load_effect_model(model_path, state_sha256(tg.ae), ensemble)
     graphs, pairs = tg.graphs(meta["edges"])
     err = node_errors(net, graphs)
     table = table_from(err)
     for k, row in table.items():
         row["floor_dm"] = tg.floor.get(k, {}).get("floor_dm")
-    return {"name": net.name, "table": table, "depth": by_depth(err), "pairs": pair_table(err, pairs)}
+    return {"name": net.name, "members": len(meta.get("members", [model_path])), "table": table,
+            "depth": by_depth(err), "pairs": pair_table(err, pairs), "calibration": calibration(err)}
+
+
+def calibration(err: NodeErrors) -> dict:
+    """E3 reliability (10 equal-width bins, ECE, Brier) over every placement, from the
+    probabilities the planner uses; with an ensemble, the coverage of E1 intervals over the
+    stable placements' nodes."""
+    out = {"e3": reliability(err.p3, err.e3)}
+    if err.e1_ratio is not None:
+        out["e1_coverage"] = coverage(err.e1_ratio[~err.collapsed])
+    return out
 
 
 def worst_pairs(pairs: dict[str, dict[str, float]], n: int = 6, least: int = 10) -> list[tuple[str, dict]]:

@@ -4,7 +4,7 @@ the learning curve and README."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from mogan_sym.models.train import TrainConfig
 
@@ -18,6 +18,16 @@ class Shipped:
     edges: str
     options: dict = field(default_factory=dict)
     config: TrainConfig = TrainConfig()
+    folder: str = ""  # under learned/<mode>/<model>/ (an ensemble member's ensemble/sSEED)
+
+    @property
+    def out(self) -> str:
+        """The checkpoint's path under learned/."""
+        return "/".join(p for p in (self.mode, self.model, self.folder, "model.pt") if p)
+
+    def member(self, seed: int) -> "Shipped":
+        """The same training with initialisation seed ``seed`` (the episode split stays), as an ensemble member."""
+        return replace(self, config=replace(self.config, seed=seed), folder=f"ensemble/s{seed}")
 
     def command(self) -> str:
         opts = " ".join(_flag(k, v) for k, v in self.options.items())
@@ -25,7 +35,8 @@ class Shipped:
         return (f"python scripts/train.py --model {self.model} --data {self.data} --edges {self.edges} {opts} "
                 f"--schedule {c.schedule} --max-epochs {c.max_epochs} --patience {c.patience} "
                 f"--max-seconds {c.max_seconds:g} --lr {c.lr:g} "
-                + (f"--curve-every {c.curve_every} " if c.curve_every else "") + f"--out learned/{self.mode}/{self.model}/model.pt"
+                + (f"--curve-every {c.curve_every} " if c.curve_every else "")
+                + (f"--seed {c.seed} " if c.seed != TrainConfig.seed else "") + f"--out learned/{self.out}"
                 ).replace("  ", " ")
 
 

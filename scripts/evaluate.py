@@ -49,7 +49,8 @@ def main() -> int:
         result = ev.prediction(details=details)
         if a.json:
             tables = ev.keyed(result)
-            print(json.dumps({**tables["linear"], "bridge": tables["bridge"]}))
+            print(json.dumps({**tables["linear"], "bridge": tables["bridge"],
+                              "calibration": ev.calibration_json(details)}))
         else:
             print(ev.prediction_text(details))
         plot_tables(a.plot or out / "prediction.png", result)

@@ -2,8 +2,11 @@
 """Train every shipped model into learned/ and record its errors on the fixed test set and on
 the test fixtures; plot each one's train/validation E1 per size against epochs into results/.
 
-python scripts/ship_models.py [--only NAME] [--mode linear|nonlinear] [--test data/test]
+python scripts/ship_models.py [--only NAME] [--mode linear|nonlinear] [--test data/test] [--member SEED]
 (needs the data folders of mogan_sym/shipped.py; README "Learning" has the commands)
+
+``--member SEED`` trains an ensemble member instead: the same data, split and configuration with
+initialisation seed SEED, into learned/<mode>/<model>/ensemble/sSEED/ (then scripts/calibrate.py).
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ def main() -> int:
     ap.add_argument("--score-only", action="store_true",
                     help="train nothing: record the test-set and fixture errors of the checkpoints in their cards")
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's own)")
+    ap.add_argument("--member", type=int, default=None, metavar="SEED",
+                    help="train an ensemble member with this seed (into <model>/ensemble/sSEED/)")
     a = ap.parse_args()
     if a.threads:
         import torch
@@ -37,7 +42,9 @@ def main() -> int:
     for s in SHIPPED:
         if (a.only and a.only != s.model) or (a.mode and a.mode != s.mode):
             continue
-        out = LEARNED / s.mode / s.model / "model.pt"
+        if a.member is not None:
+            s = s.member(a.member)
+        out = LEARNED / s.out
         test = a.test if Path(a.test, s.mode).is_dir() else None
         if a.score_only:
             fx = record_fixture(out, FIXTURES[s.mode])
@@ -47,7 +54,8 @@ def main() -> int:
             continue
         card = train_and_save(s.data, s.model, out, s.edges, cfg=s.config, command=s.command(), **s.options)
         fx = record_fixture(out, FIXTURES[s.mode])
-        plot_training(Path(a.results) / f"training_{s.mode}_{s.model}.png", card["train"]["curve"])
+        if a.member is None:
+            plot_training(Path(a.results) / f"training_{s.mode}_{s.model}.png", card["train"]["curve"])
         if test:  # last: an unfinished test set is one line, and the checkpoint is already saved
             record_testset(out, test)
         m = card["metrics"]["test"]

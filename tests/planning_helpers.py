@@ -60,8 +60,26 @@ class RuleOracle:
         return Outcome(e1, e2, hit, collapse, box)
 
 
+class RiskyRuleOracle(RuleOracle):
+    """The rules with graded collapse probabilities and height spreads: placing a ``kind`` on a
+    ``below`` kind risks ``risk[(below, kind)]`` (else 0), and each kind's box has ``spread[kind]`` (m)."""
+
+    def __init__(self, sizes, kinds, risk: dict[tuple[str, str], float], spread: dict[str, float]) -> None:
+        super().__init__(sizes, kinds)
+        self.risk, self.spread = risk, spread
+
+    def _one(self, q: Query) -> Outcome:
+        o = super()._one(q)
+        if o.p_collapse >= 0.5 or not q.state.size:
+            return o
+        below = self.kinds[q.state.names[-1]]
+        p = self.risk.get((below, self.kinds[q.name]), 0.0)
+        return Outcome(o.e1, o.e2, o.hit, p, o.box, self.spread.get(self.kinds[q.name], 0.0))
+
+
 def brute_force(task, oracle) -> tuple[float | None, list[State]]:
-    """The best score over every order and action sequence (exhaustive, for small tasks)."""
+    """The best score over every order and action sequence (exhaustive, for small tasks), with
+    the goal's per-step and plan risk limits."""
     goal = task.goal
     best, best_states = None, []
     kinds = task.info.kinds
@@ -74,9 +92,9 @@ def brute_force(task, oracle) -> tuple[float | None, list[State]]:
                 for name, a in zip(order, acts):
                     o = oracle.predict([Query(s, name, a)])[0]
                     s = s.then(name, a, o, kinds)
-                    if s.collapsed:
+                    if s.collapsed or o.p_collapse >= goal.max_risk or s.risk > goal.max_plan_risk + 1e-9:
                         break
-                if s.collapsed or s.size != m or goal.violated(s):
+                if s.collapsed or s.size != m or goal.violated(s) or s.risk > goal.max_plan_risk + 1e-9:
                     continue
                 sc = goal.objective.score(s)
                 if best is None or sc > best + 1e-9:

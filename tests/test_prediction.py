@@ -31,7 +31,12 @@ def test_prediction_json_has_floor_beside_each_size(test_set):
                           "--plot", str(test_set / "p.png")], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     got = json.loads(out.stdout)
-    assert set(got) == {"mogan", "mds", "bridge"} and set(got["bridge"]) == {"mogan", "mogaan", "moffan"}
+    assert {"mogan", "mds", "bridge", "calibration"} <= set(got) and {"mogan", "mogaan", "moffan"} <= set(got["bridge"])
+    if (ROOT / "learned/linear/mogan/ensemble").is_dir():  # what ships is the ensemble; its first member beside it
+        assert "mogan-single" in got
+    cal = got["calibration"]["linear"]["mogan"]
+    assert len(cal["e3"]["bins"]) == 10 and sum(b["n"] for b in cal["e3"]["bins"]) == 100
+    assert 0.0 <= cal["e3"]["ece"] <= 1.0
     row = got["mogan"]["1"]
     assert {"e1_dm", "e2_dm", "e3", "brier", "n", "floor_dm"} <= set(row)
     # the stand-in repeats are the same points: the floor is 0; the tall part scores no size < 9

@@ -23,6 +23,7 @@ class Prediction:
     e3: torch.Tensor
     # nodes ``e1`` answers for when it does not answer for every node (a rise model in training)
     e1_index: torch.Tensor | None = None
+    e1_std: torch.Tensor | None = None  # (N, 2) dm: an ensemble's spread of E1
 
 
 class EffectModel(nn.Module):

@@ -28,6 +28,7 @@ class NodeErrors:
     p3: np.ndarray
     e3: np.ndarray
     graph_size: np.ndarray
+    e1_ratio: np.ndarray | None = None  # (nodes, 2): |E1 error| / predicted E1 spread (ensembles)
 
 
 @torch.no_grad()
@@ -51,6 +52,8 @@ def node_errors(model: EffectModel, graphs: list, batch_size: int = 256) -> Node
         cols["p3"].append(torch.sigmoid(p.e3).numpy())
         cols["e3"].append(batch.e3.numpy())
         cols["graph_size"].append(sizes)
+        if p.e1_std is not None:
+            cols["e1_ratio"].append(((p.e1 - batch.e1).abs() / p.e1_std.clamp_min(1e-6)).numpy())
         base += batch.num_graphs
     return NodeErrors(**{k: np.concatenate(v) for k, v in cols.items()})
 

@@ -19,7 +19,8 @@ from mogan_sym.errors import MoganError
 from mogan_sym.inventory import Inventory
 from mogan_sym.learn import AE_PATH
 from mogan_sym.models.autoencoder import state_sha256
-from mogan_sym.models.checkpoint import load_autoencoder, load_model
+from mogan_sym.models.checkpoint import load_autoencoder
+from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import DM, encode_objects, with_actions
 from mogan_sym.models.graph import compound_edges
 from mogan_sym.models.prefix import GraphBatch
@@ -38,10 +39,12 @@ class LearnedOracle:
 
     def __init__(self, model_path: str | Path, inventory: Inventory, objects: Sequence[str],
                  actions: Sequence[Action], frame: DepthFrame, segments: dict[str, np.ndarray] | None = None,
-                 ae_path: str | Path = AE_PATH) -> None:
+                 ae_path: str | Path = AE_PATH, ensemble: bool = True, weights: str = "mean") -> None:
         ae = load_autoencoder(ae_path)
-        self.model, meta = load_model(model_path, state_sha256(ae))
-        self.name = f"learned:{self.model.name}:{Path(model_path)}"
+        self.model, meta = load_effect_model(model_path, state_sha256(ae), ensemble)
+        self.members = len(meta.get("members", [model_path]))
+        self.weights = weights  # how boxes_from_e1 combines the per-node estimates
+        self.name = f"learned:{self.model.name}{f'x{self.members}' if self.members > 1 else ''}:{Path(model_path)}"
         self.edges = meta["edges"]
         model_actions = {str(a): a for a in inventory.actions(_mode_of(meta["actions"], inventory, model_path))}
         ordered = [model_actions[s] for s in meta["actions"]]
@@ -130,15 +133,16 @@ class LearnedOracle:
             else:
                 p = self.model(g)
         e1 = p.e1.numpy().astype(np.float64) / DM
+        e1_std = None if p.e1_std is None else p.e1_std.numpy().astype(np.float64) / DM
         e2 = p.e2.numpy().astype(np.float64) / DM
         hit = p.hit.numpy() > 0.0
         p3 = torch.sigmoid(p.e3).numpy().astype(np.float64)
-        boxes = boxes_from_e1(np.concatenate([q.state.boxes for q in queries]), e1, offsets,
-                              [self.footprints[q.name] for q in queries],
-                              np.array([q.action.slot.x for q in queries]),
-                              np.array([q.state.height for q in queries]))
+        boxes, spread = boxes_from_e1(np.concatenate([q.state.boxes for q in queries]), e1, offsets,
+                                      [self.footprints[q.name] for q in queries],
+                                      np.array([q.action.slot.x for q in queries]),
+                                      np.array([q.state.height for q in queries]), e1_std, self.weights)
         return [Outcome(e1[offsets[j]:offsets[j + 1]], e2[offsets[j]:offsets[j + 1]], hit[offsets[j]:offsets[j + 1]],
-                        float(p3[j]), boxes[j]) for j in range(len(queries))]
+                        float(p3[j]), boxes[j], float(spread[j])) for j in range(len(queries))]
 
 
 def _mode_of(action_strs: list[str], inventory: Inventory, where: str | Path) -> str:

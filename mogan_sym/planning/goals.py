@@ -9,6 +9,7 @@ kind of constraint is one class registered with :func:`register_constraint`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from statistics import NormalDist
 from typing import ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict
@@ -26,6 +27,12 @@ class Objective:
     quantity: Quantity | None = None
     value: float | None = None  # target
     tolerance: float = 0.0  # how far a target may be missed, and a measured value may differ from a promised one
+    confidence: float | None = None  # optimise the one-sided bound of the value at this level, not its mean
+
+    @property
+    def z(self) -> float:
+        """Standard deviations between the mean and the optimised bound (0: the mean)."""
+        return NormalDist().inv_cdf(self.confidence) if self.confidence else 0.0
 
     def measure(self, s: State) -> float | None:
         """The quantity's value on ``s`` (None: no objective, or not measurable on ``s``)."""
@@ -34,19 +41,23 @@ class Objective:
         return self.quantity.value(s)
 
     def score(self, s: State) -> float:
+        """Higher is better. No objective: the plan least likely to collapse. With ``confidence``
+        the value's pessimistic bound (mean -/+ z spread) counts, never more than the mean, so
+        :meth:`bound` stays optimistic."""
         if self.quantity is None:
-            return 0.0
+            return -s.risk
         v = self.quantity.value(s)
+        doubt = self.z * self.quantity.spread(s) if self.confidence else 0.0
         if self.sense == "maximize":
-            return v
+            return v - doubt
         if self.sense == "minimize":
-            return -v
+            return -(v + doubt)
         # every plan within the tolerance is as good; outside, the miss is what counts
-        return -max(0.0, abs(v - self.value) - self.tolerance)
+        return -max(0.0, abs(v - self.value) + doubt - self.tolerance)
 
     def bound(self, s: State, reach: Reach) -> float:
         if self.quantity is None:
-            return 0.0
+            return -s.risk  # risk never falls as objects are added
         lo, hi = self.quantity.bounds(s, reach)
         if self.sense == "maximize":
             return hi
@@ -82,9 +93,10 @@ class Objective:
     def describe(self) -> str:
         if self.quantity is None:
             return "any plan that meets the constraints"
+        at = f" (its {self.confidence:g} confidence bound)" if self.confidence else ""
         if self.sense == "target":
-            return f"{self.quantity.label()} = {self.value:g} +- {self.tolerance:g} {self.quantity.unit}"
-        return f"{self.sense} {self.quantity.label()}"
+            return f"{self.quantity.label()} = {self.value:g} +- {self.tolerance:g} {self.quantity.unit}{at}"
+        return f"{self.sense} {self.quantity.label()}{at}"
 
 
 class Constraint:
@@ -201,6 +213,7 @@ class Goal:
     use_all: bool
     info: TaskInfo
     max_risk: float = 0.5  # a placement predicted to collapse with this probability is cut
+    max_plan_risk: float = 1.0  # ... and a plan whose risk (1 - prod(1 - p_i)) would exceed this
 
     def finished(self, s: State) -> bool:
         """Whether ``s`` may end a plan (everything placed, or anything when not ``use_all``)."""

@@ -31,6 +31,7 @@ class Outcome:
     hit: np.ndarray  # (k, 4) bool
     p_collapse: float
     box: np.ndarray  # (6,) the new object's box
+    spread: float = 0.0  # m: standard deviation of the new object's height given the compound (0: certain)
 
     @property
     def collapsed(self) -> bool:

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar, Mapping
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from mogan_sym.planning import predicates as pr
@@ -106,6 +107,11 @@ class Quantity:
         """Whether ``value`` can be measured on ``s`` (e.g. a distance needs both objects placed)."""
         return True
 
+    def spread(self, s: State) -> float:
+        """The standard deviation of ``value`` on a predicted ``s`` (from the boxes' ``sigma``;
+        0 for counts and for oracles that are certain)."""
+        return 0.0
+
     def value(self, s: State) -> float:  # pragma: no cover - every quantity defines it
         raise NotImplementedError
 
@@ -136,6 +142,9 @@ class Height(Quantity):
 
     def value(self, s: State) -> float:
         return pr.height(s)
+
+    def spread(self, s: State) -> float:
+        return s.sigma[int(np.argmax(s.boxes[:, 5]))] if s.sigma else 0.0
 
     def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
         lo = s.height - SETTLE * len(s.left)
@@ -227,6 +236,12 @@ class Distance(Quantity):
     def value(self, s: State) -> float:
         a, b = self.params.between
         return pr.distance(s, a, b)
+
+    def spread(self, s: State) -> float:
+        if not s.sigma:
+            return 0.0
+        a, b = self.params.between
+        return float(np.hypot(s.sigma[s.index(a)], s.sigma[s.index(b)]))  # heights only: x-y come from the slots
 
     def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
         a, b = self.params.between

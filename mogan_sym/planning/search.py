@@ -3,7 +3,7 @@
 Each round pops the ``width`` most promising states (highest optimistic bound, deeper first,
 lower predicted collapse risk first) and asks the oracle once for all their children, so the
 oracle sees wide batches. A child predicted to collapse (or whose collapse probability reaches
-the goal's ``max_risk``) is cut; a child whose bound cannot
+the goal's ``max_risk``, or whose plan risk 1 - prod(1 - p_i) passes ``max_plan_risk``) is cut; a child whose bound cannot
 beat the best plan found so far, or whose constraints can no longer hold, is not expanded;
 identical objects in swapped order give one merged state. The result says honestly what it
 is: ``optimal`` (under the oracle and the goal's bound), ``best-within-budget``, or ``no-plan``
@@ -44,6 +44,7 @@ class SearchStats:
     oracle_calls: int = 0
     merged: int = 0  # children that were an already-known state
     cut_collapse: int = 0
+    cut_risk: int = 0  # children whose plan risk passed the goal's max_plan_risk
     pruned_bound: int = 0
     pruned_constraint: int = 0
     finished_rejected: int = 0
@@ -83,7 +84,15 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     plans = {0: ""}
     graph.add_node(0, plan="", size=0, height=0.0, collapsed=False)
     tie = itertools.count()
-    heap = [(-goal.objective.bound(root, reach), 0, 0.0, next(tie), root)]
+    # an objective orders the frontier by its bound (highest first: the first bound that cannot
+    # beat the best plan ends the search); without one, deeper and safer first -- a plan is found
+    # at once, then branches at least as risky as the safest plan so far are pruned one by one
+    by_bound = goal.objective.quantity is not None
+
+    def priority(s: State, b: float) -> tuple:
+        return (-b, -s.size, s.risk) if by_bound else (-s.size, s.risk, -b)
+
+    heap = [(*priority(root, goal.objective.bound(root, reach)), next(tie), root)]
     best: State | None = None
     best_score = -float("inf")
     rejected: Counter[str] = Counter()
@@ -95,11 +104,15 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             break
         batch: list[State] = []
         while heap and len(batch) < budget.width:
-            nb, _, _, _, s = heapq.heappop(heap)
-            if -nb <= best_score + EPS:
-                stats.pruned_bound += 1 + len(heap)  # the heap is ordered: nothing left can do better
-                heap.clear()
-                break
+            item = heapq.heappop(heap)
+            s = item[-1]
+            if goal.objective.bound(s, reach) <= best_score + EPS:
+                if by_bound:
+                    stats.pruned_bound += 1 + len(heap)  # the heap is ordered: nothing left can do better
+                    heap.clear()
+                    break
+                stats.pruned_bound += 1
+                continue
             batch.append(s)
         if not batch:
             break
@@ -136,6 +149,9 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             if child.collapsed or o.p_collapse >= goal.max_risk:
                 stats.cut_collapse += 1
                 continue
+            if child.risk > goal.max_plan_risk + EPS:  # risk only grows along a branch: an exact cut
+                stats.cut_risk += 1
+                continue
             if goal.finished(child):
                 why = goal.violated(child)
                 if why:
@@ -156,7 +172,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             if b <= best_score + EPS:
                 stats.pruned_bound += 1
                 continue
-            heapq.heappush(heap, (-b, -child.size, child.risk, next(tie), child))
+            heapq.heappush(heap, (*priority(child, b), next(tie), child))
     stats.seconds = time.perf_counter() - t0
     if best is not None:
         status: Status = "best-within-budget" if out_of_budget else "optimal"
@@ -177,5 +193,8 @@ def _no_plan_reason(stats: SearchStats, rejected: Counter, blocked: Counter, out
     if blocked:
         top = ", ".join(f"{what} ({n})" for what, n in blocked.most_common(2))
         return f"no order can meet the constraints ({top} branches given up)"
+    if stats.cut_risk:
+        return (f"every order is predicted to collapse, or to risk more than max_plan_risk, before all objects "
+                f"are placed ({stats.cut_collapse} branches cut at a step, {stats.cut_risk} for the plan's risk)")
     return (f"every order is predicted to collapse before all objects are placed "
             f"({stats.cut_collapse} branches cut)")

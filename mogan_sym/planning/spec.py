@@ -8,7 +8,10 @@ define: []                         # inline objects, in the inventory's object f
 actions: {slots: [center], orientations: [up]}   # default: the mode's
 use_all: true                      # every object must be placed (default)
 max_risk: 0.5                      # cut placements predicted to collapse with this probability
-objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01}
+max_plan_risk: 1.0                 # cut plans whose risk 1 - prod(1 - p_i) would pass this (default MAX_PLAN_RISK)
+objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01};
+                                   # tolerance: how far measured may differ from predicted (1 cm; counts exact);
+                                   # confidence: 0.9 optimises the value's 90 % one-sided bound, not its mean
 constraints:                       # any number
   - {quantity: occluded, min: 1}
   - {bridge: {legs: [left, right], top: center, tolerance: 0.01}}
@@ -17,7 +20,7 @@ budget: {expansions: 500000, seconds: 60, width: 64}
 seed: 0                            # the search's (simulator oracle) placement-noise seed
 verify: {seeds: [1000]}            # placement-noise seeds of the verification (never the search's)
 ```
-Without ``objective`` any plan meeting the constraints will do. Everything is checked before
+Without ``objective`` the plan least likely to collapse among those meeting the constraints. Everything is checked before
 a search starts; a mistake is one :class:`SpecError` line naming the file and key.
 """
 
@@ -39,6 +42,7 @@ from mogan_sym.planning.search import Budget
 from mogan_sym.planning.state import State
 
 LEARNED = Path(__file__).resolve().parents[2] / "learned"
+MAX_PLAN_RISK = 1.0  # the default plan-risk limit (measured: README "Plans that hold")
 
 
 class SpecError(MoganError):
@@ -71,6 +75,7 @@ class ObjectiveSpec(BaseModel):
     target: str | None = None
     value: float | None = None
     tolerance: float | None = Field(default=None, ge=0)  # default: 0.01 for lengths (m), 0 for counts
+    confidence: float | None = Field(default=None, ge=0.5, lt=1)  # optimise this one-sided bound, not the mean
 
 
 class SpecFile(_Strict):
@@ -83,6 +88,7 @@ class SpecFile(_Strict):
     actions: ActionsSpec = ActionsSpec()
     use_all: bool = True
     max_risk: float = Field(default=0.5, gt=0, le=1)
+    max_plan_risk: float = Field(default=MAX_PLAN_RISK, gt=0, le=1)
     objective: ObjectiveSpec | None = None
     constraints: list[dict[str, Any]] = []
     model: str = "mogan"
@@ -165,14 +171,14 @@ def parse_objective(where: str, spec: ObjectiveSpec | None, info: TaskInfo) -> O
     if sense != "target":
         if spec.value is not None:
             raise SpecError(where, f"objective.value: only a target takes a value (this objective is {sense})")
-        return Objective(sense, q, tolerance=tol)
+        return Objective(sense, q, tolerance=tol, confidence=spec.confidence)
     if spec.value is None:
         raise SpecError(where, "objective.value: a target needs a value")
     lo, hi = q.limits()
     if not lo - tol <= spec.value <= hi + tol:
         raise SpecError(where, f"objective.value: {spec.value:g} {q.unit} is outside what these objects allow "
                                f"for {q.label()} ({lo:.3f} to {hi:.3f}, e.g. all of them stacked)")
-    return Objective("target", q, spec.value, tol)
+    return Objective("target", q, spec.value, tol, spec.confidence)
 
 
 def parse_constraint(where: str, i: int, raw: dict, info: TaskInfo, slots: tuple[str, ...]) -> Constraint:
@@ -261,5 +267,6 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
     if spec.seed in spec.verify.seeds:
         raise SpecError(where, f"verify.seeds: {spec.seed} is the search's seed; verification needs seeds the search never saw")
     return Task(where, spec.task or Path(where).stem, inventory, spec.mode, tuple(spec.objects),
-                action_grid(slots, orientations), Goal(objective, constraints, spec.use_all, info, spec.max_risk), info, model,
+                action_grid(slots, orientations), Goal(objective, constraints, spec.use_all, info, spec.max_risk,
+                                                   spec.max_plan_risk), info, model,
                 budget, spec.seed, tuple(spec.verify.seeds), raw)

@@ -36,6 +36,7 @@ class State:
     p_steps: tuple[float, ...] = ()  # predicted collapse probability of each placement
     key: tuple = field(default=(), compare=False)
     top: float = 0.0  # the highest top (kept, as the search asks for it often)
+    sigma: tuple[float, ...] = ()  # m: standard deviation of each box's height (an ensemble's spread, accumulated)
 
     @staticmethod
     def empty(objects: tuple[str, ...] | list[str], kinds: Mapping[str, str]) -> "State":
@@ -61,19 +62,24 @@ class State:
     def then(self, name: str, action: Action, outcome, kinds: Mapping[str, str]) -> "State":
         """The state after placing ``name`` with ``action`` as an oracle's ``Outcome`` says."""
         o = outcome
-        return self.child(name, action, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds)
+        return self.child(name, action, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds, o.spread)
 
     def child(self, name: str, action: Action, box: np.ndarray, e1: np.ndarray, e2: np.ndarray, hit: np.ndarray,
-              collapsed: bool, p_collapse: float, kinds: Mapping[str, str]) -> "State":
-        """The state after placing ``name`` with ``action`` and the given outcome."""
+              collapsed: bool, p_collapse: float, kinds: Mapping[str, str], spread: float = 0.0) -> "State":
+        """The state after placing ``name`` with ``action`` and the given outcome; ``spread`` (m)
+        is the new box's own height uncertainty, added (in variance) to the largest of the boxes
+        in its column, which it was placed relative to."""
         left = tuple(n for n in self.left if n != name)
-        return State(self.names + (name,), self.actions + (action,),
-                     np.vstack([self.boxes, np.asarray(box, dtype=float).reshape(1, 6)]),
+        box = np.asarray(box, dtype=float).reshape(6)
+        column = [self.sigma[j] for j in range(self.size) if self.boxes[j, 0] < box[3] and box[0] < self.boxes[j, 3]]
+        sigma = float(np.hypot(spread, max(column, default=0.0)))
+        return State(self.names + (name,), self.actions + (action,), np.vstack([self.boxes, box[None]]),
                      self.e1 + (np.asarray(e1, dtype=float).reshape(-1, 2),),
                      self.e2 + (np.asarray(e2, dtype=float).reshape(-1, 4),),
                      self.hit + (np.asarray(hit, dtype=bool).reshape(-1, 4),),
                      left, self.collapsed or collapsed, self.p_steps + (float(p_collapse),),
-                     self.child_key(name, action, kinds), max(self.top, float(box[5])) if self.names else float(box[5]))
+                     self.child_key(name, action, kinds), max(self.top, float(box[5])) if self.names else float(box[5]),
+                     self.sigma + (sigma,))
 
     def __hash__(self) -> int:
         return hash(self.key)

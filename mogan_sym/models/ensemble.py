@@ -1,0 +1,87 @@
+"""Deep ensembles: members of one architecture trained from different seeds on the same episode
+split; their mean is the prediction and their spread the uncertainty.
+
+A shipped model ``<folder>/model.pt`` is member 0; further members live in
+``<folder>/ensemble/<name>/model.pt`` (each with its own card), and ``<folder>/ensemble/card.json``
+holds what was fitted on validation data for the ensemble as a whole: a Platt scaling of the
+mean collapse probability (``p = sigmoid(a logit(mean p) + b)``) and the factor by which the
+members' E1 standard deviation is widened so that its intervals cover as often as they say
+(see ``scripts/calibrate.py``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from mogan_sym.models.base import Prediction
+from mogan_sym.models.checkpoint import ModelError, load_model
+
+ENSEMBLE_DIR = "ensemble"
+
+
+class Ensemble(nn.Module):
+    """The mean of ``members`` (E1, E2, hit logits, collapse probability) with the members' E1
+    spread (``Prediction.e1_std``, dm, widened by ``e1_scale``) and a calibrated collapse logit."""
+
+    def __init__(self, members: list[nn.Module], platt: tuple[float, float] = (1.0, 0.0), e1_scale: float = 1.0) -> None:
+        super().__init__()
+        self.members = nn.ModuleList(members)
+        self.name = members[0].name
+        self.e1_mode = getattr(members[0], "e1_mode", "node")
+        self.platt = platt
+        self.e1_scale = e1_scale
+
+    def compound_offsets(self, batch) -> torch.Tensor:
+        """(N, K, 2): each member's compound offsets (rise models; see ``Mogan.compound_offsets``)."""
+        return torch.stack([m.compound_offsets(batch) for m in self.members], dim=1)
+
+    def raw(self, batch, offsets: torch.Tensor | None = None) -> list[Prediction]:
+        if self.e1_mode == "rise" and offsets is not None:
+            return [m(batch, offsets=offsets[:, i]) for i, m in enumerate(self.members)]
+        return [m(batch) for m in self.members]
+
+    def forward(self, batch, offsets: torch.Tensor | None = None) -> Prediction:
+        preds = self.raw(batch, offsets)
+        e1 = torch.stack([p.e1 for p in preds])
+        p3 = torch.stack([torch.sigmoid(p.e3) for p in preds]).mean(0).clamp(1e-6, 1 - 1e-6)
+        a, b = self.platt
+        return Prediction(e1.mean(0), torch.stack([p.e2 for p in preds]).mean(0),
+                          torch.stack([p.hit for p in preds]).mean(0), a * torch.logit(p3) + b,
+                          e1_std=e1.std(0, unbiased=False) * self.e1_scale)
+
+    def parameter_count(self) -> int:
+        return sum(p.numel() for p in self.parameters())
+
+
+def member_paths(model_path: str | Path) -> list[Path]:
+    """The checkpoint itself, then the members in its ``ensemble/`` folder (sorted by name)."""
+    model_path = Path(model_path)
+    return [model_path] + sorted((model_path.parent / ENSEMBLE_DIR).glob("*/model.pt"))
+
+
+def ensemble_card(model_path: str | Path) -> dict:
+    p = Path(model_path).parent / ENSEMBLE_DIR / "card.json"
+    return json.loads(p.read_text()) if p.exists() else {}
+
+
+def load_effect_model(model_path: str | Path, ae_sha256: str | None = None,
+                      ensemble: bool = True) -> tuple[nn.Module, dict]:
+    """The checkpoint's model, or (``ensemble`` and members beside it) the ensemble of them with
+    the calibration in its card; members must share the edge rule and actions."""
+    paths = member_paths(model_path) if ensemble else [Path(model_path)]
+    loaded = [load_model(p, ae_sha256) for p in paths]
+    model, meta = loaded[0]
+    if len(loaded) == 1:
+        return model, meta
+    for p, (m, mt) in zip(paths[1:], loaded[1:]):
+        if (mt["edges"], mt["actions"], m.name) != (meta["edges"], meta["actions"], model.name):
+            raise ModelError(str(p), f"an ensemble member must be a {model.name} with the edges and actions of "
+                                     f"{paths[0]}")
+    cal = ensemble_card(model_path).get("calibration", {})
+    ens = Ensemble([m for m, _ in loaded], tuple(cal.get("platt", (1.0, 0.0))), float(cal.get("e1_scale", 1.0)))
+    ens.eval()
+    return ens, {**meta, "members": [str(p) for p in paths]}

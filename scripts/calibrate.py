@@ -1,0 +1,89 @@
+#!/usr/bin/env python
+"""Fit an ensemble's calibration on validation data and write it to <folder>/ensemble/card.json.
+
+    python scripts/calibrate.py --model learned/linear/mogan/model.pt [--test-set data/test]
+
+The ensemble is the checkpoint and the members in its ``ensemble/`` folder (trained with
+``scripts/train.py --seed N --out <folder>/ensemble/sN/model.pt``: every seed shares the episode
+split). On the validation split of the checkpoint's own dataset (never its test split, never the
+fixed test set) it fits a Platt scaling of the mean collapse probability and the factor that makes
+the members' E1 spread cover 90 % of the errors; the card records both, the members, and the
+calibration before and after on validation and on the fixed test set (E3 ECE in 10 equal-width
+bins with their counts, Brier, E1 interval coverage).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+
+from mogan_sym.cli import run_main
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 epilog=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--model", required=True, help="the ensemble's first member (its ensemble/ folder holds the rest)")
+    ap.add_argument("--data", default=None, help="dataset folder (default: the one in the model's card)")
+    ap.add_argument("--test-set", default="data/test", help="fixed test set to report on (scripts/collect_testset.py)")
+    ap.add_argument("--level", type=float, default=0.9, help="E1 interval level the spread is widened to cover")
+    a = ap.parse_args()
+
+    from mogan_sym.learn import AE_PATH, dataset_splits
+    from mogan_sym.models import calibration as cal
+    from mogan_sym.models.autoencoder import state_sha256
+    from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder
+    from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model
+    from mogan_sym.models.metrics import node_errors
+    from mogan_sym.prediction import TestGraphs, calibration
+
+    model = Path(a.model)
+    card = json.loads(card_path(model).read_text())
+    ae = load_autoencoder(AE_PATH)
+    ens, meta = load_effect_model(model, state_sha256(ae))
+    if not isinstance(ens, Ensemble):
+        raise ModelError(str(model), f"no ensemble members in {model.parent / ENSEMBLE_DIR}/*/model.pt")
+    ens.platt, ens.e1_scale = (1.0, 0.0), 1.0  # fit on the raw ensemble
+    data = a.data or card["data"]["folder"]
+    split_seed = card["train"]["config"].get("split_seed", 42)
+    (_, val, _), ds, _ = dataset_splits(data, ae, meta["edges"], split_seed, card["data"]["points"])
+    if ds.sha256() != card["data"]["sha256"]:
+        raise ModelError(data, f"not the dataset {model} was trained on (hash {ds.sha256()[:12]}, "
+                               f"card {card['data']['sha256'][:12]})")
+    err = node_errors(ens, val)
+    platt = cal.fit_platt(err.p3, err.e3)
+    scale = cal.fit_e1_scale(err.e1_ratio[~err.collapsed], a.level)
+    val_raw = calibration(err)
+    tg = TestGraphs(card["data"]["mode"], a.test_set, ae)
+    graphs, _ = tg.graphs(meta["edges"])
+    test_raw = calibration(node_errors(ens, graphs))
+    ens.platt, ens.e1_scale = platt, scale
+    val_cal, test_cal = calibration(node_errors(ens, val)), calibration(node_errors(ens, graphs))
+    members = []
+    for p in meta["members"]:
+        c = json.loads(card_path(p).read_text())
+        members.append({"path": str(Path(p).relative_to(model.parent)), "seed": c["train"]["config"]["seed"],
+                        "val_loss": c["train"]["val_loss"]})
+    out = {"members": members,
+           "calibration": {"platt": list(platt), "e1_scale": scale, "e1_level": a.level,
+                           "fitted_on": {"data": data, "sha256": ds.sha256(), "split": "val", "split_seed": split_seed,
+                                         "placements": len(val)}},
+           "metrics": {"val": {"raw": val_raw, "calibrated": val_cal},
+                       "testset": {"folder": str(a.test_set), "raw": test_raw, "calibrated": test_cal}},
+           "parameters": ens.parameter_count(),
+           "command": "python " + " ".join(shlex.quote(x) for x in sys.argv)}
+    path = model.parent / ENSEMBLE_DIR / "card.json"
+    path.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")
+    for name, before, after in (("validation", val_raw, val_cal), ("fixed test set", test_raw, test_cal)):
+        cov = lambda c: " ".join(f"{k}:{v:.3f}" for k, v in c.get("e1_coverage", {}).items())  # noqa: E731
+        print(f"{name}: E3 ECE {before['e3']['ece']:.4f} -> {after['e3']['ece']:.4f}, Brier "
+              f"{before['e3']['brier']:.4f} -> {after['e3']['brier']:.4f}; E1 coverage {cov(before)} -> {cov(after)}")
+    print(f"{len(members)} members; Platt a={platt[0]:.3f} b={platt[1]:.3f}, E1 spread x{scale:.3f} -> {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(main)
