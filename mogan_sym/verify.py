@@ -69,21 +69,38 @@ def execute(task: Task, plan: State, seed: int, render: str | Path | None = None
     with Scene(task.inventory, list(task.objects), seed=seed) as scene:
         for j, (name, action) in enumerate(zip(plan.names, plan.actions)):
             pl = scene.place(name, action)
-            box = pl.after.states[-1].aabb
-            measured = measured.child(name, action, box, pl.e1, pl.e2, pl.e2_hit, pl.e3, 0.0, kinds)
-            err = float(np.abs(plan.e1[j] - pl.e1).max()) if j else 0.0
-            steps.append(Step(name, str(action), float(plan.boxes[j, 5]), float(box[5]), float(plan.boxes[j, 2]),
-                              float(box[2]), err, plan.p_steps[j], bool(pl.e3)))
+            measured = measured_child(measured, name, action, pl, kinds)
+            steps.append(step_of(plan, j, measured))
             if pl.e3:
                 break
         frame = scene.render()
+    return judge_measured(task, plan, measured, steps, frame, seed, render)
+
+
+def measured_child(measured: State, name: str, action, placement, kinds) -> State:
+    """The measured state after a placement in the scene (the boxes and effects PyBullet reports)."""
+    pl = placement
+    return measured.child(name, action, pl.after.states[-1].aabb, pl.e1, pl.e2, pl.e2_hit, pl.e3, 0.0, kinds)
+
+
+def step_of(plan: State, j: int, measured: State) -> Step:
+    """Step ``j`` of ``plan`` beside what was measured (``measured`` holds steps up to j)."""
+    err = float(np.abs(plan.e1[j] - measured.e1[j]).max()) if j else 0.0
+    return Step(plan.names[j], str(plan.actions[j]), float(plan.boxes[j, 5]), float(measured.boxes[j, 5]),
+                float(plan.boxes[j, 2]), float(measured.boxes[j, 2]), err, plan.p_steps[j], measured.collapsed)
+
+
+def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], frame, seed: int,
+                   render: str | Path | None = None) -> Verification:
+    """The verdicts on a built compound: the goal on the measured state, the promise against the
+    plan's prediction, the top camera's view of it (``frame``, after the last placement)."""
     segments = segment_by_mask(frame)
     if render is not None:
         _save_view(render, frame.rgb, [segments[n] for n in measured.names if n in segments])
     seen = {n for n, m in segments.items() if m.sum() >= VISIBLE_PIXELS}
     visible = sum(n in seen for n in measured.names)
     goal, obj = task.goal, task.goal.objective
-    complete = measured.size == plan.size  # execution stops at a collapse
+    complete = measured.size == plan.size and not measured.collapsed  # execution stops at a collapse
     violated = goal.violated(measured) if complete else ["collapse"]
     value = obj.measure(measured) if complete else None
     predicted = obj.measure(plan)
@@ -93,7 +110,6 @@ def execute(task: Task, plan: State, seed: int, render: str | Path | None = None
         violated = violated + [f"promise: {obj.quantity.label()} measured {value:.3f}, predicted {predicted:.3f} "
                                f"(tolerance {obj.tolerance:g} {obj.quantity.unit})"]
     return Verification(seed, met, kept, value, predicted, violated, steps, visible, measured)
-
 
 
 def _save_view(path: str | Path, rgb: np.ndarray, masks: list[np.ndarray], pad: int = 30, scale: int = 3) -> None:

@@ -68,6 +68,12 @@ class LearnedOracle:
         self._edges: dict[tuple, np.ndarray] = {}
         self._offset_cache: dict[tuple, torch.Tensor] = {}
 
+    def forget(self) -> None:
+        """Drop what is cached per search state (edges, prefix offsets): after an observation
+        moved boxes, a state key no longer names the same geometry."""
+        self._edges.clear()
+        self._offset_cache.clear()
+
     def _state_edges(self, q: Query) -> np.ndarray:
         key = q.state.key
         e = self._edges.get(key)

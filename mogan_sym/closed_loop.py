@@ -1,0 +1,118 @@
+"""Closed-loop execution: place one object in PyBullet, look at the compound with the top camera's
+depth frame, put what was seen in place of what was predicted, re-plan the objects left, repeat.
+
+The planner side sees only the depth image and the boxes it believes in
+(:func:`mogan_sym.perception.compound.observe_tops`): each object is observed right after its
+placement; one hidden from the camera then (or cut off at the image edge) keeps its predicted box. The scene is the world being acted on; it judges the result at the
+end exactly as :func:`mogan_sym.verify.execute` does (the promise: the last plan's prediction).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from mogan_sym.perception.compound import observe_tops, with_observed_tops
+from mogan_sym.planning.oracle import Oracle
+from mogan_sym.planning.search import search
+from mogan_sym.planning.spec import Task
+from mogan_sym.planning.state import State
+from mogan_sym.verify import Verification, judge_measured, measured_child, step_of
+from mogan_sym.world.scene import Scene
+
+
+@dataclass
+class LoopStep:
+    object: str
+    action: str
+    predicted_top: float  # m, as the plan in force predicted it
+    observed_top: float | None  # m, from the depth frame (None: hidden from the camera)
+    measured_top: float  # m, the simulator's truth (for the report; the planner never sees it)
+    p_collapse: float
+    plan_changed: bool  # whether the re-plan after this step changed the remaining steps
+
+    def to_dict(self) -> dict:
+        return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in self.__dict__.items()}
+
+
+@dataclass
+class ClosedLoopRun:
+    verification: Verification
+    steps: list[LoopStep]
+    replans: int
+    plan_changes: int
+    seconds: float
+    final_plan: State | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict:
+        return {"verification": {k: v for k, v in self.verification.to_dict().items() if k != "steps"},
+                "steps": [s.to_dict() for s in self.steps], "replans": self.replans,
+                "plan_changes": self.plan_changes, "seconds": round(self.seconds, 3)}
+
+
+def observed(belief: State, frame) -> tuple[State, list[float | None]]:
+    """``belief`` with the object just placed moved to where the camera sees it (its spread gone);
+    the others keep what was seen of them when they were placed (or predicted, if hidden then)."""
+    tops = observe_tops(frame, belief.boxes, which=[belief.size - 1])
+    boxes = with_observed_tops(belief.boxes, tops)
+    sigma = tuple(0.0 if t is not None else s for t, s in zip(tops, belief.sigma or (0.0,) * belief.size))
+    return replace(belief, boxes=boxes, top=float(boxes[:, 5].max()), sigma=sigma), tops
+
+
+def _tail(s: State, k: int) -> list[tuple[str, str]]:
+    return [(n, str(a)) for n, a in zip(s.names[k:], s.actions[k:])]
+
+
+def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None = None) -> ClosedLoopRun:
+    """Execute ``task`` closed loop in a scene seeded ``seed``, re-planning with ``oracle`` after
+    every placement (``first``: the plan to start from, else one is searched)."""
+    t0 = time.perf_counter()
+    kinds = task.info.kinds
+    plan = first if first is not None else search(task.root(), task.goal, oracle, task.actions, kinds,
+                                                  task.budget).state
+    belief = task.root()
+    measured = task.root()
+    steps, vsteps = [], []
+    replans = changes = 0
+    with Scene(task.inventory, list(task.objects), seed=seed) as scene:
+        while plan is not None and belief.size < plan.size:
+            j = belief.size
+            name, action = plan.names[j], plan.actions[j]
+            pl = scene.place(name, action)
+            measured = measured_child(measured, name, action, pl, kinds)
+            vsteps.append(step_of(plan, j, measured))
+            # the plan's own prediction of this step, then corrected by what the camera sees
+            predicted = belief.child(name, action, plan.boxes[j], plan.e1[j], plan.e2[j], plan.hit[j], False,
+                                     plan.p_steps[j], kinds, plan.sigma[j] if plan.sigma else 0.0)
+            frame = scene.render()
+            belief, tops = observed(predicted, frame)
+            step = LoopStep(name, str(action), float(plan.boxes[j, 5]), tops[-1], float(measured.boxes[j, 5]),
+                            plan.p_steps[j], False)
+            steps.append(step)
+            if pl.e3 or not belief.left:
+                plan = _rebased(plan, belief) if not pl.e3 else plan
+                break
+            forget = getattr(oracle, "forget", None)
+            if forget is not None:
+                forget()  # the believed boxes changed: nothing cached for them holds
+            r = search(belief, task.goal, oracle, task.actions, kinds, task.budget)
+            replans += 1
+            if r.state is None:  # nothing better known: keep to the old plan from what was seen
+                plan = _rebased(plan, belief)
+                continue
+            step.plan_changed = _tail(r.state, belief.size) != _tail(plan, belief.size)
+            changes += step.plan_changed
+            plan = r.state
+        frame = scene.render()
+    final = plan if plan is not None else belief
+    v = judge_measured(task, final, measured, vsteps, frame, seed)
+    return ClosedLoopRun(v, steps, replans, changes, time.perf_counter() - t0, final)
+
+
+def _rebased(plan: State, belief: State) -> State:
+    """``plan`` with its first ``belief.size`` boxes replaced by the believed ones."""
+    k = belief.size
+    boxes = np.vstack([belief.boxes, plan.boxes[k:]])
+    return replace(plan, boxes=boxes, top=float(boxes[:, 5].max()))
