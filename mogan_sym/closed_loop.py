@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -65,7 +66,8 @@ def _tail(s: State, k: int) -> list[tuple[str, str]]:
     return [(n, str(a)) for n, a in zip(s.names[k:], s.actions[k:])]
 
 
-def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None = None) -> ClosedLoopRun:
+def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None = None,
+                    render: str | Path | None = None) -> ClosedLoopRun:
     """Execute ``task`` closed loop in a scene seeded ``seed``, re-planning with ``oracle`` after
     every placement (``first``: the plan to start from, else one is searched)."""
     t0 = time.perf_counter()
@@ -107,7 +109,7 @@ def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None =
             plan = r.state
         frame = scene.render()
     final = plan if plan is not None else belief
-    v = judge_measured(task, final, measured, vsteps, frame, seed)
+    v = judge_measured(task, final, measured, vsteps, frame, seed, render)
     return ClosedLoopRun(v, steps, replans, changes, time.perf_counter() - t0, final)
 
 

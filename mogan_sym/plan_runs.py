@@ -23,6 +23,7 @@ from mogan_sym.oracles.observe import photograph
 from mogan_sym.plan_eval import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, judged, optimum, random_plan,
                                  sample_sets, sim_optimum, task_specs, verify_many)
 from mogan_sym.planning.spec import model_path, task_from_dict
+from mogan_sym.closed_loop import run_closed_loop
 from mogan_sym.solve import plan
 from mogan_sym.verify import execute
 
@@ -36,9 +37,65 @@ def _steps(state) -> list[tuple[str, str]]:
     return [(n, str(a)) for n, a in zip(state.names, state.actions)]
 
 
+def learned_oracle(m: str, task, frame) -> LearnedOracle:
+    """The learned oracle of model name ``m`` (under learned/<mode>/; ``NAME-single``: its first
+    ensemble member alone)."""
+    name = m.removesuffix("-single")
+    return LearnedOracle(model_path(name, task.mode), task.inventory, task.objects, task.actions, frame,
+                         ensemble=name == m)
+
+
+_WORKER_ORACLES: dict[tuple, LearnedOracle] = {}
+
+
+def _closed_loop_job(job: tuple[dict, str, tuple[int, ...], float]) -> list[tuple[bool, float | None, int, int]]:
+    """(goal met, measured value, re-plans, plan changes) of a closed-loop run per seed, in a worker."""
+    import torch
+
+    torch.set_num_threads(1)
+    spec, m, seeds, seconds = job
+    task = task_from_dict(spec, f"eval:{spec.get('task', '')}")
+    task = replace(task, budget=replace(task.budget, seconds=seconds))
+    key = (m, task.objects, task.actions, task.seed)
+    if key not in _WORKER_ORACLES:
+        if len(_WORKER_ORACLES) >= 8:
+            _WORKER_ORACLES.clear()
+        _WORKER_ORACLES[key] = learned_oracle(m, task, photograph(task.inventory, task.objects, task.seed))
+    out = []
+    for sd in seeds:
+        run = run_closed_loop(task, _WORKER_ORACLES[key], sd)
+        out.append((run.verification.goal_met, run.verification.value, run.replans, run.plan_changes))
+    return out
+
+
+def execute_many(jobs: list, closed: list, workers: int, progress=None) -> tuple[list, dict]:
+    """Open-loop verification of ``jobs`` (spec, steps, seeds); where ``closed[i]`` names a model,
+    job i runs closed loop with it instead. Returns each job's (goal met, value) per seed, and the
+    closed loop's re-plan counts."""
+    open_idx = [i for i, c in enumerate(closed) if c is None]
+    out: list = [None] * len(jobs)
+    for i, r in zip(open_idx, verify_many([jobs[i] for i in open_idx], workers, progress)):
+        out[i] = r
+    loop_idx = [i for i, c in enumerate(closed) if c is not None]
+    counts = {"runs": 0, "replans": 0, "plan_changes": 0}
+    if loop_idx:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            for i, r in zip(loop_idx, ex.map(_closed_loop_job, [(jobs[i][0], closed[i][0], jobs[i][2], closed[i][1])
+                                                                for i in loop_idx], chunksize=2)):
+                out[i] = [(met, value) for met, value, _, _ in r]
+                counts["runs"] += len(r)
+                counts["replans"] += sum(x[2] for x in r)
+                counts["plan_changes"] += sum(x[3] for x in r)
+                if progress is not None:
+                    progress.update(1)
+    return out, counts
+
+
 def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, workers: int = 2,
-              exhaustive: bool = True, sim_seconds: float = 12.0, budget_seconds: float = 30.0) -> dict:
-    """The plan-success table for ``models`` (names under learned/linear/, plus ``random``)."""
+              exhaustive: bool = True, sim_seconds: float = 12.0, budget_seconds: float = 30.0,
+              closed_loop: bool = False) -> dict:
+    """The plan-success table for ``models`` (names under learned/linear/, plus ``random``); with
+    ``closed_loop`` every learned model's plan is executed closed loop (random orders stay open)."""
     t0 = time.perf_counter()
     bar = tqdm(total=len(sizes) * configs, desc="enumerate sets in simulation", unit="set")
     if exhaustive:
@@ -48,7 +105,7 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
         bar.update(len(sets))
     bar.close()
     t_enum = time.perf_counter() - t0
-    jobs, meta = [], []
+    jobs, meta, closed = [], [], []
     results: dict = {m: {t: defaultdict(_cell) for t in TASKS} for m in models}
     optima: dict[tuple[int, int, str], tuple[float | None, bool]] = {}
     if not exhaustive:  # the simulator's budgeted branch-and-bound, on the worker processes
@@ -84,8 +141,7 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                 else:
                     if m not in oracles:
                         frame = frame if frame is not None else photograph(task.inventory, task.objects, task.seed)
-                        oracles[m] = LearnedOracle(model_path(m, task.mode), task.inventory,
-                                                   task.objects, task.actions, frame)
+                        oracles[m] = learned_oracle(m, task, frame)
                     r = plan(task, oracles[m])
                     state, secs = r.state, r.stats.seconds
                 cell["seconds"] += secs
@@ -95,11 +151,12 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                     continue
                 seeds = VERIFY_SEEDS if m == models[0] else VERIFY_SEEDS[:1]
                 jobs.append((spec, _steps(state), seeds))
+                closed.append((m, budget_seconds) if closed_loop and m != "random" else None)
                 meta.append((m, tname, obj_set.size, opt, proven, task))
     plan_bar.close()
     t_plan = time.perf_counter() - t0 - t_enum
-    vbar = tqdm(total=len(jobs), desc="verify in PyBullet", unit="plan")
-    outcomes = verify_many(jobs, workers, vbar)
+    vbar = tqdm(total=len(jobs), desc="execute in PyBullet" + (" (closed loop)" if closed_loop else ""), unit="plan")
+    outcomes, loops = execute_many(jobs, closed, workers, vbar)
     vbar.close()
     for (m, tname, size, opt, proven, task), runs in zip(meta, outcomes):
         cell = results[m][tname][size]
@@ -117,7 +174,8 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
     return {"results": out, "sets": [{"size": s.size, "objects": list(s.objects), "orders": len(s.orders),
                                       "placements": s.placements} for s in sets],
             "seconds": {"enumerate": round(t_enum, 1), "plan": round(t_plan, 1),
-                        "verify": round(time.perf_counter() - t0 - t_enum - t_plan, 1)}}
+                        "verify": round(time.perf_counter() - t0 - t_enum - t_plan, 1)},
+            "execution": {"closed_loop": closed_loop, **loops}}
 
 
 def _sim_optimum_job(spec: dict, seconds: float) -> tuple[float | None, str]:
@@ -148,8 +206,10 @@ def _sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: 
     return out
 
 
-def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2) -> dict:
-    """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations."""
+def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2, closed_loop: bool = False,
+                budget_seconds: float | None = None) -> dict:
+    """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations
+    (``closed_loop``: executed closed loop; ``budget_seconds``: each search's budget, default the spec's)."""
     from mogan_sym.inventory import load_inventory
 
     inv = load_inventory()
@@ -158,26 +218,28 @@ def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2)
     specs = [{"task": f"bridge_{i}", "mode": "nonlinear", "objects": sorted(rng.sample(pool, 6)), "seed": seed,
               "constraints": [{"bridge": {"legs": ["left", "right"], "top": "center", "tolerance": 0.01}}]}
              for i in range(n)]
+    if budget_seconds is not None:
+        for spec in specs:
+            spec["budget"] = {"seconds": budget_seconds}
     results = {m: {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "seconds": 0.0} for m in models}
-    jobs, meta = [], []
+    jobs, meta, closed = [], [], []
     for spec in tqdm(specs, desc="plan bridges", unit="task"):
         task = task_from_dict(spec, spec["task"])
         frame = photograph(task.inventory, task.objects, task.seed)
         for m in models:
-            oracle = LearnedOracle(model_path(m, task.mode), task.inventory, task.objects,
-                                   task.actions, frame)
-            r = plan(task, oracle)
+            r = plan(task, learned_oracle(m, task, frame))
             results[m]["total"] += 1
             results[m]["seconds"] += r.stats.seconds
             if r.state is None:
                 results[m]["no_plan"] += 1
                 continue
             jobs.append((spec, _steps(r.state), VERIFY_SEEDS[:1]))
+            closed.append((m, task.budget.seconds) if closed_loop else None)
             meta.append((m, spec["task"], _steps(r.state)))
-    outcomes = verify_many(jobs, workers)
+    outcomes, loops = execute_many(jobs, closed, workers)
     plans = []
     for (m, name, steps), runs in zip(meta, outcomes):
         ok = runs[0][0]
         results[m]["success" if ok else "failure"] += 1
         plans.append({"model": m, "task": name, "plan": steps, "success": ok})
-    return {"results": results, "tasks": specs, "plans": plans}
+    return {"results": results, "tasks": specs, "plans": plans, "execution": {"closed_loop": closed_loop, **loops}}

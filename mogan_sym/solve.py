@@ -8,6 +8,7 @@ from pathlib import Path
 
 import networkx as nx
 
+from mogan_sym.closed_loop import run_closed_loop
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.oracles.sim import SimOracle
@@ -37,6 +38,7 @@ class Report:
     verifications: list[Verification] = field(default_factory=list)
     against_sim: dict | None = None
     seconds: float = 0.0
+    loops: list = field(default_factory=list)  # closed-loop runs (one per verification seed), if any
 
     @property
     def verified(self) -> bool | None:
@@ -80,6 +82,9 @@ class Report:
             out["against_sim"] = self.against_sim
         if r.up_valid is not None:
             out["up"] = {"engine": "mogan-bfs", "valid": r.up_valid}
+        if self.loops:
+            out["closed_loop"] = [{"seed": run.verification.seed, **{k: v for k, v in run.to_dict().items()
+                                                                     if k != "verification"}} for run in self.loops]
         return out
 
 
@@ -96,7 +101,8 @@ def gap(task: Task, measured: float | None, optimum: float | None) -> float | No
 
 
 def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
-          graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False) -> Report:
+          graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False,
+          closed_loop: bool = False) -> Report:
     t0 = time.perf_counter()
     for out in (render, graph):  # where the user asked for files, make room before the work
         if out is not None:
@@ -111,19 +117,27 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     report = Report(task, oracle.name, result)
     if graph is not None:
         nx.write_graphml(result.graph, str(graph))
-    judge(report, verify, render, against_sim)
+    judge(report, verify, render, against_sim, oracle if closed_loop else None)
     report.seconds = time.perf_counter() - t0
     return report
 
 
-def judge(report: Report, verify: bool = True, render: str | Path | None = None, against_sim: bool = False) -> Report:
+def judge(report: Report, verify: bool = True, render: str | Path | None = None, against_sim: bool = False,
+          closed_loop: Oracle | None = None) -> Report:
     """Verify ``report``'s plan under every verification seed and, with ``against_sim``, compare
     it with the simulator oracle's own optimum (the verdicts ``goal_met``, ``promise_kept``,
-    ``optimal``). Any plan can be judged: ``judge(Report(task, "mine", SearchResult(...)))``."""
+    ``optimal``). With a ``closed_loop`` oracle each seed's execution re-plans with it after every
+    placement from what the camera saw (:mod:`mogan_sym.closed_loop`). Any plan can be judged:
+    ``judge(Report(task, "mine", SearchResult(...)))``."""
     task, result = report.task, report.result
     if result.state is not None and verify:
         for i, seed in enumerate(task.verify_seeds):
-            report.verifications.append(execute(task, result.state, seed, render if i == 0 else None))
+            if closed_loop is not None:
+                run = run_closed_loop(task, closed_loop, seed, first=result.state, render=render if i == 0 else None)
+                report.loops.append(run)
+                report.verifications.append(run.verification)
+            else:
+                report.verifications.append(execute(task, result.state, seed, render if i == 0 else None))
     if against_sim:
         sim = plan(task, SimOracle(task.inventory, task.objects, seed=task.seed))
         opt = None if sim.state is None else task.goal.objective.measure(sim.state)
@@ -174,11 +188,22 @@ def text(report: Report) -> str:
             lines.append(f"verified in PyBullet (noise seed {v.seed}): {verdict}; goal met: "
                          f"{'yes' if v.goal_met else 'NO'}, promise kept: {kept}; {val}height "
                          f"{v.state.height:.3f} m, {v.visible}/{len(v.state.names)} objects visible from the top")
-        lines.append("  step object     top pred/meas (m)  bottom pred/meas   max|E1 err|  p(col)  collapsed")
-        for j, stp in enumerate(report.verifications[0].steps):
-            lines.append(f"  {j + 1:>4} {stp.object:<10} {stp.predicted_top:.3f} / {stp.measured_top:.3f}      "
-                         f"{stp.predicted_bottom:.3f} / {stp.measured_bottom:.3f}    {stp.e1_error:.3f}        "
-                         f"{stp.p_collapse:.2f}    {'yes' if stp.collapsed else 'no'}")
+        if report.loops:
+            run = report.loops[0]
+            lines.append(f"  closed loop (seed {run.verification.seed}): {run.replans} re-plans, "
+                         f"{run.plan_changes} changed the plan")
+            lines.append("  step object     action       top predicted / observed / measured (m)  p(col)  plan changed")
+            for j, stp in enumerate(run.steps):
+                seen = "hidden" if stp.observed_top is None else f"{stp.observed_top:.3f}"
+                lines.append(f"  {j + 1:>4} {stp.object:<10} {stp.action:<12} {stp.predicted_top:.3f} / {seen:>6} / "
+                             f"{stp.measured_top:.3f}                {stp.p_collapse:.2f}    "
+                             f"{'yes' if stp.plan_changed else 'no'}")
+        else:
+            lines.append("  step object     top pred/meas (m)  bottom pred/meas   max|E1 err|  p(col)  collapsed")
+            for j, stp in enumerate(report.verifications[0].steps):
+                lines.append(f"  {j + 1:>4} {stp.object:<10} {stp.predicted_top:.3f} / {stp.measured_top:.3f}      "
+                             f"{stp.predicted_bottom:.3f} / {stp.measured_bottom:.3f}    {stp.e1_error:.3f}        "
+                             f"{stp.p_collapse:.2f}    {'yes' if stp.collapsed else 'no'}")
     if report.against_sim is not None:
         a = report.against_sim
         if t.goal.objective.quantity is None:

@@ -3,13 +3,17 @@
 
     python scripts/evaluate.py prediction [--test data/test] [--json] [--plot results/prediction.png]
     python scripts/evaluate.py plans [--models mogan,mds] [--sizes 2-5] [--configs 10] [--seed S] [--json]
-    python scripts/evaluate.py bridge [--json]
+        [--closed-loop]
+    python scripts/evaluate.py bridge [--json] [--closed-loop] [--bridge-models mogan,mogaan,moffan]
     python scripts/evaluate.py all [--quick]          # -> results/REPORT.md
 
 ``prediction``: error per tower size on the fixed test sets (paper Table IV; collect them once
 with scripts/collect_testset.py) beside the data's floor, then the worst (object below, object
 placed) kind pairs and the error by depth below the top. ``plans``: plan success per task and
 size (paper Table III) with a random-plan row. ``bridge``: the ablation (paper Table V).
+``--closed-loop`` executes each learned model's plan one placement at a time, observing the
+compound with the depth camera and re-planning the rest (same tables, cell by cell comparable).
+A model name ``NAME-single`` is the first member of NAME's ensemble alone.
 ``all`` runs everything into results/REPORT.md; ``--quick`` (fixed seed, 54 tasks at sizes
 2-4, 3 bridges) exits 1 if MOGAN's plan success is below the gate (evaluation.QUICK) or not
 ahead of random orders.
@@ -37,6 +41,11 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default="results")
     ap.add_argument("--test", default="data/test", help="the fixed test sets (scripts/collect_testset.py)")
+    ap.add_argument("--closed-loop", action="store_true",
+                    help="plans/bridge: execute each learned model's plan closed loop (observe, re-plan after "
+                         "every placement); same layout as open loop")
+    ap.add_argument("--bridge-models", default="mogan,mogaan,moffan", help="bridge: the models compared")
+    ap.add_argument("--budget", type=float, default=None, help="bridge: seconds per search (default the spec's)")
     a = ap.parse_args()
     from mogan_sym import evaluation as ev
     from mogan_sym.plan_report import bridge_text, plan_text, plot_plans, robust_text
@@ -57,20 +66,25 @@ def main() -> int:
         return 0
     if a.what == "plans":
         models = [m for m in a.models.split(",") if m] + ([] if a.no_random else ["random"])
-        r = run_plans(models, a.sizes, a.configs, a.seed)
+        r = run_plans(models, a.sizes, a.configs, a.seed, closed_loop=a.closed_loop)
         plot_plans(a.plot or out / "plans.png", r["results"])
         if a.json:
             print(json.dumps(r["results"]))
         else:
-            print(plan_text(r["results"], "Plan success (paper Table III layout), judged in PyBullet"))
+            loop = " (closed loop)" if a.closed_loop else ""
+            print(plan_text(r["results"], f"Plan success (paper Table III layout), judged in PyBullet{loop}"))
             print(robust_text(r["results"]))
+            if a.closed_loop:
+                e = r["execution"]
+                print(f"closed loop: {e['runs']} runs, {e['replans']} re-plans, {e['plan_changes']} changed the plan")
         return 0
     if a.what == "bridge":
-        r = run_bridges(["mogan", "mogaan", "moffan"], 10, a.seed)
+        r = run_bridges([m for m in a.bridge_models.split(",") if m], 10, a.seed, closed_loop=a.closed_loop,
+                        budget_seconds=a.budget)
         if a.json:
             print(json.dumps({m: {k: v for k, v in c.items() if k != "seconds"} for m, c in r["results"].items()}))
         else:
-            print(bridge_text(r["results"]))
+            print(bridge_text(r["results"]) + (" (closed loop)" if a.closed_loop else ""))
         return 0
     numbers = ev.report(out, quick=a.quick, seed=a.seed, configs=a.configs)
     rate, chance = numbers["mogan_success"], numbers["random_success"]

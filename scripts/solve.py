@@ -2,6 +2,7 @@
 
     python scripts/solve.py domains/bridge.yaml [--oracle learned|sim] [--seed N] [--json]
         [--render out.png] [--graph out.graphml] [--no-verify] [--up] [--against-sim] [--pddl DIR]
+        [--closed-loop]
 
 Verification judges three things: the goal is met (no collapse, the constraints hold, a target is
 hit within its tolerance), the promise is kept (the measured objective value is the predicted one
@@ -35,6 +36,8 @@ def main() -> int:
     ap.add_argument("--up", action="store_true", help="solve through unified-planning's OneshotPlanner")
     ap.add_argument("--against-sim", action="store_true", help="also solve with the simulator oracle; report the gap")
     ap.add_argument("--pddl", metavar="DIR", help="write the PDDL of the problem's structure to DIR")
+    ap.add_argument("--closed-loop", action="store_true",
+                    help="execute one placement at a time, look with the depth camera, re-plan the rest")
     args = ap.parse_args()
 
     from mogan_sym.planning.spec import load_spec
@@ -52,7 +55,7 @@ def main() -> int:
         print("note: --render shows the compound the verification builds; with --no-verify nothing is built",
               file=sys.stderr)
     report = solve(task, args.oracle, verify=not args.no_verify, render=args.render, graph=args.graph,
-                   against_sim=args.against_sim, via_up=args.up)
+                   against_sim=args.against_sim, via_up=args.up, closed_loop=args.closed_loop)
     if args.json:
         print(json.dumps(report.to_dict()))
     else:

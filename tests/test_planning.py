@@ -131,3 +131,27 @@ def test_readme_example_goal_type_plugs_in():
         assert r.status == "optimal" and r.score == 2
     finally:
         QUANTITIES.pop("resting")
+
+
+def test_the_time_budget_holds_inside_a_round_for_a_slow_oracle():
+    import time
+
+    from mogan_sym.planning.search import Budget
+
+    class Slow:
+        name, chunk = "slow", 2
+
+        def __init__(self, inner):
+            self.inner = inner
+
+        def predict(self, queries):
+            time.sleep(0.05 * len(queries))
+            return self.inner.predict(queries)
+
+    task = task_from_dict({"objects": ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5"],
+                           "objective": {"maximize": "height"}}, "t.yaml")
+    t0 = time.perf_counter()
+    r = search(task.root(), task.goal, Slow(rule_oracle(task)), task.actions, task.info.kinds,
+               Budget(seconds=0.3, width=64))
+    assert time.perf_counter() - t0 < 0.3 + 0.2  # one chunk past the budget at most
+    assert r.status in ("best-within-budget", "no-plan") and r.stats.oracle_calls > 1

@@ -30,6 +30,8 @@ def noise_rng(seed: int, path: str) -> np.random.Generator:
 
 class SimOracle:
     name = "sim"
+    width = 2  # states per search round: placements cost ~70 ms each, batching gains nothing
+    chunk = 8  # queries per call, so that the search's time budget is checked within a round
 
     def __init__(self, inventory: Inventory, objects: Sequence[str], seed: int = 0) -> None:
         self.seed = seed

@@ -78,6 +78,10 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     # object's height (the learned one says so), else what any non-collapsing tilt allows
     reach = goal.info.reach(bool(getattr(oracle, "boxes_keep_height", False)))
     stats = SearchStats()
+    # a slow oracle (the simulator) says how many states it wants per round: a wide round of it
+    # would spend the budget on one level of the tree
+    width = min(budget.width, getattr(oracle, "width", budget.width))
+    chunk = getattr(oracle, "chunk", None)  # ... and in how many queries at a time
     graph = nx.DiGraph()
     ids: dict[tuple, int] = {root.key: 0}
     labels = {a: str(a) for a in actions}
@@ -103,7 +107,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             out_of_budget = True
             break
         batch: list[State] = []
-        while heap and len(batch) < budget.width:
+        while heap and len(batch) < width:
             item = heapq.heappop(heap)
             s = item[-1]
             if goal.objective.bound(s, reach) <= best_score + EPS:
@@ -133,10 +137,15 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
         if not queries:
             continue
         t1 = time.perf_counter()
-        outcomes = oracle.predict(queries)
+        outcomes = []
+        for start in range(0, len(queries), chunk or len(queries)):  # the budget holds inside a round too
+            if outcomes and time.perf_counter() - t0 > budget.seconds:
+                out_of_budget = True
+                break
+            outcomes += oracle.predict(queries[start:start + (chunk or len(queries))])
+            stats.oracle_calls += 1
         stats.oracle_seconds += time.perf_counter() - t1
-        stats.oracle_calls += 1
-        stats.generated += len(queries)
+        stats.generated += len(outcomes)
         for q, o in zip(queries, outcomes):
             child = q.state.then(q.name, q.action, o, kinds)
             cid = len(ids)
