@@ -314,7 +314,8 @@ def _one_line(err: ValidationError, raw: dict) -> str:
             parts.append(f"[{p}]")
             if i >= 1 and loc[i - 1] == "objects":
                 try:
-                    parts.append(f" ({raw['objects'][p]['name']})")
+                    name = str(raw['objects'][p]['name'])
+                    parts.append(f" ({name if name.isprintable() else repr(name)})")  # one line, always
                 except (KeyError, IndexError, TypeError):
                     pass
         elif i >= 2 and loc[i - 2] == "objects" and p in _KINDS:
@@ -330,7 +331,8 @@ def _one_line(err: ValidationError, raw: dict) -> str:
         where += ".kind"
     elif first["type"] == "union_tag_not_found":
         msg = "missing key 'kind'"
-    return f"{where}: {msg}" if where else msg
+    out = f"{where}: {msg}" if where else msg
+    return out.replace("\n", "\\n").replace("\r", "\\r")  # one line, whatever the file holds
 
 
 def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:

@@ -42,7 +42,8 @@ def test_a_faithful_poor_order_keeps_its_promise_and_is_not_optimal():
     assert v.goal_met and v.promise_kept and v.success
     assert v.value == pytest.approx(0.27, abs=0.01)
     a = r.to_dict()["against_sim"]
-    assert a["optimum"] > 0.4 and a["optimal"] is False and r.exit_code() == 1
+    # the simulator's own optimum (0.39-0.42 m: a ball balanced on the pole is chaotic) is far above
+    assert a["optimum"] > v.value + 0.05 and a["optimal"] is False and r.exit_code() == 1
 
 
 def test_a_prediction_off_by_more_than_the_tolerance_is_not_a_success():
