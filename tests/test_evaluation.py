@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from mogan_sym.inventory import load_inventory
-from mogan_sym.plan_eval import (ObjectSet, _enumerate_job, enumerate_set, judged, optimum, plan_state,
-                                 task_specs, tolerance)
+from mogan_sym.plan_eval import (VERIFY_SEEDS, ObjectSet, _enumerate_job, enumerate_set, judged, optimum,
+                                 plan_state, task_specs, tolerance)
 from mogan_sym.plan_report import plan_rows
 from mogan_sym.plan_runs import run_plans
 from mogan_sym.planning.spec import task_from_dict
@@ -47,3 +47,15 @@ def test_run_plans_counts_every_task_once():
         assert all(c["success"] + c["no_plan"] + c["failure"] == 1 for c in cells)
     rows = plan_rows(r["results"])
     assert rows[0][:2] == ["mogan", "2"] and rows[-1][1] == "all"
+
+
+def test_closed_loop_rows_have_the_open_loop_layout():
+    opened = run_plans(["mogan", "random"], [2], 1, seed=3, workers=1)
+    closed = run_plans(["mogan", "random"], [2], 1, seed=3, workers=1, closed_loop=True)
+    assert closed["execution"]["closed_loop"] and closed["execution"]["runs"] == 6 * len(VERIFY_SEEDS)
+    assert closed["execution"]["replans"] >= 6  # one re-plan after the first of two placements, per run
+    for model in ("mogan", "random"):
+        for task, cells in closed["results"][model].items():
+            assert set(cells) == set(opened["results"][model][task])
+            assert set(cells["2"]) == set(opened["results"][model][task]["2"])
+    assert closed["results"]["random"] == opened["results"]["random"]  # random orders stay open loop

@@ -51,3 +51,16 @@ def test_unreachable_target_is_no_plan_with_exit_2(tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "solve.py"), str(spec), "--oracle", "sim"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "no plan" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_solve_closed_loop_json_reports_each_step():
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "solve.py"), str(ROOT / "domains" / "shortest.yaml"),
+                        "--json", "--closed-loop"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    loop = d["closed_loop"][0]
+    assert [s["object"] for s in loop["steps"]] == [p["object"] for p in d["plan"]]
+    assert {"predicted_top", "observed_top", "measured_top", "plan_changed"} <= set(loop["steps"][0])
+    assert loop["replans"] == len(d["plan"]) - 1
+    assert abs(loop["steps"][0]["observed_top"] - loop["steps"][0]["measured_top"]) < 0.003
+    assert d["verified"]["success"] and d["verified"]["promise_kept"]
