@@ -93,9 +93,10 @@ def execute_many(jobs: list, closed: list, workers: int, progress=None) -> tuple
 
 def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, workers: int = 2,
               exhaustive: bool = True, sim_seconds: float = 12.0, budget_seconds: float = 30.0,
-              closed_loop: bool = False) -> dict:
+              closed_loop: bool = False, max_plan_risk: float | None = None) -> dict:
     """The plan-success table for ``models`` (names under learned/linear/, plus ``random``); with
-    ``closed_loop`` every learned model's plan is executed closed loop (random orders stay open)."""
+    ``closed_loop`` every learned model's plan is executed closed loop (random orders stay open);
+    ``max_plan_risk`` sets the planner's plan-risk limit in every task (default: the spec default)."""
     t0 = time.perf_counter()
     bar = tqdm(total=len(sizes) * configs, desc="enumerate sets in simulation", unit="set")
     if exhaustive:
@@ -122,6 +123,8 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
     rng = random.Random(seed)
     for obj_set in sets:
         specs = task_specs(obj_set, seed)
+        if max_plan_risk is not None:
+            specs = {k: {**v, "max_plan_risk": max_plan_risk} for k, v in specs.items()}
         frame = None
         oracles = {}
         for tname, spec in specs.items():

@@ -46,6 +46,8 @@ def main() -> int:
                          "every placement); same layout as open loop")
     ap.add_argument("--bridge-models", default="mogan,mogaan,moffan", help="bridge: the models compared")
     ap.add_argument("--budget", type=float, default=None, help="bridge: seconds per search (default the spec's)")
+    ap.add_argument("--max-plan-risk", type=float, default=None,
+                    help="plans: the planner's plan-risk limit in every task (default: the spec default)")
     a = ap.parse_args()
     from mogan_sym import evaluation as ev
     from mogan_sym.plan_report import bridge_text, plan_text, plot_plans, robust_text
@@ -66,7 +68,7 @@ def main() -> int:
         return 0
     if a.what == "plans":
         models = [m for m in a.models.split(",") if m] + ([] if a.no_random else ["random"])
-        r = run_plans(models, a.sizes, a.configs, a.seed, closed_loop=a.closed_loop)
+        r = run_plans(models, a.sizes, a.configs, a.seed, closed_loop=a.closed_loop, max_plan_risk=a.max_plan_risk)
         plot_plans(a.plot or out / "plans.png", r["results"])
         if a.json:
             print(json.dumps(r["results"]))
