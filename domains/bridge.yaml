@@ -1,6 +1,7 @@
 # The nonlinear task: legs of similar height at the left and right slots, an object resting
 # across both, nothing collapsing, all six objects used. No objective: the plan the model finds
-# least likely to collapse, searched for 10 s (the risk bound rarely proves optimality sooner).
+# least likely to collapse found within 10 s of the first plan (the risk bound rarely proves
+# optimality sooner).
 # (A set the shipped MOGAN ensemble bridges under all five verification seeds 1000-1004: the
 # third of random six-object sets drawn with seed "pick-main-bridge-2"; the first two fail. Over
 # the evaluation's ten random sets it manages far fewer -- see README, "Results".)
@@ -10,4 +11,4 @@ mode: nonlinear
 objects: [cube_6_1, cube_6_2, cube_8_1, cube_8_2, cup_6_5, cup_7_5]
 constraints:
   - {bridge: {legs: [left, right], top: center, tolerance: 0.01}}
-budget: {seconds: 10}
+budget: {improve_seconds: 10}

@@ -212,7 +212,8 @@ def _sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: 
 def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2, closed_loop: bool = False,
                 budget_seconds: float | None = None) -> dict:
     """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations
-    (``closed_loop``: executed closed loop; ``budget_seconds``: each search's budget, default the spec's)."""
+    (``closed_loop``: executed closed loop; ``budget_seconds``: how long each search goes on looking
+    for a safer plan once it has one, default to the end of the spec's budget)."""
     from mogan_sym.inventory import load_inventory
 
     inv = load_inventory()
@@ -223,7 +224,7 @@ def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2,
              for i in range(n)]
     if budget_seconds is not None:
         for spec in specs:
-            spec["budget"] = {"seconds": budget_seconds}
+            spec["budget"] = {"improve_seconds": budget_seconds}
     results = {m: {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "seconds": 0.0} for m in models}
     jobs, meta, closed = [], [], []
     for spec in tqdm(specs, desc="plan bridges", unit="task"):

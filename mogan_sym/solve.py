@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,7 +12,7 @@ import networkx as nx
 from mogan_sym.closed_loop import run_closed_loop
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
-from mogan_sym.oracles.sim import SimOracle
+from mogan_sym.oracles.sim import ParallelSimOracle, SimOracle
 from mogan_sym.planning.oracle import Oracle
 from mogan_sym.planning.search import SearchResult, search
 from mogan_sym.planning.spec import Task
@@ -21,9 +22,16 @@ from mogan_sym.verify import Verification, execute
 def make_oracle(task: Task, kind: str = "learned") -> Oracle:
     """The learned oracle (the spec's model, fed by a photograph of the table) or the simulator."""
     if kind == "sim":
-        return SimOracle(task.inventory, task.objects, seed=task.seed)
+        return sim_oracle(task)
     frame = photograph(task.inventory, task.objects, seed=task.seed)
     return LearnedOracle(task.model, task.inventory, task.objects, task.actions, frame)
+
+
+def sim_oracle(task: Task) -> Oracle:
+    """The simulator oracle of ``task``, on both cores where there are two."""
+    if (os.cpu_count() or 1) > 1:
+        return ParallelSimOracle(task.inventory, task.objects, seed=task.seed, workers=2)
+    return SimOracle(task.inventory, task.objects, seed=task.seed)
 
 
 def plan(task: Task, oracle: Oracle) -> SearchResult:
@@ -118,6 +126,9 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     if graph is not None:
         nx.write_graphml(result.graph, str(graph))
     judge(report, verify, render, against_sim, oracle if closed_loop else None)
+    close = getattr(oracle, "close", None)
+    if close is not None:
+        close()
     report.seconds = time.perf_counter() - t0
     return report
 
@@ -139,7 +150,11 @@ def judge(report: Report, verify: bool = True, render: str | Path | None = None,
             else:
                 report.verifications.append(execute(task, result.state, seed, render if i == 0 else None))
     if against_sim:
-        sim = plan(task, SimOracle(task.inventory, task.objects, seed=task.seed))
+        oracle = sim_oracle(task)
+        try:
+            sim = plan(task, oracle)
+        finally:
+            oracle.close()
         opt = None if sim.state is None else task.goal.objective.measure(sim.state)
         measured = report.verifications[0].value if report.verifications else None
         g = gap(task, measured, opt)

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from mogan_sym.oracles.sim import SimOracle
+from mogan_sym.oracles.sim import ParallelSimOracle, SimOracle
 from mogan_sym.planning import predicates as pr
+from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.spec import task_from_dict
 from mogan_sym.solve import make_oracle, plan
 from mogan_sym.verify import execute
@@ -109,3 +110,28 @@ def test_learned_oracle_caches_prefix_rises_per_state_without_changing_a_predict
     with torch.no_grad():
         want = oracle.model(g).e1.numpy() / DM
     assert np.allclose(got.e1, want, atol=1e-6)
+
+
+def test_the_simulator_oracle_reaches_an_unseen_state_by_replaying_its_path():
+    task = task_from_dict({"objects": ["pole", "ring_9", "cup_10_5"], "objective": {"maximize": "height"}}, "t.yaml")
+    a = task.actions[0]
+    one, fresh = SimOracle(task.inventory, task.objects, seed=3), SimOracle(task.inventory, task.objects, seed=3)
+    s = task.root()
+    for name in ("cup_10_5", "ring_9"):
+        s = s.then(name, a, one.predict([Query(s, name, a)])[0], task.info.kinds)
+    deep = fresh.predict([Query(s, "pole", a)])[0]  # fresh never saw the cup and ring placed
+    assert fresh.placements == 3
+    assert deep.box == pytest.approx(one.predict([Query(s, "pole", a)])[0].box, abs=0.002)
+
+
+@pytest.mark.parametrize("objective", [{"maximize": "height"}, {"maximize": "occluded"}])
+def test_the_parallel_simulator_oracle_finds_the_same_optimum(objective):
+    task = task_from_dict({"objects": ["pole", "ring_12", "cup_10_5", "ball_1"], "objective": objective}, "t.yaml")
+    single = plan(task, SimOracle(task.inventory, task.objects, seed=task.seed))
+    par = ParallelSimOracle(task.inventory, task.objects, seed=task.seed, workers=2)
+    try:
+        both = plan(task, par)
+    finally:
+        par.close()
+    assert both.status == single.status == "optimal"
+    assert both.score == pytest.approx(single.score, abs=0.005)

@@ -79,3 +79,17 @@ def test_confidence_prefers_a_certain_height_to_a_doubtful_taller_one():
                         lambda t: risky(t, spread=spread))
     assert conf.state.names == ("pole",)
     assert conf.score == pytest.approx(0.17) and task.goal.objective.score(mean.state) < 0.17
+
+
+def test_improve_seconds_ends_the_search_soon_after_the_first_plan():
+    from mogan_sym.planning.search import Budget
+
+    rng = random.Random(5)
+    spec = {"objects": ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5"]}
+    task = task_from_dict(spec, "risk.yaml")
+    oracle = risky(task, rng)
+    full = search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
+    quick = search(task.root(), task.goal, oracle, task.actions, task.info.kinds,
+                   Budget(improve_seconds=1e-9, width=1))
+    assert full.status == "optimal" and quick.status == "best-within-budget"
+    assert quick.stats.expanded < full.stats.expanded and quick.score <= full.score

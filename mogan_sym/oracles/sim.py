@@ -41,23 +41,83 @@ class SimOracle:
         self.placements = 0
 
     def predict(self, queries: Sequence[Query]) -> list[Outcome]:
-        out = []
-        for q in queries:
-            child = _path(q.state.names + (q.name,), q.state.actions + (q.action,))
-            if child in self._known:
-                out.append(self._known[child])
-                continue
-            here = _path(q.state.names, q.state.actions)
-            if here not in self._saved:
-                raise KeyError(f"the simulator oracle never reached state {here!r}")
-            self.scene.restore(self._saved[here])
-            pl = self.scene.place(q.name, q.action, rng=noise_rng(self.seed, child))
-            self.placements += 1
-            if not pl.e3 and len(q.state.left) > 1:
-                self._saved[child] = self.scene.save()
-            self._known[child] = Outcome(pl.e1, pl.e2, pl.e2_hit, float(pl.e3), pl.after.states[-1].aabb.copy())
-            out.append(self._known[child])
-        return out
+        return [self.answer(q.state.names, q.state.actions, q.name, q.action, len(q.state.left) > 1) for q in queries]
+
+    def answer(self, names: tuple[str, ...], actions: tuple[Action, ...], name: str, action: Action,
+               keep: bool = True) -> Outcome:
+        """The outcome of placing ``name`` with ``action`` on the compound ``names``/``actions``
+        (``keep``: save the result for its children). A compound never reached here is reached
+        by replaying its path from the nearest saved one, each placement with its own path's noise."""
+        child = _path(names + (name,), actions + (action,))
+        if child in self._known:
+            return self._known[child]
+        here = _path(names, actions)
+        if here not in self._saved:
+            parent = self.answer(names[:-1], actions[:-1], names[-1], actions[-1], True)
+            if parent.collapsed or here not in self._saved:
+                raise KeyError(f"the simulator oracle cannot reach state {here!r}: it collapses")
+        self.scene.restore(self._saved[here])
+        pl = self.scene.place(name, action, rng=noise_rng(self.seed, child))
+        self.placements += 1
+        if not pl.e3 and keep:
+            self._saved[child] = self.scene.save()
+        self._known[child] = Outcome(pl.e1, pl.e2, pl.e2_hit, float(pl.e3), pl.after.states[-1].aabb.copy())
+        return self._known[child]
 
     def close(self) -> None:
         self.scene.close()
+
+
+_WORKER: SimOracle | None = None
+
+
+def _start(inventory: Inventory, objects: list[str], seed: int) -> None:
+    global _WORKER
+    _WORKER = SimOracle(inventory, objects, seed)
+
+
+def _answer_all(jobs: list[tuple]) -> list[Outcome]:
+    return [_WORKER.answer(*job) for job in jobs]  # type: ignore[union-attr]
+
+
+class ParallelSimOracle:
+    """The simulator oracle on several processes, each with its own scene: a round's queries are
+    split by the state they extend (all children of a state on one process, which replays the
+    state's path if it has not reached it yet). The same seeds and paths as :class:`SimOracle`;
+    a state replayed on another process can differ from the first by what a restored warm start
+    does (``scripts/bench_plan.py --restore``)."""
+
+    name = "sim"
+    width = 4  # states per round: two per process
+    chunk = 16  # queries per call, so that the budget holds within a round
+
+    def __init__(self, inventory: Inventory, objects: Sequence[str], seed: int = 0, workers: int = 2) -> None:
+        import multiprocessing
+
+        self.workers = workers
+        self.pool = multiprocessing.get_context("fork").Pool(workers, _start, (inventory, list(objects), seed))
+        self._known: dict[str, Outcome] = {}
+
+    def predict(self, queries: Sequence[Query]) -> list[Outcome]:
+        groups: dict[str, list[int]] = {}
+        for i, q in enumerate(queries):
+            groups.setdefault(_path(q.state.names, q.state.actions), []).append(i)
+        bins: list[list[int]] = [[] for _ in range(self.workers)]
+        for idx in sorted(groups.values(), key=len, reverse=True):  # largest groups first, to the lightest bin
+            min(bins, key=len).extend(idx)
+        jobs = [[(queries[i].state.names, queries[i].state.actions, queries[i].name, queries[i].action,
+                  len(queries[i].state.left) > 1) for i in b] for b in bins if b]
+        out: list[Outcome | None] = [None] * len(queries)
+        for b, outcomes in zip([b for b in bins if b], self.pool.map(_answer_all, jobs, chunksize=1)):
+            for i, o in zip(b, outcomes):
+                child = _path(queries[i].state.names + (queries[i].name,), queries[i].state.actions + (queries[i].action,))
+                out[i] = self._known.setdefault(child, o)  # a path answered twice keeps its first answer
+        return out  # type: ignore[return-value]
+
+    def close(self) -> None:
+        self.pool.terminate()
+
+    def __del__(self) -> None:
+        pool = getattr(self, "pool", None)
+        if pool is not None:
+            pool.terminate()

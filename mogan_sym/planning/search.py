@@ -35,6 +35,7 @@ class Budget:
     expansions: int = 500_000
     seconds: float = 60.0
     width: int = 64  # states expanded per oracle call
+    improve_seconds: float | None = None  # once a plan is found, search this long for a better one (None: to the end)
 
 
 @dataclass
@@ -102,8 +103,11 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     rejected: Counter[str] = Counter()
     blocked: Counter[str] = Counter()
     out_of_budget = False
+    found_at: float | None = None  # when the first plan was found
     while heap:
-        if stats.expanded >= budget.expansions or time.perf_counter() - t0 > budget.seconds:
+        now = time.perf_counter()
+        if stats.expanded >= budget.expansions or now - t0 > budget.seconds or (
+                found_at is not None and budget.improve_seconds is not None and now - found_at > budget.improve_seconds):
             out_of_budget = True
             break
         batch: list[State] = []
@@ -168,6 +172,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                     rejected.update(why)
                 else:
                     sc = goal.objective.score(child)
+                    found_at = time.perf_counter() if found_at is None else found_at
                     if sc > best_score + EPS or (best is not None and abs(sc - best_score) <= EPS
                                                  and child.risk < best.risk):
                         best, best_score = child, sc

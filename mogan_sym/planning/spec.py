@@ -16,7 +16,7 @@ constraints:                       # any number
   - {quantity: occluded, min: 1}
   - {bridge: {legs: [left, right], top: center, tolerance: 0.01}}
 model: mogan                       # a model under learned/<mode>/, or a path to a model.pt
-budget: {expansions: 500000, seconds: 60, width: 64}
+budget: {expansions: 500000, seconds: 60, width: 64}   # improve_seconds: N stops N s after the first plan
 seed: 0                            # the search's (simulator oracle) placement-noise seed
 verify: {seeds: [1000]}            # placement-noise seeds of the verification (never the search's)
 ```
@@ -62,6 +62,7 @@ class BudgetSpec(_Strict):
     expansions: int = Field(default=500_000, ge=1)
     seconds: float = Field(default=60.0, gt=0)
     width: int = Field(default=64, ge=1)
+    improve_seconds: float | None = Field(default=None, gt=0)
 
 
 class VerifySpec(_Strict):
@@ -263,7 +264,7 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
     constraints = [parse_constraint(where, i, c, info, tuple(s.name for s in slots))
                    for i, c in enumerate(spec.constraints)]
     model = model_path(spec.model, spec.mode, base)
-    budget = Budget(spec.budget.expansions, spec.budget.seconds, spec.budget.width)
+    budget = Budget(spec.budget.expansions, spec.budget.seconds, spec.budget.width, spec.budget.improve_seconds)
     if spec.seed in spec.verify.seeds:
         raise SpecError(where, f"verify.seeds: {spec.seed} is the search's seed; verification needs seeds the search never saw")
     return Task(where, spec.task or Path(where).stem, inventory, spec.mode, tuple(spec.objects),
