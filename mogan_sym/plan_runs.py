@@ -209,11 +209,14 @@ def _sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: 
     return out
 
 
+BRIDGE_IMPROVE_SECONDS = 10.0  # as domains/bridge.yaml: a bridge search rarely proves its safest plan
+
+
 def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2, closed_loop: bool = False,
-                budget_seconds: float | None = None) -> dict:
+                budget_seconds: float | None = BRIDGE_IMPROVE_SECONDS) -> dict:
     """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations
     (``closed_loop``: executed closed loop; ``budget_seconds``: how long each search goes on looking
-    for a safer plan once it has one, default to the end of the spec's budget)."""
+    for a safer plan once it has one; None: to the end of the spec's budget)."""
     from mogan_sym.inventory import load_inventory
 
     inv = load_inventory()
