@@ -45,7 +45,8 @@ def main() -> int:
                     help="plans/bridge: execute each learned model's plan closed loop (observe, re-plan after "
                          "every placement); same layout as open loop")
     ap.add_argument("--bridge-models", default="mogan,mogaan,moffan", help="bridge: the models compared")
-    ap.add_argument("--budget", type=float, default=10.0, help="bridge: seconds each search goes on improving a plan once it has one (default 10)")
+    ap.add_argument("--budget", type=float, default=10.0,
+                    help="bridge: seconds each search goes on improving a plan once it has one (default 10)")
     ap.add_argument("--max-plan-risk", type=float, default=None,
                     help="plans: the planner's plan-risk limit in every task (default: the spec default)")
     a = ap.parse_args()
