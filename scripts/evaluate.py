@@ -23,9 +23,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from mogan_sym.cli import run_main, size_range
+
+
+def loop_line(r: dict, a: argparse.Namespace) -> None:
+    """With --closed-loop, how often it re-planned (on stderr with --json: the table's layout stays the open loop's)."""
+    if a.closed_loop:
+        e = r["execution"]
+        print(f"closed loop: {e['runs']} runs, {e['replans']} re-plans, {e['plan_changes']} changed the plan",
+              file=sys.stderr if a.json else sys.stdout)
 
 
 def main() -> int:
@@ -71,19 +80,18 @@ def main() -> int:
         models = [m for m in a.models.split(",") if m] + ([] if a.no_random else ["random"])
         r = run_plans(models, a.sizes, a.configs, a.seed, closed_loop=a.closed_loop, max_plan_risk=a.max_plan_risk)
         plot_plans(a.plot or out / "plans.png", r["results"])
+        loop_line(r, a)
         if a.json:
             print(json.dumps(r["results"]))
         else:
             loop = " (closed loop)" if a.closed_loop else ""
             print(plan_text(r["results"], f"Plan success (paper Table III layout), judged in PyBullet{loop}"))
             print(robust_text(r["results"]))
-            if a.closed_loop:
-                e = r["execution"]
-                print(f"closed loop: {e['runs']} runs, {e['replans']} re-plans, {e['plan_changes']} changed the plan")
         return 0
     if a.what == "bridge":
         r = run_bridges([m for m in a.bridge_models.split(",") if m], 10, a.seed, closed_loop=a.closed_loop,
                         budget_seconds=a.budget)
+        loop_line(r, a)
         if a.json:
             print(json.dumps({m: {k: v for k, v in c.items() if k != "seconds"} for m, c in r["results"].items()}))
         else:
