@@ -24,7 +24,9 @@ def test_domain_solves_verifies_and_matches_the_simulator(path):
     report = solve(task, "learned", against_sim=has_objective)
     d = report.to_dict()
     assert report.exit_code() == 0, d
-    assert d["verified"]["success"] and d["status"] == "optimal"
+    assert d["verified"]["success"]
+    # the safest bridge is searched for 10 s after the first plan (improve_seconds), rarely proven
+    assert d["status"] == "optimal" or (not has_objective and d["status"] == "best-within-budget")
     if has_objective:
         tol = 0.01 if task.goal.objective.quantity.unit == "m" else 0.0
         assert d["against_sim"]["status"] == "optimal"
