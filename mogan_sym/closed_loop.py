@@ -3,8 +3,9 @@ depth frame, put what was seen in place of what was predicted, re-plan the objec
 
 The planner side sees only the depth image and the boxes it believes in
 (:func:`mogan_sym.perception.compound.observe_tops`): each object is observed right after its
-placement; one hidden from the camera then (or cut off at the image edge) keeps its predicted box. The scene is the world being acted on; it judges the result at the
-end exactly as :func:`mogan_sym.verify.execute` does (the promise: the last plan's prediction).
+placement; one hidden from the camera then (or cut off at the image edge) keeps its predicted
+box. The scene is the world being acted on; it judges the result at the end exactly as
+:func:`mogan_sym.verify.execute` does (the promise: the last plan's prediction).
 """
 
 from __future__ import annotations

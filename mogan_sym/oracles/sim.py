@@ -110,7 +110,8 @@ class ParallelSimOracle:
         out: list[Outcome | None] = [None] * len(queries)
         for b, outcomes in zip([b for b in bins if b], self.pool.map(_answer_all, jobs, chunksize=1)):
             for i, o in zip(b, outcomes):
-                child = _path(queries[i].state.names + (queries[i].name,), queries[i].state.actions + (queries[i].action,))
+                q = queries[i]
+                child = _path(q.state.names + (q.name,), q.state.actions + (q.action,))
                 out[i] = self._known.setdefault(child, o)  # a path answered twice keeps its first answer
         return out  # type: ignore[return-value]
 

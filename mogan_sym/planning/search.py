@@ -1,11 +1,13 @@
 """Best-first branch-and-bound over a ``networkx.DiGraph`` of predicted states.
 
 Each round pops the ``width`` most promising states (highest optimistic bound, deeper first,
-lower predicted collapse risk first) and asks the oracle once for all their children, so the
-oracle sees wide batches. A child predicted to collapse (or whose collapse probability reaches
-the goal's ``max_risk``, or whose plan risk 1 - prod(1 - p_i) passes ``max_plan_risk``) is cut; a child whose bound cannot
-beat the best plan found so far, or whose constraints can no longer hold, is not expanded;
-identical objects in swapped order give one merged state. The result says honestly what it
+lower predicted collapse risk first; with no objective, whose score is the plan's safety: deeper
+first, safer first) and asks the oracle once for all their children, so the oracle sees wide
+batches (a slow oracle asks for fewer, in chunks). A child predicted to collapse (or whose
+collapse probability reaches the goal's ``max_risk``, or whose plan risk 1 - prod(1 - p_i)
+passes ``max_plan_risk``) is cut; a child whose bound cannot beat the best plan found so far,
+or whose constraints can no longer hold, is not expanded; identical objects in swapped order
+give one merged state. The result says honestly what it
 is: ``optimal`` (under the oracle and the goal's bound), ``best-within-budget``, or ``no-plan``
 with the reason.
 """
