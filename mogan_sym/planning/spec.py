@@ -8,7 +8,7 @@ define: []                         # inline objects, in the inventory's object f
 actions: {slots: [center], orientations: [up]}   # default: the mode's
 use_all: true                      # every object must be placed (default)
 max_risk: 0.5                      # cut placements predicted to collapse with this probability
-max_plan_risk: 1.0                 # cut plans whose risk 1 - prod(1 - p_i) would pass this (default MAX_PLAN_RISK)
+max_plan_risk: 0.5                 # cut plans whose risk 1 - prod(1 - p_i) would pass this (MAX_PLAN_RISK)
 objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01};
                                    # tolerance: how far measured may differ from predicted (1 cm; counts exact);
                                    # confidence: 0.9 optimises the value's 90 % one-sided bound, not its mean
@@ -42,7 +42,7 @@ from mogan_sym.planning.search import Budget
 from mogan_sym.planning.state import State
 
 LEARNED = Path(__file__).resolve().parents[2] / "learned"
-MAX_PLAN_RISK = 1.0  # the default plan-risk limit (measured: README "Plans that hold")
+MAX_PLAN_RISK = 0.5  # the default plan-risk limit: chosen on seed 0 (1.0: 203/240, 0.5: 205/240), README "Results"
 
 
 class SpecError(MoganError):
