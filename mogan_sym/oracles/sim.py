@@ -47,7 +47,8 @@ class SimOracle:
                keep: bool = True) -> Outcome:
         """The outcome of placing ``name`` with ``action`` on the compound ``names``/``actions``
         (``keep``: save the result for its children). A compound never reached here is reached
-        by replaying its path from the nearest saved one, each placement with its own path's noise."""
+        by replaying its path from the nearest saved one, each placement with its own path's noise;
+        if the replay collapses, so does the answer."""
         child = _path(names + (name,), actions + (action,))
         if child in self._known:
             return self._known[child]
@@ -55,7 +56,12 @@ class SimOracle:
         if here not in self._saved:
             parent = self.answer(names[:-1], actions[:-1], names[-1], actions[-1], True)
             if parent.collapsed or here not in self._saved:
-                raise KeyError(f"the simulator oracle cannot reach state {here!r}: it collapses")
+                # another process reached this state standing; replayed here it falls (restoreState's warm
+                # start differs): under this scene's physics the placement collapses
+                k = len(names)
+                self._known[child] = Outcome(np.zeros((k, 2)), np.zeros((k, 4)), np.zeros((k, 4), dtype=bool), 1.0,
+                                             np.zeros(6))
+                return self._known[child]
         self.scene.restore(self._saved[here])
         pl = self.scene.place(name, action, rng=noise_rng(self.seed, child))
         self.placements += 1
