@@ -71,8 +71,11 @@ class State:
         in its column, which it was placed relative to."""
         left = tuple(n for n in self.left if n != name)
         box = np.asarray(box, dtype=float).reshape(6)
-        column = [self.sigma[j] for j in range(self.size) if self.boxes[j, 0] < box[3] and box[0] < self.boxes[j, 3]]
-        sigma = float(np.hypot(spread, max(column, default=0.0)))
+        below = 0.0
+        if self.sigma and max(self.sigma) > 0.0:  # the planner's hot path: no per-box loop
+            column = (self.boxes[:, 0] < box[3]) & (box[0] < self.boxes[:, 3])
+            below = float(np.max(np.asarray(self.sigma)[column], initial=0.0))
+        sigma = float(np.hypot(spread, below))
         return State(self.names + (name,), self.actions + (action,), np.vstack([self.boxes, box[None]]),
                      self.e1 + (np.asarray(e1, dtype=float).reshape(-1, 2),),
                      self.e2 + (np.asarray(e2, dtype=float).reshape(-1, 4),),
