@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from mogan_sym.bench import bench_collect
+from mogan_sym.evaluation.bench_collect import bench_collect
 from mogan_sym.cli import run_main
 
 

@@ -22,7 +22,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--restore", action="store_true")
     a = ap.parse_args()
-    from mogan_sym.bench_plan import bench_plan, restore_agreement
+    from mogan_sym.evaluation.bench_plan import bench_plan, restore_agreement
 
     if a.restore:
         r = restore_agreement()

@@ -32,13 +32,13 @@ def main() -> int:
     ap.add_argument("--level", type=float, default=0.9, help="E1 interval level the spread is widened to cover")
     a = ap.parse_args()
 
-    from mogan_sym.learn import AE_PATH, dataset_splits
+    from mogan_sym.learning.fit import AE_PATH, dataset_splits
     from mogan_sym.models import calibration as cal
     from mogan_sym.models.autoencoder import state_sha256
     from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder
     from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model
     from mogan_sym.models.metrics import node_errors
-    from mogan_sym.prediction import TestGraphs, calibration
+    from mogan_sym.evaluation.prediction import TestGraphs, calibration
 
     model = Path(a.model)
     card = json.loads(card_path(model).read_text())

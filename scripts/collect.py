@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 
 from mogan_sym.cli import run_main
-from mogan_sym.collect import collect
+from mogan_sym.collection.exploration import collect
 from mogan_sym.inventory import DEFAULT_INVENTORY
 
 

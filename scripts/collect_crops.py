@@ -9,7 +9,7 @@ import numpy as np
 
 from mogan_sym.cli import run_main
 from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
-from mogan_sym.singles import collect_single_crops, save_single_crops
+from mogan_sym.collection.single_crops import collect_single_crops, save_single_crops
 
 
 def main() -> int:

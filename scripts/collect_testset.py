@@ -19,7 +19,7 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     a = ap.parse_args()
-    from mogan_sym.testset import collect_testset
+    from mogan_sym.collection.testset import collect_testset
 
     for mode, parts in collect_testset(a.out, a.workers, progress=not a.quiet).items():
         for part, (n, sha) in parts.items():

@@ -30,12 +30,12 @@ def main() -> int:
     a = ap.parse_args()
     import torch
 
-    from mogan_sym.learn import AE_PATH, dataset_splits
+    from mogan_sym.learning.fit import AE_PATH, dataset_splits
     from mogan_sym.models.checkpoint import load_autoencoder
     from mogan_sym.models.features import feature_dim
     from mogan_sym.models.metrics import errors_by_size
     from mogan_sym.models.train import TrainConfig, train_model
-    from mogan_sym.variants import VARIANTS
+    from mogan_sym.learning.variants import VARIANTS
 
     torch.set_num_threads(a.threads)
     ae = load_autoencoder(AE_PATH)

@@ -59,10 +59,10 @@ def main() -> int:
     ap.add_argument("--max-plan-risk", type=float, default=None,
                     help="plans: the planner's plan-risk limit in every task (default: the spec default)")
     a = ap.parse_args()
-    from mogan_sym import evaluation as ev
-    from mogan_sym.plan_report import bridge_text, plan_text, plot_plans, robust_text
-    from mogan_sym.plan_runs import run_bridges, run_plans
-    from mogan_sym.report import plot_tables
+    from mogan_sym.evaluation import suite as ev
+    from mogan_sym.evaluation.plan_report import bridge_text, plan_text, plot_plans, robust_text
+    from mogan_sym.evaluation.plan_runs import run_bridges, run_plans
+    from mogan_sym.evaluation.prediction_report import plot_tables
 
     out = Path(a.out)
     if a.what == "prediction":

@@ -28,11 +28,11 @@ def main() -> int:
     ap.add_argument("--test", default="data/test")
     ap.add_argument("--out", default="results/learning_curve")
     a = ap.parse_args()
-    from mogan_sym.learn import LEARNED, train_and_save
+    from mogan_sym.learning.fit import LEARNED, train_and_save
     from mogan_sym.models.checkpoint import card_path
-    from mogan_sym.prediction import TestGraphs, score
-    from mogan_sym.report import plot_curve
-    from mogan_sym.shipped import SHIPPED_LINEAR_MOGAN
+    from mogan_sym.evaluation.prediction import TestGraphs, score
+    from mogan_sym.evaluation.prediction_report import plot_curve
+    from mogan_sym.learning.shipped import SHIPPED_LINEAR_MOGAN
 
     base = Path(a.out)
     ship = SHIPPED_LINEAR_MOGAN

@@ -35,9 +35,9 @@ def main() -> int:
         import torch
 
         torch.set_num_threads(a.threads)
-    from mogan_sym.learn import LEARNED, record_fixture, record_testset, train_and_save
-    from mogan_sym.report import plot_training
-    from mogan_sym.shipped import SHIPPED
+    from mogan_sym.learning.fit import LEARNED, record_fixture, record_testset, train_and_save
+    from mogan_sym.evaluation.prediction_report import plot_training
+    from mogan_sym.learning.shipped import SHIPPED
 
     for s in SHIPPED:
         if (a.only and a.only != s.model) or (a.mode and a.mode != s.mode):

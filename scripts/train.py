@@ -12,7 +12,7 @@ import argparse
 from dataclasses import replace
 
 from mogan_sym.cli import run_main
-from mogan_sym.learn import AE_PATH, train_and_save
+from mogan_sym.learning.fit import AE_PATH, train_and_save
 from mogan_sym.models.registry import MODELS
 from mogan_sym.models.train import TrainConfig
 

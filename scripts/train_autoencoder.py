@@ -10,7 +10,7 @@ import sys
 import numpy as np
 
 from mogan_sym.cli import run_main
-from mogan_sym.learn import AE_PATH
+from mogan_sym.learning.fit import AE_PATH
 from mogan_sym.models.autoencoder import train_autoencoder
 from mogan_sym.models.checkpoint import save_autoencoder
 

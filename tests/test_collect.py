@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mogan_sym.collect import collect, run_episode
+from mogan_sym.collection.exploration import collect, run_episode
 from mogan_sym.data import load_dataset
 from mogan_sym.data.stats import dataset_stats
 from mogan_sym.errors import DatasetError
@@ -68,7 +68,7 @@ def test_resume_after_sigkill(reference, tmp_path):
     _, ref = reference
     out = tmp_path / "killed"
     cmd = [sys.executable, "-c",
-           "from mogan_sym.collect import collect; "
+           "from mogan_sym.collection.exploration import collect; "
            f"collect({str(out)!r}, {POINTS}, seed=7, workers=1, chunk_episodes=2, progress=False)"]
     proc = subprocess.Popen(cmd, start_new_session=True, stderr=subprocess.DEVNULL)
     deadline = time.time() + 60
@@ -131,7 +131,7 @@ def test_stats(reference, inventory):
 
 
 def test_policy_undo_keeps_collapses_as_points_and_builds_on_the_standing_compound():
-    from mogan_sym.collect import run_episode
+    from mogan_sym.collection.exploration import run_episode
     from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
 
     inv = load_inventory(DEFAULT_INVENTORY)
@@ -153,7 +153,7 @@ def test_policy_undo_keeps_collapses_as_points_and_builds_on_the_standing_compou
 
 
 def test_a_repeat_replays_the_same_objects_and_order_under_other_noise():
-    from mogan_sym.collect import run_episode
+    from mogan_sym.collection.exploration import run_episode
     from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
     inv = load_inventory(DEFAULT_INVENTORY)
     a, b = run_episode(inv, "linear", 9, 3), run_episode(inv, "linear", 9, 3, repeat=1)
@@ -167,7 +167,7 @@ def test_a_repeat_replays_the_same_objects_and_order_under_other_noise():
 def test_the_floor_is_the_spread_between_repeats_of_the_same_placements():
     from types import SimpleNamespace
 
-    from mogan_sym.testset import floor_by_size
+    from mogan_sym.collection.testset import floor_by_size
 
     def point(e1, names=("pole",), e3=False):
         return SimpleNamespace(episode=0, k=len(names), names=names, new="ring_8", action=0, e3=e3,

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from mogan_sym.testset import PARTS
+from mogan_sym.collection.testset import PARTS
 
 ROOT = Path(__file__).resolve().parent.parent
 SHARD = {"linear": ROOT / "tests/fixtures/linear_shard", "nonlinear": ROOT / "tests/fixtures/bridge_shard"}
@@ -46,7 +46,7 @@ def test_prediction_json_has_floor_beside_each_size(test_set):
 
 
 def test_prediction_text_names_worst_pairs_and_depth(test_set):
-    from mogan_sym import evaluation as ev
+    from mogan_sym.evaluation import suite as ev
 
     text = ev.prediction_text(ev.prediction_details(test=test_set))
     assert "floor E1" in text and "worst below|placed pairs" in text and "E1 by depth below the top: 0:" in text

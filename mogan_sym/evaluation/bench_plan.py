@@ -24,7 +24,7 @@ from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.spec import load_spec, task_from_dict
 from mogan_sym.solve import make_oracle, plan
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def exhaustive_children(n: int, actions: int) -> int:

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mogan_sym.collect import collect
+from mogan_sym.collection.exploration import collect
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import Dataset
 from mogan_sym.errors import DatasetError

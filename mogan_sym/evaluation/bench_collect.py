@@ -6,7 +6,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from mogan_sym.collect import collect
+from mogan_sym.collection.exploration import collect
 from mogan_sym.data import load_dataset
 
 

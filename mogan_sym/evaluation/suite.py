@@ -8,13 +8,13 @@ import json
 import time
 from pathlib import Path
 
-from mogan_sym.learn import LEARNED
+from mogan_sym.learning.fit import LEARNED
 from mogan_sym.models.metrics import overall
-from mogan_sym.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
-from mogan_sym.testset import DEFAULT_TEST
-from mogan_sym.plan_report import bridge_text, plan_markdown, plot_plans, robust_text
-from mogan_sym.plan_runs import run_bridges, run_plans
-from mogan_sym.report import plot_tables, table_text
+from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
+from mogan_sym.collection.testset import DEFAULT_TEST
+from mogan_sym.evaluation.plan_report import bridge_text, plan_markdown, plot_plans, robust_text
+from mogan_sym.evaluation.plan_runs import run_bridges, run_plans
+from mogan_sym.evaluation.prediction_report import plot_tables, table_text
 
 PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
 FOLDER = {"linear": "linear", "bridge": "nonlinear"}
@@ -23,7 +23,7 @@ QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "threshold":
 
 
 def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:
-    """{panel: {model: score}} on the fixed test sets (:func:`mogan_sym.prediction.score`)."""
+    """{panel: {model: score}} on the fixed test sets (:func:`mogan_sym.evaluation.prediction.score`)."""
     out: dict[str, dict[str, dict]] = {}
     for panel, models in PANELS.items():
         tg = TestGraphs(FOLDER[panel], test)  # the folder under learned/ is the mode

@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
-from mogan_sym.plan_eval import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, judged, optimum, random_plan,
+from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, judged, optimum, random_plan,
                                  sample_sets, sim_optimum, task_specs, verify_many)
 from mogan_sym.planning.spec import model_path, task_from_dict
 from mogan_sym.closed_loop import run_closed_loop

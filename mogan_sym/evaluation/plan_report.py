@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mogan_sym.plan_eval import PAPER, PAPER_BRIDGE, TASKS
+from mogan_sym.evaluation.plan_protocol import PAPER, PAPER_BRIDGE, TASKS
 
 
 def _sum(cells: list[dict], key: str) -> int:

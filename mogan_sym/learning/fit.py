@@ -16,7 +16,7 @@ from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
 
-LEARNED = Path(__file__).resolve().parent.parent / "learned"
+LEARNED = Path(__file__).resolve().parents[2] / "learned"
 AE_PATH = LEARNED / "autoencoder" / "model.pt"
 
 
@@ -35,7 +35,7 @@ def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "
                    test_set: str | Path | None = None, **model_config) -> dict:
     """Train ``model`` (with ``model_config``) on ``data`` (its first ``points``), write ``out``
     (.pt) and its card; returns the card. With ``test_set`` the card also holds the errors on
-    the fixed test set (:mod:`mogan_sym.testset`)."""
+    the fixed test set (:mod:`mogan_sym.collection.testset`)."""
     ae = load_autoencoder(ae_path)
     (train, val, test), ds, actions = dataset_splits(data, ae, edges, cfg.split_seed, points)
     if model_config.get("stack_prior") is True:  # heights from depth_min need the camera's height
@@ -76,7 +76,7 @@ def record_testset(model_path: str | Path, test_set: str | Path, ae_path: str | 
     """Write the checkpoint's errors on the fixed test set (by size, by depth) into its card."""
     import json
 
-    from mogan_sym.prediction import TestGraphs, score
+    from mogan_sym.evaluation.prediction import TestGraphs, score
 
     mode = json.loads(card_path(model_path).read_text())["data"]["mode"]
     s = score(model_path, TestGraphs(mode, test_set, load_autoencoder(ae_path)))

@@ -1,4 +1,4 @@
-"""Prediction error on the fixed test sets (:mod:`mogan_sym.testset`): per size beside the data's
+"""Prediction error on the fixed test sets (:mod:`mogan_sym.collection.testset`): per size beside the data's
 floor, by depth below the top, and by (object below, object placed) kind pair."""
 
 from __future__ import annotations
@@ -8,14 +8,14 @@ from pathlib import Path
 import numpy as np
 
 from mogan_sym.data.format import Dataset, dataset_inventory
-from mogan_sym.learn import AE_PATH
+from mogan_sym.learning.fit import AE_PATH
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.calibration import coverage, reliability
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import dataset_graphs
 from mogan_sym.models.metrics import NodeErrors, by_depth, node_errors, table_from
-from mogan_sym.testset import DEFAULT_TEST, floors, scored_parts, size_rule
+from mogan_sym.collection.testset import DEFAULT_TEST, floors, scored_parts, size_rule
 
 # the interactions that decide plans: a ring over a ball, pole or cup, a ball into a cup, a cup on a ring
 KEY_PAIRS = ("ball|ring", "pole|ring", "cup|ring", "cup|ball", "ring|cup")
