@@ -17,11 +17,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from mogan_sym.actions import Action, Orientation, Slot, action_grid
 from mogan_sym.errors import InventoryError
+from mogan_sym.yaml_io import read_yaml
 
 DEFAULT_INVENTORY = Path(__file__).resolve().parent.parent / "domains" / "inventory.yaml"
 
@@ -215,6 +215,12 @@ class Inventory:
                 return o
         raise InventoryError(self.source, f"objects: no object named {name!r}")
 
+    @property
+    def capacity(self) -> int:
+        """How many objects the inventory area holds (one per spawn cell)."""
+        nx, ny = grid_shape(self.data.scene)
+        return nx * ny
+
     def instances(self, set_name: str | None = None) -> tuple[Instance, ...]:
         """Every instance of a named set (or of all objects), in file order."""
         if set_name is None:
@@ -301,6 +307,77 @@ def _check_buildable(inv: InventoryFile) -> None:
                                      f"{b} m ball with {ph.clearance} m clearance each side")
 
 
+MIN_PIXELS = 20  # an object's footprint must cover this many pixels of the top camera (the verification's "seen")
+SPAWN_MARGIN = 0.01  # m: an object keeps this far from its spawn cell's edge
+MIN_OBJECT_HEIGHT = 0.008  # m: twice the height perception needs to tell a pixel from the table (perception/crops.py)
+
+
+def grid_shape(scene: Scene) -> tuple[int, int]:
+    """The inventory area's spawn grid (cells along x, along y): one waiting object per cell."""
+    area, cell = scene.inventory_area, scene.spawn_cell
+    return (max(0, int((area.x[1] - area.x[0]) / cell + 1e-9)), max(0, int((area.y[1] - area.y[0]) / cell + 1e-9)))
+
+
+def _view(inv: InventoryFile) -> tuple[float, float]:
+    """Half extents (x, y) of what the top camera sees on the table (m)."""
+    cam = inv.camera
+    half_y = cam.height * math.tan(math.radians(cam.fov_deg) / 2)
+    return half_y * cam.image_size[0] / cam.image_size[1], half_y
+
+
+def _check_scene(inv: InventoryFile) -> None:
+    """Refuse a scene the world could build but not hold or see: an inventory area off the table or
+    out of the camera's view, objects that do not fit a spawn cell or the crop, or too small to see."""
+    sc, cam = inv.scene, inv.camera
+    for axis in ("x", "y"):
+        lo, hi = getattr(sc.inventory_area, axis)
+        if not lo < hi:
+            raise ValueError(f"scene.inventory_area.{axis}: [{lo:g}, {hi:g}] must go from low to high")
+    nx, ny = grid_shape(sc)
+    if nx * ny == 0:
+        raise ValueError(f"scene.inventory_area: smaller than one spawn cell ({sc.spawn_cell:g} m; scene.spawn_cell)")
+    area = sc.inventory_area
+    cx = (min(area.x[0], -0.2) + max(area.x[1], 0.2)) / 2  # where the scene centres the table
+    sx, sy = sc.table_size
+    if area.x[0] < cx - sx / 2 or area.x[1] > cx + sx / 2 or area.y[0] < -sy / 2 or area.y[1] > sy / 2:
+        raise ValueError(f"scene.inventory_area: reaches off the {sx:g} x {sy:g} m table (scene.table_size) "
+                         f"with the build site at x = 0")
+    hx, hy = _view(inv)
+    tx, ty = cam.target
+    used_x = (area.x[0] + SPAWN_MARGIN, area.x[0] + nx * sc.spawn_cell - SPAWN_MARGIN)
+    used_y = (area.y[0] + SPAWN_MARGIN, area.y[0] + ny * sc.spawn_cell - SPAWN_MARGIN)
+    if used_x[0] < tx - hx or used_x[1] > tx + hx or used_y[0] < ty - hy or used_y[1] > ty + hy:
+        raise ValueError(f"scene.inventory_area: waiting objects would lie outside the top camera's view "
+                         f"(x {tx - hx:.3f} to {tx + hx:.3f}, y {ty - hy:.3f} to {ty + hy:.3f} m on the table; "
+                         f"camera.target, camera.height, camera.fov_deg)")
+    for name, slots in inv.slots.items():
+        for j, sl in enumerate(slots):
+            if not tx - hx + 0.1 <= sl.x <= tx + hx - 0.1:
+                raise ValueError(f"slots.{name}[{j}].x: {sl.x:g} m is not inside the top camera's view with room "
+                                 f"for an object (x {tx - hx + 0.1:.3f} to {tx + hx - 0.1:.3f} m)")
+    mpp = 2 * cam.height * math.tan(math.radians(cam.fov_deg) / 2) / cam.image_size[1]
+    for i, o in enumerate(inv.objects):
+        at = f"objects[{i}] ({o.name})"
+        wide = max(o.width, o.depth)
+        if wide > sc.spawn_cell - 2 * SPAWN_MARGIN:
+            key = "width" if o.width >= o.depth else "depth"
+            raise ValueError(f"{at}.{key}: {wide:g} m does not fit a spawn cell of the inventory area "
+                             f"({sc.spawn_cell:g} m with {SPAWN_MARGIN:g} m each side; scene.spawn_cell)")
+        if wide > cam.crop_window:
+            raise ValueError(f"{at}.width: {wide:g} m is wider than the perception crop ({cam.crop_window:g} m; "
+                             f"camera.crop_window)")
+        px = o.width * o.depth / mpp**2
+        if px < MIN_PIXELS:
+            raise ValueError(f"{at}.width: a {o.width:g} x {o.depth:g} m footprint covers {px:.1f} pixels of the "
+                             f"top camera ({mpp * 1000:.1f} mm per pixel); it needs at least {MIN_PIXELS} to be seen")
+        if o.height < MIN_OBJECT_HEIGHT:
+            raise ValueError(f"{at}.height: {o.height:g} m is too low for depth to tell it from the table "
+                             f"(at least {MIN_OBJECT_HEIGHT:g} m)")
+        if o.height > cam.height - cam.near - 0.2:
+            raise ValueError(f"{at}.height: {o.height:g} m reaches into the top camera's near range "
+                             f"(camera.height {cam.height:g} m, camera.near {cam.near:g} m)")
+
+
 _KINDS = ("pole", "ring", "cup", "ball", "cube")
 
 
@@ -339,16 +416,7 @@ def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:
     """The validated inventory from ``path``; any problem is one :class:`InventoryError` line."""
     path = Path(path)
     where = str(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise InventoryError(where, f"cannot read ({e.strerror})") from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        line = f"line {mark.line + 1}: " if mark is not None else ""
-        raise InventoryError(where, f"{line}not valid YAML") from None
+    raw = read_yaml(path, InventoryError)
     if not isinstance(raw, dict):
         raise InventoryError(where, "the inventory must be a mapping")
     try:
@@ -360,6 +428,7 @@ def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:
         raise InventoryError(where, _one_line(e, raw)) from None
     try:
         _check_buildable(data)
+        _check_scene(data)
     except ValueError as e:
         raise InventoryError(where, str(e)) from None
     digest = hashlib.sha256(data.model_dump_json().encode()).hexdigest()
@@ -389,6 +458,7 @@ def extend_inventory(inv: Inventory, objects: list, where: str, key: str = "defi
     data = inv.data.model_copy(update={"objects": inv.data.objects + tuple(specs)})
     try:
         _check_buildable(data)
+        _check_scene(data)
     except ValueError as e:
         first = len(inv.data.objects)
         text = re.sub(r"objects\[(\d+)\]", lambda m: f"{key}[{int(m.group(1)) - first}]", str(e))

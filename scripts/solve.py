@@ -40,12 +40,12 @@ def main() -> int:
                     help="execute one placement at a time, look with the depth camera, re-plan the rest")
     args = ap.parse_args()
 
-    from mogan_sym.planning.spec import load_spec
-    from mogan_sym.solve import solve, text
+    from mogan_sym.planning.spec import load_spec  # no torch, PyG or PyBullet: a spec error is fast
 
     task = load_spec(args.spec)
     if args.seed is not None:
         task = task.with_seed(args.seed)
+    from mogan_sym.solve import solve, text
     if args.pddl:
         from mogan_sym.up.problem import write_pddl
 

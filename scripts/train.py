@@ -12,14 +12,13 @@ import argparse
 from dataclasses import replace
 
 from mogan_sym.cli import run_main
-from mogan_sym.learning.fit import AE_PATH, train_and_save
-from mogan_sym.models.registry import MODELS
-from mogan_sym.models.train import TrainConfig
+from mogan_sym.learning.paths import AE_PATH
+from mogan_sym.models.config import MODEL_NAMES, TrainConfig
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--model", choices=sorted(MODELS), default="mogan")
+    ap.add_argument("--model", choices=sorted(MODEL_NAMES), default="mogan")
     ap.add_argument("--data", required=True, help="dataset folder (scripts/collect.py --out)")
     ap.add_argument("--points", type=int, default=None, help="train on the first N points only (default all)")
     ap.add_argument("--out", help="checkpoint path (default learned/<mode>/<model>/model.pt)")
@@ -51,6 +50,7 @@ def main() -> int:
     ap.add_argument("--measure-batch1", action="store_true", help="also time an epoch at batch size 1")
     a = ap.parse_args()
     from mogan_sym.data import load_dataset
+    from mogan_sym.learning.fit import train_and_save
 
     mode = load_dataset(a.data, a.points).mode
     edges = a.edges or ("chain:prev" if mode == "linear" else "alg1_all:prev")

@@ -10,9 +10,7 @@ import sys
 import numpy as np
 
 from mogan_sym.cli import run_main
-from mogan_sym.learning.fit import AE_PATH
-from mogan_sym.models.autoencoder import train_autoencoder
-from mogan_sym.models.checkpoint import save_autoencoder
+from mogan_sym.learning.paths import AE_PATH
 
 
 def main() -> int:
@@ -22,6 +20,9 @@ def main() -> int:
     ap.add_argument("--epochs", type=int, default=150)
     ap.add_argument("--seed", type=int, default=42)
     a = ap.parse_args()
+    from mogan_sym.models.autoencoder import train_autoencoder
+    from mogan_sym.models.checkpoint import save_autoencoder
+
     with np.load(a.crops) as z:
         crops = z["crop"]
         seed = int(z["seed"]) if "seed" in z.files else None

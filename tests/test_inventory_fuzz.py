@@ -1,4 +1,5 @@
-"""Fuzzed inventory files never raise anything but the one-line InventoryError."""
+"""Fuzzed inventory files never raise anything but the one-line InventoryError, and every one that
+loads builds a scene whose waiting objects the top camera sees."""
 
 from __future__ import annotations
 
@@ -9,7 +10,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mogan_sym.errors import InventoryError
-from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
+from mogan_sym.inventory import DEFAULT_INVENTORY, MIN_PIXELS, Inventory, load_inventory
+from mogan_sym.perception.crops import segment_by_mask
+from mogan_sym.world.scene import Scene
 
 BASE = yaml.safe_load(DEFAULT_INVENTORY.read_text())
 VALUES = st.one_of(st.none(), st.booleans(), st.integers(-5, 5), st.floats(-1, 1), st.just(float("nan")),
@@ -29,7 +32,7 @@ def _paths(node, prefix=()):
 PATHS = [p for p in _paths(BASE) if p]
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(edits=st.lists(st.tuples(st.sampled_from(PATHS), st.sampled_from(["set", "delete", "extra"]), VALUES),
                       min_size=1, max_size=3))
 def test_mutated_inventories_fail_cleanly(tmp_path, edits):
@@ -51,7 +54,17 @@ def test_mutated_inventories_fail_cleanly(tmp_path, edits):
     f = tmp_path / "inv.yaml"
     f.write_text(yaml.safe_dump(raw))
     try:
-        load_inventory(f)
+        inv = load_inventory(f)
     except InventoryError as e:
         msg = str(e)
         assert msg.startswith(str(f)) and "\n" not in msg
+        return
+    assert_scene_builds(inv, [i.name for i in inv.instances()][: inv.capacity])
+
+
+def assert_scene_builds(inv: Inventory, names: list[str]) -> None:
+    """A scene of ``names`` builds, and the top camera sees each of them (perception's input)."""
+    with Scene(inv, names, seed=0) as scene:
+        seen = segment_by_mask(scene.render())
+    missing = [n for n in names if seen.get(n) is None or seen[n].sum() < MIN_PIXELS]
+    assert not missing, f"loaded, but the camera does not see {missing}"

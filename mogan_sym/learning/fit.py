@@ -14,10 +14,9 @@ from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import card_path, load_autoencoder, load_model, save_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
+from mogan_sym.learning.paths import AE_PATH, LEARNED  # noqa: F401 (re-exported)
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
 
-LEARNED = Path(__file__).resolve().parents[2] / "learned"
-AE_PATH = LEARNED / "autoencoder" / "model.pt"
 
 
 def dataset_splits(data: str | Path, ae: AutoEncoder, edges: str, seed: int = 42, points: int | None = None):

@@ -30,11 +30,11 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from mogan_sym.actions import Action, Orientation, action_grid
 from mogan_sym.errors import MoganError
+from mogan_sym.yaml_io import read_yaml
 from mogan_sym.inventory import DEFAULT_INVENTORY, Inventory, extend_inventory, load_inventory
 from mogan_sym.planning.goals import CONSTRAINTS, Constraint, Goal, Objective, QuantityRange, RangeParams
 from mogan_sym.planning.quantities import QUANTITIES, Quantity, Size, TaskInfo
@@ -193,6 +193,14 @@ def parse_constraint(where: str, i: int, raw: dict, info: TaskInfo, slots: tuple
             raise SpecError(where, f"{key}.{_loc(e)}") from None
         if rng.min is None and rng.max is None:
             raise SpecError(where, f"{key}: a quantity constraint needs min or max")
+        if rng.min is not None and rng.max is not None and rng.min > rng.max:
+            raise SpecError(where, f"{key}.min: {rng.min:g} is above max {rng.max:g}; no value lies between")
+        lo, hi = q.limits()
+        for side, v, out in (("min", rng.min, rng.min is not None and rng.min > hi + 1e-9),
+                             ("max", rng.max, rng.max is not None and rng.max < lo - 1e-9)):
+            if out:
+                raise SpecError(where, f"{key}.{side}: {v:g} {q.unit} is outside what these objects allow for "
+                                       f"{q.label()} ({lo:.3f} to {hi:.3f})")
         return QuantityRange(rng, q)
     if len(raw) != 1:
         raise SpecError(where, f"{key}: expected {{quantity: ..., min/max: ...}} or one constraint name "
@@ -214,20 +222,21 @@ def parse_constraint(where: str, i: int, raw: dict, info: TaskInfo, slots: tuple
 def load_spec(path: str | Path, inventory: Inventory | None = None) -> Task:
     """The validated task of a goal-spec file; every problem is one :class:`SpecError` line."""
     path = Path(path)
-    where = str(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise SpecError(where, f"cannot read ({e.strerror})") from None
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        raise SpecError(where, (f"line {mark.line + 1}: " if mark is not None else "") + "not valid YAML") from None
-    return task_from_dict(raw, where, path.parent, inventory)
+    return task_from_dict(read_yaml(path, SpecError), str(path), path.parent, inventory)
+
+
+INVENTORY_KEYS = {"physics", "effects", "camera", "scene", "slots", "modes", "sets"}
 
 
 def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inventory | None = None) -> Task:
+    """The validated task of a parsed goal spec (``where`` names it in errors; paths are relative to ``base``)."""
     if not isinstance(raw, dict):
         raise SpecError(where, "a goal spec must be a mapping")
+    objects = raw.get("objects")
+    if INVENTORY_KEYS & set(raw) and isinstance(objects, list) and any(isinstance(o, dict) for o in objects):
+        keys = ", ".join(sorted(INVENTORY_KEYS & set(raw)))
+        raise SpecError(where, f"this is an object inventory (it has {keys}), not a goal spec; a spec names it "
+                               f"with inventory: {Path(where).name}")
     try:
         spec = SpecFile.model_validate(raw)
     except ValidationError as e:
@@ -239,6 +248,9 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
         inventory = extend_inventory(inventory, spec.define, where)
     if spec.mode not in inventory.data.modes:
         raise SpecError(where, f"mode: unknown mode {spec.mode!r} (known: {', '.join(sorted(inventory.data.modes))})")
+    if len(spec.objects) > inventory.capacity:
+        raise SpecError(where, f"objects: {len(spec.objects)} objects, but the inventory area of {inventory.source} "
+                               f"holds {inventory.capacity} (scene.inventory_area / scene.spawn_cell)")
     names = {inst.name: inst for inst in inventory.instances()}
     sizes, kinds = {}, {}
     for i, name in enumerate(spec.objects):

@@ -7,17 +7,35 @@ results, so every exploration episode builds its own scene from (inventory, obje
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 from dataclasses import dataclass
-from typing import Callable, Collection, Sequence
+from typing import Callable, Collection, Iterator, Sequence
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
+
+
+@contextlib.contextmanager
+def _muted(fd: int) -> Iterator[None]:
+    """Silence a file descriptor (PyBullet's C side prints banners with printf, past sys.std*)."""
+    (sys.stdout if fd == 1 else sys.stderr).flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
+with _muted(2):  # "pybullet build time: ..." on every import
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
 
 from mogan_sym.actions import Action, Orientation
-from mogan_sym.inventory import BallSpec, Instance, Inventory
+from mogan_sym.inventory import BallSpec, Instance, Inventory, grid_shape
 from mogan_sym.perception.camera import CameraModel, DepthFrame
 from mogan_sym.world import effects as fx
 from mogan_sym.world.shapes import Shape, build_shape
@@ -82,16 +100,9 @@ class _Body:
 
 def _quiet_client() -> BulletClient:
     """A DIRECT client; PyBullet's C side prints 'argv[0]=' on connect, which would garble
-    a script's output, so stdout is muted at the file-descriptor level while it connects."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            return BulletClient(connection_mode=pybullet.DIRECT)
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+    a script's output, so stdout is muted while it connects."""
+    with _muted(1):
+        return BulletClient(connection_mode=pybullet.DIRECT)
 
 
 @dataclass(frozen=True)
@@ -204,8 +215,7 @@ class Scene:
 
     def _spawn_places(self, instances: list[Instance]) -> list[tuple[float, float]]:
         area, cell = self.inventory.scene.inventory_area, self.inventory.scene.spawn_cell
-        nx = int((area.x[1] - area.x[0]) / cell + 1e-9)
-        ny = int((area.y[1] - area.y[0]) / cell + 1e-9)
+        nx, ny = grid_shape(self.inventory.scene)
         if nx * ny < len(instances):
             raise ValueError(f"the inventory area holds {nx * ny} objects, {len(instances)} asked")
         cells = self.rng.permutation(nx * ny)[: len(instances)]

@@ -1,0 +1,71 @@
+"""Every user mistake a new user made (issue "users"): one line on stderr naming the file and the
+key, exit code 2, no traceback -- through scripts/solve.py, before any simulation."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+INVENTORY = yaml.safe_load((ROOT / "domains" / "inventory.yaml").read_text())
+BALL = {"kind": "ball", "height": 0.05, "width": 0.05, "depth": 0.05, "mass": 0.05}
+
+
+def _spec(tmp: Path, **raw) -> Path:
+    p = tmp / "spec.yaml"
+    p.write_text(yaml.safe_dump({"objects": ["pole", "ring_12"], "objective": {"maximize": "height"}, **raw}))
+    return p
+
+
+def _raw(tmp: Path, data: bytes) -> Path:
+    p = tmp / "spec.yaml"
+    p.write_bytes(data)
+    return p
+
+
+def _inverted(tmp: Path) -> Path:
+    inv = yaml.safe_load(yaml.safe_dump(INVENTORY))
+    inv["scene"]["inventory_area"]["x"] = [0.88, 0.20]
+    (tmp / "inv.yaml").write_text(yaml.safe_dump(inv))
+    return _spec(tmp, inventory="inv.yaml")
+
+
+CASES = {
+    "binary file": (lambda t: _raw(t, bytes(range(256)) * 8), "spec.yaml: not a text file"),
+    "deep nesting": (lambda t: _raw(t, b"objects: " + b"[" * 3000 + b"]" * 3000), "nested too deeply"),
+    "17 objects": (lambda t: _spec(t, define=[{"name": "b", "count": 17, **BALL}],
+                                   objects=[f"b_{i}" for i in range(1, 18)]),
+                   "objects: 17 objects, but the inventory area of"),
+    "inverted inventory area": (_inverted, "inv.yaml: scene.inventory_area.x: [0.88, 0.2] must go from low to high"),
+    "ring 2 m wide": (lambda t: _spec(t, define=[{"name": "big", "kind": "ring", "height": 0.03, "width": 2.0,
+                                                  "depth": 2.0, "hole_diameter": 1.9, "mass": 0.1}],
+                                      objects=["pole", "big"]),
+                      "define[0] (big).width: 2 m does not fit a spawn cell"),
+    "1 mm ball": (lambda t: _spec(t, define=[{**BALL, "name": "tiny", "height": 0.001, "width": 0.001,
+                                              "depth": 0.001}], objects=["pole", "tiny"]),
+                  "define[0] (tiny).width: a 0.001 x 0.001 m footprint covers"),
+    "min above max": (lambda t: _spec(t, constraints=[{"quantity": "height", "min": 0.3, "max": 0.1}]),
+                      "constraints[0].min: 0.3 is above max 0.1"),
+    "inventory as a spec": (lambda t: ROOT / "domains" / "inventory.yaml", "inventory.yaml: this is an object inventory"),
+    "unknown quantity": (lambda t: _spec(t, objective={"maximize": "resting"}),
+                         "objective.maximize: unknown quantity 'resting'"),
+    "range no object set can reach": (lambda t: _spec(t, constraints=[{"quantity": "height", "min": 2.0}]),
+                                      "constraints[0].min: 2 m is outside what these objects allow"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_input_is_one_line_exit_2(tmp_path, case):
+    make, expected = CASES[case]
+    spec = make(tmp_path)
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "solve.py"), str(spec)], capture_output=True,
+                       text=True, cwd=tmp_path, timeout=60)
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
+    assert r.stderr.startswith(f"error: {spec}") or r.stderr.startswith(f"error: {tmp_path}"), r.stderr
+    assert expected in r.stderr, r.stderr
+    assert "pybullet build time" not in r.stderr + r.stdout
