@@ -72,7 +72,7 @@ def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None =
     """Execute ``task`` closed loop in a scene seeded ``seed``, re-planning with ``oracle`` after
     every placement (``first``: the plan to start from, else one is searched)."""
     t0 = time.perf_counter()
-    kinds = task.info.kinds
+    kinds = task.info.identity
     plan = first if first is not None else search(task.root(), task.goal, oracle, task.actions, kinds,
                                                   task.budget).state
     belief = task.root()

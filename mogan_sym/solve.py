@@ -35,7 +35,7 @@ def sim_oracle(task: Task) -> Oracle:
 
 
 def plan(task: Task, oracle: Oracle) -> SearchResult:
-    return search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
+    return search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
 
 
 @dataclass
@@ -79,7 +79,8 @@ class Report:
                         else all(v.promise_kept for v in self.verifications),
                         "measured": {"value": first.to_dict()["value"], "height": round(first.state.height, 4),
                                      "visible": first.visible},
-                        "violated": first.violated, "steps": [st.to_dict() for st in first.steps],
+                        "violated": first.violated, "constraints": first.constraints,
+                        "steps": [st.to_dict() for st in first.steps],
                         "seeds": [{k: x for k, x in v.to_dict().items() if k != "steps"}
                                   for v in self.verifications]}
         out = {"spec": self.task.source, "task": self.task.name, "objective": obj.describe(),
@@ -203,6 +204,9 @@ def text(report: Report) -> str:
             lines.append(f"verified in PyBullet (noise seed {v.seed}): {verdict}; goal met: "
                          f"{'yes' if v.goal_met else 'NO'}, promise kept: {kept}; {val}height "
                          f"{v.state.height:.3f} m, {v.visible}/{len(v.state.names)} objects visible from the top")
+            for c in v.constraints:
+                val = "" if c["measured"] is None else f", measured {c['measured']:g} (predicted {c['predicted']:g})"
+                lines.append(f"  constraint {c['constraint']}: {'holds' if c['holds'] else 'FAILS'}{val}")
         if report.loops:
             run = report.loops[0]
             lines.append(f"  closed loop (seed {run.verification.seed}): {run.replans} re-plans, "

@@ -48,6 +48,7 @@ class Verification:
     steps: list[Step]
     visible: int  # placed objects the top camera sees at the end
     state: State = field(repr=False)
+    constraints: list[dict] = field(default_factory=list)  # per constraint: holds, measured and predicted value
 
     @property
     def success(self) -> bool:
@@ -58,12 +59,12 @@ class Verification:
         return {"seed": self.seed, "success": self.success, "goal_met": self.goal_met,
                 "promise_kept": self.promise_kept, "value": r(self.value), "predicted": r(self.predicted),
                 "violated": self.violated, "visible": self.visible, "height": round(self.state.height, 4),
-                "steps": [s.to_dict() for s in self.steps]}
+                "constraints": self.constraints, "steps": [s.to_dict() for s in self.steps]}
 
 
 def execute(task: Task, plan: State, seed: int, render: str | Path | None = None) -> Verification:
     """Place ``plan``'s objects in a fresh scene seeded ``seed`` and judge the goal there."""
-    kinds = task.info.kinds
+    kinds = task.info.identity
     measured = task.root()
     steps: list[Step] = []
     with Scene(task.inventory, list(task.objects), seed=seed) as scene:
@@ -109,7 +110,12 @@ def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], 
     if kept is False and complete:
         violated = violated + [f"promise: {obj.quantity.label()} measured {value:.3f}, predicted {predicted:.3f} "
                                f"(tolerance {obj.tolerance:g} {obj.quantity.unit})"]
-    return Verification(seed, met, kept, value, predicted, violated, steps, visible, measured)
+    checks = []
+    for c in goal.constraints:
+        m, p = (c.measure(measured) if complete else None), c.measure(plan)
+        checks.append({"constraint": c.describe(), "holds": bool(complete and c.holds(measured)),
+                       "measured": None if m is None else round(m, 4), "predicted": None if p is None else round(p, 4)})
+    return Verification(seed, met, kept, value, predicted, violated, steps, visible, measured, checks)
 
 
 def _save_view(path: str | Path, rgb: np.ndarray, masks: list[np.ndarray], pad: int = 30, scale: int = 3) -> None:

@@ -82,7 +82,7 @@ def brute_force(task, oracle) -> tuple[float | None, list[State]]:
     the goal's per-step and plan risk limits."""
     goal = task.goal
     best, best_states = None, []
-    kinds = task.info.kinds
+    kinds = task.info.identity
     n = len(task.objects)
     lengths = [n] if goal.use_all else range(1, n + 1)
     for m in lengths:

@@ -65,7 +65,7 @@ def test_closed_loop_replans_from_what_it_saw(monkeypatch):
 
     task = load_spec(ROOT / "domains" / "height.yaml")
     oracle = make_oracle(task)
-    first = cl.search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget).state
+    first = cl.search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget).state
     boxes = first.boxes.copy()
     boxes[0, [2, 5]] += 0.05
     from dataclasses import replace
@@ -87,6 +87,6 @@ def test_observed_keeps_a_hidden_objects_belief():
     s = task.root()
     for j, name in enumerate(["pole", "ring_9"]):
         s = s.child(name, a, truth[j] + [0, 0, 0.01, 0, 0, 0.01], np.zeros((j, 2)), np.zeros((j, 4)),
-                    np.zeros((j, 4), bool), False, 0.0, task.info.kinds, 0.002)
+                    np.zeros((j, 4), bool), False, 0.0, task.info.identity, 0.002)
     belief, tops = observed(s, frame)
     assert tops[-1] is None and np.array_equal(belief.boxes, s.boxes) and belief.sigma == s.sigma

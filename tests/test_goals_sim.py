@@ -99,7 +99,7 @@ def test_learned_oracle_caches_prefix_rises_per_state_without_changing_a_predict
     assert oracle.model.e1_mode == "rise"  # the shipped MOGAN
     s = task.root()
     for name in ("cup_6_5", "ring_12", "pole"):  # a three-object compound, grown through the oracle
-        s = s.then(name, task.actions[0], oracle.predict([Query(s, name, task.actions[0])])[0], task.info.kinds)
+        s = s.then(name, task.actions[0], oracle.predict([Query(s, name, task.actions[0])])[0], task.info.identity)
     got = oracle.predict([Query(s, "ball_1", task.actions[0])])[0]
     assert s.key in oracle._offset_cache  # computed once for the state, kept for its other children
     # the model's own forward, prefixes and all, on the same graph
@@ -118,7 +118,7 @@ def test_the_simulator_oracle_reaches_an_unseen_state_by_replaying_its_path():
     one, fresh = SimOracle(task.inventory, task.objects, seed=3), SimOracle(task.inventory, task.objects, seed=3)
     s = task.root()
     for name in ("cup_10_5", "ring_9"):
-        s = s.then(name, a, one.predict([Query(s, name, a)])[0], task.info.kinds)
+        s = s.then(name, a, one.predict([Query(s, name, a)])[0], task.info.identity)
     deep = fresh.predict([Query(s, "pole", a)])[0]  # fresh never saw the cup and ring placed
     assert fresh.placements == 3
     assert deep.box == pytest.approx(one.predict([Query(s, "pole", a)])[0].box, abs=0.002)

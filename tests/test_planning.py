@@ -24,7 +24,7 @@ def run(spec: dict, budget: Budget | None = None):
     if budget is not None:
         task = replace(task, budget=budget)
     oracle = rule_oracle(task)
-    return task, oracle, search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
+    return task, oracle, search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
 
 
 def test_tallest_stacks_rings_under_the_pole_and_shortest_passes_them_over():
@@ -151,7 +151,7 @@ def test_the_time_budget_holds_inside_a_round_for_a_slow_oracle():
     task = task_from_dict({"objects": ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5"],
                            "objective": {"maximize": "height"}}, "t.yaml")
     t0 = time.perf_counter()
-    r = search(task.root(), task.goal, Slow(rule_oracle(task)), task.actions, task.info.kinds,
+    r = search(task.root(), task.goal, Slow(rule_oracle(task)), task.actions, task.info.identity,
                Budget(seconds=0.3, width=64))
     assert time.perf_counter() - t0 < 0.3 + 0.2  # one chunk past the budget at most
     assert r.status in ("best-within-budget", "no-plan") and r.stats.oracle_calls > 1

@@ -27,7 +27,7 @@ def risky(task, rng: random.Random | None = None, risk=None, spread=None) -> Ris
 def run(spec: dict, oracle_of):
     task = task_from_dict(spec, "risk.yaml")
     oracle = oracle_of(task)
-    return task, oracle, search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
+    return task, oracle, search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
 
 
 @pytest.mark.parametrize("seed", range(10))
@@ -88,8 +88,8 @@ def test_improve_seconds_ends_the_search_soon_after_the_first_plan():
     spec = {"objects": ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5"]}
     task = task_from_dict(spec, "risk.yaml")
     oracle = risky(task, rng)
-    full = search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
-    quick = search(task.root(), task.goal, oracle, task.actions, task.info.kinds,
+    full = search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
+    quick = search(task.root(), task.goal, oracle, task.actions, task.info.identity,
                    Budget(improve_seconds=1e-9, width=1))
     assert full.status == "optimal" and quick.status == "best-within-budget"
     assert quick.stats.expanded < full.stats.expanded and quick.score <= full.score

@@ -25,7 +25,7 @@ def predicted_by_sim(task, order: tuple[str, ...]) -> State:
     a = task.actions[0]
     s = task.root()
     for name in order:
-        s = s.then(name, a, oracle.predict([Query(s, name, a)])[0], task.info.kinds)
+        s = s.then(name, a, oracle.predict([Query(s, name, a)])[0], task.info.identity)
     oracle.close()
     assert not s.collapsed
     return s

@@ -62,7 +62,7 @@ def oracle_throughput(batch: int = 256, rounds: int = 20) -> dict:
     s = task.root()
     for name in objects[:4]:
         o = oracle.predict([Query(s, name, task.actions[0])])[0]
-        s = s.then(name, task.actions[0], o, task.info.kinds)
+        s = s.then(name, task.actions[0], o, task.info.identity)
     qs = [Query(s, objects[4], task.actions[0])] * batch
     oracle.predict(qs)
     t = time.perf_counter()

@@ -72,7 +72,7 @@ def enumerate_set(inv: Inventory, objects: tuple[str, ...], seed: int) -> tuple[
     """Every collapse-free order of ``objects`` in simulation (identical objects merged)."""
     task = task_from_dict({"objects": list(objects), "objective": {"maximize": "height"}}, "enumerate")
     sim = SimOracle(inv, objects, seed=seed)
-    kinds = task.info.kinds
+    kinds = task.info.identity
     frontier = [task.root()]
     finished: list[State] = []
     try:
@@ -214,7 +214,7 @@ def plan_state(task: Task, steps: list[tuple[str, str]]) -> State:
     s = task.root()
     for name, a in steps:
         s = s.child(name, acts[a], np.zeros(6), np.zeros((s.size, 2)), np.zeros((s.size, 4)),
-                    np.zeros((s.size, 4), bool), False, 0.0, task.info.kinds)
+                    np.zeros((s.size, 4), bool), False, 0.0, task.info.identity)
     return s
 
 

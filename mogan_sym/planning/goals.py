@@ -12,13 +12,13 @@ from dataclasses import dataclass
 from statistics import NormalDist
 from typing import ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, model_validator
 
 from mogan_sym.planning import predicates as pr
-from mogan_sym.planning.quantities import Quantity, Reach, TaskInfo
+from mogan_sym.planning.quantities import Quantity, Reach, TaskInfo, unknown_names
 from mogan_sym.planning.state import State
 
-Sense = Literal["maximize", "minimize", "target", "satisfy"]
+Sense = Literal["maximize", "minimize", "target", "closest", "satisfy"]
 
 
 @dataclass
@@ -52,6 +52,8 @@ class Objective:
             return v - doubt
         if self.sense == "minimize":
             return -(v + doubt)
+        if self.sense == "closest":  # the nearer the better, however near
+            return -(abs(v - self.value) + doubt)
         # every plan within the tolerance is as good; outside, the miss is what counts
         return -max(0.0, abs(v - self.value) + doubt - self.tolerance)
 
@@ -64,7 +66,7 @@ class Objective:
         if self.sense == "minimize":
             return -lo
         miss = max(0.0, lo - self.value, self.value - hi)
-        return -max(0.0, miss - self.tolerance)
+        return -miss if self.sense == "closest" else -max(0.0, miss - self.tolerance)
 
     def met(self, s: State) -> bool:
         if self.sense != "target":
@@ -88,6 +90,8 @@ class Objective:
             return measured >= optimum - tol
         if self.sense == "minimize":
             return measured <= optimum + tol
+        if self.sense == "closest":
+            return abs(measured - self.value) <= abs(optimum - self.value) + tol
         return abs(measured - self.value) <= max(abs(optimum - self.value), self.tolerance) + tol
 
     def describe(self) -> str:
@@ -96,12 +100,15 @@ class Objective:
         at = f" (its {self.confidence:g} confidence bound)" if self.confidence else ""
         if self.sense == "target":
             return f"{self.quantity.label()} = {self.value:g} +- {self.tolerance:g} {self.quantity.unit}{at}"
+        if self.sense == "closest":
+            return f"{self.quantity.label()} as close to {self.value:g} {self.quantity.unit} as possible{at}"
         return f"{self.sense} {self.quantity.label()}{at}"
 
 
 class Constraint:
     name: ClassVar[str] = ""
     Params: ClassVar[type[BaseModel]]
+    shorthand: ClassVar[str | None] = None  # ``{first: cube}`` means ``{first: {object: cube}}`` when "object"
 
     def __init__(self, params: BaseModel, task: TaskInfo, slots: tuple[str, ...]) -> None:
         self.params = params
@@ -111,12 +118,20 @@ class Constraint:
     def check(self) -> list[tuple[str, str]]:
         return []
 
+    def names(self) -> tuple[str, ...]:
+        """The objects the constraint names (kept apart from identical ones in the search)."""
+        return ()
+
     def holds(self, s: State) -> bool:  # pragma: no cover
         raise NotImplementedError
 
     def possible(self, s: State, reach: Reach) -> bool:
         """False when no completion of ``s`` can satisfy the constraint (optimistic)."""
         return True
+
+    def measure(self, s: State) -> float | None:
+        """The value the constraint bounds, where it bounds one (a quantity range), on ``s``."""
+        return None
 
     def describe(self) -> str:
         return self.name
@@ -144,6 +159,12 @@ class QuantityRange(Constraint):
     def __init__(self, params: RangeParams, quantity: Quantity) -> None:
         self.params = params
         self.quantity = quantity
+
+    def names(self) -> tuple[str, ...]:
+        return self.quantity.names()
+
+    def measure(self, s: State) -> float | None:
+        return self.quantity.value(s) if self.quantity.defined(s) else None
 
     def holds(self, s: State) -> bool:
         if not self.quantity.defined(s):
@@ -204,6 +225,138 @@ class Bridge(Constraint):
     def describe(self) -> str:
         p = self.params
         return f"bridge (legs at {p.legs[0]} and {p.legs[1]} within {p.tolerance:g} m, top at {p.top})"
+
+
+class ObjectParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    object: str
+
+
+class _OneObject(Constraint):
+    Params = ObjectParams
+    shorthand = "object"
+
+    def check(self) -> list[tuple[str, str]]:
+        return unknown_names((self.params.object,), self.task, "object")
+
+    def names(self) -> tuple[str, ...]:
+        return (self.params.object,)
+
+
+@register_constraint
+class First(_OneObject):
+    """``{first: NAME}``: the object is placed first, at the bottom of the compound."""
+
+    name = "first"
+
+    def holds(self, s: State) -> bool:
+        return s.size > 0 and s.names[0] == self.params.object
+
+    def possible(self, s: State, reach: Reach) -> bool:
+        return s.size == 0 or self.holds(s)
+
+    def describe(self) -> str:
+        return f"{self.params.object} placed first"
+
+
+@register_constraint
+class Last(_OneObject):
+    """``{last: NAME}``: the object is placed last (the plan's final placement)."""
+
+    name = "last"
+
+    def holds(self, s: State) -> bool:
+        return s.size > 0 and s.names[-1] == self.params.object
+
+    def possible(self, s: State, reach: Reach) -> bool:
+        if self.params.object in s.left:
+            return True
+        return self.holds(s) and not (s.left and self.task.use_all)
+
+    def describe(self) -> str:
+        return f"{self.params.object} placed last"
+
+
+class OnParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    object: str
+    support: str
+
+    @model_validator(mode="before")
+    @classmethod
+    def _pair(cls, v):
+        if isinstance(v, (list, tuple)) and len(v) == 2:
+            return {"object": v[0], "support": v[1]}
+        return v
+
+
+@register_constraint
+class On(Constraint):
+    """``{on: [A, B]}`` (or ``{on: {object: A, support: B}}``): A is placed after B and rests
+    directly on B's top (within 1 cm, footprints overlapping)."""
+
+    name = "on"
+    Params = OnParams
+
+    def check(self) -> list[tuple[str, str]]:
+        p = self.params
+        out = unknown_names((p.object,), self.task, "object") + unknown_names((p.support,), self.task, "support")
+        if p.object == p.support:
+            out.append(("support", "an object cannot rest on itself"))
+        return out
+
+    def names(self) -> tuple[str, ...]:
+        return self.params.object, self.params.support
+
+    def holds(self, s: State) -> bool:
+        return pr.rests_on(s, self.params.object, self.params.support)
+
+    def possible(self, s: State, reach: Reach) -> bool:
+        return self.params.object not in s.names or self.holds(s)
+
+    def describe(self) -> str:
+        return f"{self.params.object} directly on {self.params.support}"
+
+
+class OrderParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    objects: tuple[str, ...]
+
+    @model_validator(mode="before")
+    @classmethod
+    def _list(cls, v):
+        return {"objects": v} if isinstance(v, (list, tuple)) else v
+
+
+@register_constraint
+class Order(Constraint):
+    """``{order: [A, B, C]}``: these objects are placed in this order (others may come between)."""
+
+    name = "order"
+    Params = OrderParams
+
+    def check(self) -> list[tuple[str, str]]:
+        o = self.params.objects
+        out = unknown_names(o, self.task, "objects")
+        if len(o) < 2:
+            out.append(("objects", "an order needs at least two objects"))
+        if len(set(o)) != len(o):
+            out.append(("objects", "an object is listed twice"))
+        return out
+
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.params.objects)
+
+    def holds(self, s: State) -> bool:
+        return pr.in_order(s, self.params.objects)
+
+    def possible(self, s: State, reach: Reach) -> bool:
+        placed = [n in s.names for n in self.params.objects]
+        k = sum(placed)  # the placed ones must be the list's first k, in order
+        return all(placed[:k]) and (k < 2 or pr.in_order(s, self.params.objects[:k]))
+
+    def describe(self) -> str:
+        return "order " + " < ".join(self.params.objects)
 
 
 @dataclass

@@ -57,16 +57,35 @@ def distance(s: State, a: str, b: str) -> float:
     return float(np.linalg.norm((ba[:3] + ba[3:]) / 2 - (bb[:3] + bb[3:]) / 2))
 
 
-def covered(s: State, i: int, margin: float = 0.005) -> bool:
+def covered(s: State, i: int, opaque: list[bool] | None = None, margin: float = 0.005) -> bool:
     """Whether a later object hides i from the top camera: its x-y box contains i's and it
-    stands above i's bottom (the geometric estimate; the verification counts pixels)."""
+    stands above i's bottom (the geometric estimate; the verification counts pixels). With
+    ``opaque``, only the later objects it marks can hide (a ring's hole lets the camera through)."""
     bi = s.boxes[i]
     for j in range(i + 1, s.size):
+        if opaque is not None and not opaque[j]:
+            continue
         bj = s.boxes[j]
         if (bj[0] <= bi[0] + margin and bj[1] <= bi[1] + margin and bj[3] >= bi[3] - margin
                 and bj[4] >= bi[4] - margin and bj[5] >= bi[5]):
             return True
     return False
+
+
+def rests_on(s: State, a: str, b: str, tol: float = REST_TOL) -> bool:
+    """Object ``a`` was placed after ``b`` and rests directly on its top."""
+    if a not in s.names or b not in s.names:
+        return False
+    ia, ib = s.index(a), s.index(b)
+    return ia > ib and resting_on(s, ia, ib, tol)
+
+
+def in_order(s: State, names) -> bool:
+    """The named objects were placed in this order (others may come between); unplaced ones count as not."""
+    if not all(n in s.names for n in names):
+        return False
+    idx = [s.index(n) for n in names]
+    return all(a < b for a, b in zip(idx, idx[1:]))
 
 
 def leg(s: State, slot: str) -> list[int]:

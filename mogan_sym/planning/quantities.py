@@ -15,11 +15,11 @@ can move the compound's top). Register a new one with :func:`register_quantity`:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar, Mapping
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, field_validator
 
 from mogan_sym.planning import predicates as pr
 from mogan_sym.planning.state import State
@@ -43,6 +43,14 @@ class TaskInfo:
     kinds: Mapping[str, str]
     use_all: bool
     slot_span: float  # m between the outermost slots
+    named: frozenset[str] = frozenset()  # objects the goal names (kept apart from identical ones)
+    shapes: Mapping[str, str] = field(default_factory=dict)  # name -> pole / ring / cup / ball / cube
+
+    @property
+    def identity(self) -> dict[str, str]:
+        """What makes two objects interchangeable in a search state: their kind, except for the
+        objects the goal names (``ball_1`` on top is not ``ball_2`` on top)."""
+        return {n: (f"{k}#{n}" if n in self.named else k) for n, k in self.kinds.items()}
 
     def reach(self, exact: bool) -> Reach:
         return Reach.exact(self.sizes) if exact else Reach.tilted(self.sizes)
@@ -99,6 +107,10 @@ class Quantity:
         """(key, problem) pairs for parameters that do not fit the task (unknown objects...)."""
         return []
 
+    def names(self) -> tuple[str, ...]:
+        """The objects the quantity is about by name (none: it is about the compound)."""
+        return ()
+
     def limits(self) -> tuple[float, float]:
         """Simple bounds of any value (used to refuse impossible targets before searching)."""
         return self.bounds(State.empty(tuple(self.task.kinds), self.task.kinds), self.task.reach(False))
@@ -134,24 +146,55 @@ def _rise(reach: Reach, names: tuple[str, ...]) -> float:
     return sum(reach.rise[n] for n in names)
 
 
+class OneParams(BaseModel):
+    """``of``: one object (default: the whole compound)."""
+
+    model_config = ConfigDict(extra="forbid")
+    of: str | None = None
+
+
 @register_quantity
 class Height(Quantity):
-    """The compound's height over the table (m)."""
+    """The compound's height over the table (m), or with ``of`` the top of that object."""
 
     name = "height"
+    Params = OneParams
+
+    def check(self) -> list[tuple[str, str]]:
+        return unknown_names((self.params.of,), self.task, "of") if self.params.of else []
+
+    def names(self) -> tuple[str, ...]:
+        return (self.params.of,) if self.params.of else ()
+
+    def defined(self, s: State) -> bool:
+        return self.params.of is None or self.params.of in s.names
 
     def value(self, s: State) -> float:
+        if self.params.of is not None:
+            return float(s.boxes[s.index(self.params.of), 5])
         return pr.height(s)
 
     def spread(self, s: State) -> float:
-        return s.sigma[int(np.argmax(s.boxes[:, 5]))] if s.sigma else 0.0
+        if not s.sigma:
+            return 0.0
+        j = s.index(self.params.of) if self.params.of is not None else int(np.argmax(s.boxes[:, 5]))
+        return s.sigma[j]
 
     def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
+        of = self.params.of
+        if of is not None:
+            if of in s.names:
+                v = self.value(s)
+                return v, v  # a placed object's predicted box does not move
+            return reach.stand[of], s.height + _rise(reach, s.left)
         lo = s.height - SETTLE * len(s.left)
         if self.task.use_all and s.left:
             # every object ends somewhere in the compound, its top at least this high
             lo = max(lo, max(reach.stand[n] for n in s.left))
         return lo, s.height + _rise(reach, s.left)
+
+    def label(self) -> str:
+        return f"height({self.params.of})" if self.params.of else "height"
 
 
 def _could_fit_inside(task: TaskInfo, name: str) -> bool:
@@ -195,19 +238,108 @@ class Occluding(Quantity):
         return v, v + sum(_could_enclose(self.task, n) for n in s.left)
 
 
+def unknown_names(names, task: TaskInfo, key: str) -> list[tuple[str, str]]:
+    """(key, problem) for every name that is not one of the spec's objects."""
+    return [(f"{key}[{i}]" if len(names) > 1 else key, f"{n!r} is not one of the spec's objects")
+            for i, n in enumerate(names) if n not in task.kinds]
+
+
+class OfParams(BaseModel):
+    """``of``: one object or a list (default: every object)."""
+
+    model_config = ConfigDict(extra="forbid")
+    of: tuple[str, ...] | None = None
+
+    @field_validator("of", mode="before")
+    @classmethod
+    def _one(cls, v):
+        return (v,) if isinstance(v, str) else v
+
+
+def _opaque(task: TaskInfo, names) -> list[bool]:
+    """Which objects hide what is below them from the top camera (rings do not: it sees through the hole)."""
+    return [task.shapes.get(n) != "ring" for n in names]
+
+
+class _OfObjects(Quantity):
+    unit = "objects"
+    Params = OfParams
+
+    def check(self) -> list[tuple[str, str]]:
+        return unknown_names(self.params.of or (), self.task, "of")
+
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.params.of or ())
+
+    def _of(self) -> set[str]:
+        return set(self.params.of or self.task.kinds)
+
+    def _covered(self, s: State) -> list[bool]:
+        opaque = _opaque(self.task, s.names)
+        return [pr.covered(s, i, opaque) for i in range(s.size)]
+
+    def _can_cover(self, s: State) -> bool:
+        return any(_opaque(self.task, s.left))
+
+    def label(self) -> str:
+        return f"{self.name}({', '.join(self.params.of)})" if self.params.of else self.name
+
+
 @register_quantity
-class Hidden(Quantity):
-    """How many objects a later object hides from the top camera (count; the verification
-    also measures the camera's view, see ``visible`` in its report)."""
+class Hidden(_OfObjects):
+    """How many objects (``of``: these, default all) a later object hides from the top camera
+    (count; rings hide nothing; the verification also counts the camera's pixels, ``visible``)."""
 
     name = "hidden"
+
+    def value(self, s: State) -> float:
+        of = self._of()
+        return float(sum(c for n, c in zip(s.names, self._covered(s)) if n in of))
+
+    def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
+        v = self.value(s)
+        if not self._can_cover(s):
+            return v, v  # a hidden object stays hidden; nothing left can hide another
+        of = self._of()
+        open_placed = sum(n in of and not c for n, c in zip(s.names, self._covered(s)))
+        of_left = sum(n in of for n in s.left)
+        if of_left == len(s.left):  # the last of them to be placed has nothing above it
+            of_left -= 1
+        return v, v + open_placed + max(of_left, 0)
+
+
+@register_quantity
+class Visible(_OfObjects):
+    """How many placed objects (``of``: these, default all) the top camera sees (count; the
+    complement of ``hidden`` among the placed ones)."""
+
+    name = "visible"
+
+    def value(self, s: State) -> float:
+        of = self._of()
+        return float(sum(not c for n, c in zip(s.names, self._covered(s)) if n in of))
+
+    def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
+        v = self.value(s)
+        of = self._of()
+        of_left = sum(n in of for n in s.left)
+        lo = 0.0 if self._can_cover(s) else v + (of_left if self.task.use_all else 0)
+        return lo, v + of_left
+
+
+@register_quantity
+class Placed(Quantity):
+    """How many objects the plan places (count; with ``use_all: false`` a plan may leave some)."""
+
+    name = "placed"
     unit = "objects"
 
     def value(self, s: State) -> float:
-        return float(sum(pr.covered(s, i) for i in range(s.size)))
+        return float(s.size)
 
     def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
-        return 0.0, float(s.size + len(s.left))
+        full = float(s.size + len(s.left))
+        return (full if self.task.use_all else float(s.size)), full
 
 
 class PairParams(BaseModel):
@@ -224,11 +356,13 @@ class Distance(Quantity):
 
     def check(self) -> list[tuple[str, str]]:
         a, b = self.params.between
-        out = [(f"between[{i}]", f"{n!r} is not one of the spec's objects")
-               for i, n in enumerate((a, b)) if n not in self.task.kinds]
+        out = unknown_names((a, b), self.task, "between")
         if a == b:
             out.append(("between", "the two objects must differ"))
         return out
+
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.params.between)
 
     def defined(self, s: State) -> bool:
         return all(n in s.names for n in self.params.between)

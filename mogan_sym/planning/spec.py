@@ -74,6 +74,7 @@ class ObjectiveSpec(BaseModel):
     maximize: str | None = None
     minimize: str | None = None
     target: str | None = None
+    closest: str | None = None  # as close to ``value`` as possible (a target accepts anything within its tolerance)
     value: float | None = None
     tolerance: float | None = Field(default=None, ge=0)  # default: 0.01 for lengths (m), 0 for counts
     confidence: float | None = Field(default=None, ge=0.5, lt=1)  # optimise this one-sided bound, not the mean
@@ -121,7 +122,7 @@ class Task:
         return dict(self.info.kinds)
 
     def root(self) -> State:
-        return State.empty(self.objects, self.info.kinds)
+        return State.empty(self.objects, self.info.identity)
 
     def with_seed(self, seed: int) -> "Task":
         """The same task searched with another placement-noise seed (``--seed``)."""
@@ -162,19 +163,21 @@ def _quantity(where: str, key: str, name: str, params: dict, info: TaskInfo) -> 
 def parse_objective(where: str, spec: ObjectiveSpec | None, info: TaskInfo) -> Objective:
     if spec is None:
         return Objective("satisfy")
-    senses = [s for s in ("maximize", "minimize", "target") if getattr(spec, s) is not None]
+    senses = [s for s in ("maximize", "minimize", "target", "closest") if getattr(spec, s) is not None]
     if len(senses) != 1:
-        raise SpecError(where, "objective: give exactly one of maximize, minimize, target")
+        raise SpecError(where, "objective: give exactly one of maximize, minimize, target, closest")
     sense = senses[0]
     params = dict(spec.model_extra or {})
     q = _quantity(where, f"objective.{sense}", getattr(spec, sense), params, info)
     tol = q.default_tolerance if spec.tolerance is None else spec.tolerance
-    if sense != "target":
+    if sense in ("maximize", "minimize"):
         if spec.value is not None:
-            raise SpecError(where, f"objective.value: only a target takes a value (this objective is {sense})")
+            raise SpecError(where, f"objective.value: only a target or closest takes a value (this objective is {sense})")
         return Objective(sense, q, tolerance=tol, confidence=spec.confidence)
     if spec.value is None:
-        raise SpecError(where, "objective.value: a target needs a value")
+        raise SpecError(where, f"objective.value: {'a target' if sense == 'target' else 'closest'} needs a value")
+    if sense == "closest":  # any value can be approached; the tolerance is only the promise's
+        return Objective("closest", q, spec.value, tol, spec.confidence)
     lo, hi = q.limits()
     if not lo - tol <= spec.value <= hi + tol:
         raise SpecError(where, f"objective.value: {spec.value:g} {q.unit} is outside what these objects allow "
@@ -209,6 +212,8 @@ def parse_constraint(where: str, i: int, raw: dict, info: TaskInfo, slots: tuple
     if name not in CONSTRAINTS:
         raise SpecError(where, f"{key}: unknown constraint {name!r} (known: quantity, {', '.join(sorted(CONSTRAINTS))})")
     cls = CONSTRAINTS[name]
+    if cls.shorthand is not None and not isinstance(params, dict):
+        params = {cls.shorthand: params}
     try:
         p = cls.Params.model_validate(params if params is not None else {})
     except ValidationError as e:
@@ -271,10 +276,15 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
     slots = tuple(s for s in mode_slots if s.name in chosen)
     orientations = tuple(spec.actions.orientations or inventory.mode(spec.mode).orientations)
     xs = [s.x for s in slots]
-    info = TaskInfo(sizes, kinds, spec.use_all, max(xs) - min(xs))
+    shapes = {n: names[n].kind for n in spec.objects}
+    info = TaskInfo(sizes, kinds, spec.use_all, max(xs) - min(xs), shapes=shapes)
     objective = parse_objective(where, spec.objective, info)
     constraints = [parse_constraint(where, i, c, info, tuple(s.name for s in slots))
                    for i, c in enumerate(spec.constraints)]
+    named = set(objective.quantity.names() if objective.quantity is not None else ())
+    for c in constraints:
+        named.update(c.names())
+    info = replace(info, named=frozenset(named))
     model = model_path(spec.model, spec.mode, base)
     budget = Budget(spec.budget.expansions, spec.budget.seconds, spec.budget.width, spec.budget.improve_seconds)
     if spec.seed in spec.verify.seeds:

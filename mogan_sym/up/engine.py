@@ -67,7 +67,7 @@ class MoganBFS(Engine, OneshotPlannerMixin):
         task, oracle = ATTACHED[problem.name]
         if timeout is not None:
             task = replace(task, budget=replace(task.budget, seconds=float(timeout)))
-        result = search(task.root(), task.goal, oracle, task.actions, task.info.kinds, task.budget)
+        result = search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
         self.last_result = result
         plan = None
         if result.state is not None:

@@ -48,7 +48,7 @@ class _Replayer:
             parent = self.state(steps[:-1])
             name, action = steps[-1]
             o = self.oracle.predict([Query(parent, name, action)])[0]
-            s = parent.then(name, action, o, self.task.info.kinds)
+            s = parent.then(name, action, o, self.task.info.identity)
             self.cache[steps] = s
         return s
 
