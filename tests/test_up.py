@@ -62,3 +62,23 @@ def test_pddl_export_reads_back_with_up(path, tmp_path):
     assert {o.name for o in back.all_objects} >= set(task.objects)
     assert {a.name for a in back.actions} == {f"place_{a.orientation.value}" for a in task.actions}
     assert len(back.goals) >= 1
+
+
+def test_position_constraints_are_symbolic_goals_and_closest_is_a_metric(tmp_path):
+    task = task_from_dict({"objects": ["cube", "ring_12", "cup_10_5"], "objective": {"closest": "height", "value": 0.2},
+                           "constraints": [{"first": "cup_10_5"}, {"order": ["cube", "ring_12"]}]}, "pos.yaml")
+    domain, problem_file = write_pddl(task, tmp_path)
+    text = problem_file.read_text()
+    assert "(= (order cup_10_5) 1)" in text and "(< (order cube) (order ring_12))" in text
+    problem = build_problem(task, SimOracle(task.inventory, task.objects, seed=task.seed))
+    assert [type(m).__name__ for m in problem.quality_metrics] == ["MinimizeExpressionOnFinalState"]
+    place, slot = problem.action("place_up"), problem.object(task.actions[0].slot.name)
+
+    def validate(order):
+        p = SequentialPlan([ActionInstance(place, (problem.object(n), slot)) for n in order])
+        with PlanValidator(problem_kind=problem.kind, plan_kind=p.kind) as v:
+            return v.validate(problem, p).status
+
+    assert validate(["cup_10_5", "cube", "ring_12"]) is ValidationResultStatus.VALID
+    assert validate(["cube", "cup_10_5", "ring_12"]) is ValidationResultStatus.INVALID
+    assert validate(["cup_10_5", "ring_12", "cube"]) is ValidationResultStatus.INVALID

@@ -48,6 +48,7 @@ class MoganBFS(Engine, OneshotPlannerMixin):
                                ("EFFECTS_KIND", "INCREASE_EFFECTS"), ("EFFECTS_KIND", "FLUENTS_IN_NUMERIC_ASSIGNMENTS"),
                                ("TYPING", "FLAT_TYPING"), ("FLUENTS_TYPE", "REAL_FLUENTS"),
                                ("FLUENTS_TYPE", "INT_FLUENTS"), ("QUALITY_METRICS", "FINAL_VALUE"),
+                               ("CONDITIONS_KIND", "EQUALITIES"),
                                ("SIMULATED_ENTITIES", "SIMULATED_EFFECTS")):
             getattr(kind, f"set_{feature.lower()}")(value)
         return kind

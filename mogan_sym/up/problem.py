@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Callable
 
 import unified_planning.model as upm
-from unified_planning.shortcuts import (BoolType, Equals, IntType, MaximizeExpressionOnFinalState,
+from unified_planning.shortcuts import (LT, BoolType, Equals, IntType, MaximizeExpressionOnFinalState,
                                         MinimizeExpressionOnFinalState, Not, Plus, RealType, UserType)
 
 from mogan_sym.actions import Action, Orientation
@@ -100,7 +100,7 @@ def build_problem(task: Task, oracle: Oracle) -> upm.Problem:
             box = s.boxes[-1]
             v = objective.measure(s)  # None on a partial state where it cannot be measured
             holds = not [w for w in goal.violated(s) if w != "collapse"]
-            v = 0.0 if v is None else v
+            v = 0.0 if v is None else abs(v - objective.value) if objective.sense == "closest" else v
             env = _problem.environment.expression_manager
             return [env.Real(_real(box[5])), env.Real(_real(box[2])), env.Real(_real(s.height)),
                     env.Bool(s.collapsed), env.Real(_real(v)), env.Bool(holds)]
@@ -129,12 +129,29 @@ def build_problem(task: Task, oracle: Oracle) -> upm.Problem:
         problem.add_goal(Not(Equals(n_placed(), 0)))
     if goal.constraints or objective.sense == "target":
         problem.add_goal(ok())
+    for c in goal.constraints:  # what a position constraint says is symbolic: PDDL planners see it too
+        for g in _order_goals(c, {n: order(o) for n, o in objs.items()}, placed, objs, n if goal.use_all else n_placed()):
+            problem.add_goal(g)
     if objective.sense == "maximize":
         problem.add_quality_metric(MaximizeExpressionOnFinalState(value()))
-    elif objective.sense == "minimize":
+    elif objective.sense in ("minimize", "closest"):  # closest: value holds the miss |quantity - value|
         problem.add_quality_metric(MinimizeExpressionOnFinalState(value()))
     ATTACHED[problem.name] = (task, oracle)
     return problem
+
+
+def _order_goals(c, order_of: dict, placed, objs: dict, last) -> list:
+    """The goals of a first / last / order constraint over the ``order`` fluents (others: none; the
+    ``ok`` fluent carries every constraint for the validator)."""
+    name = type(c).name
+    if name == "first":
+        return [Equals(order_of[c.params.object], 1)]
+    if name == "last":
+        return [placed(objs[c.params.object]), Equals(order_of[c.params.object], last)]
+    if name == "order":
+        seq = c.params.objects
+        return [placed(objs[a]) for a in seq] + [LT(order_of[a], order_of[b]) for a, b in zip(seq, seq[1:])]
+    return []
 
 
 PDDL_HEADER = (";; mogan_sym: the structure of the task only. unified-planning's PDDL writer drops the\n"
