@@ -26,7 +26,9 @@ from mogan_sym.cli import run_main
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  epilog=__doc__.split("\n\n", 2)[2], formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("spec")
+    ap.add_argument("spec", help="a goal spec (YAML), e.g. domains/bridge.yaml")
+    ap.add_argument("--plugin", action="append", default=[], metavar="FILE.py|MODULE",
+                    help="load user goal types (quantities, constraints) first; repeatable")
     ap.add_argument("--oracle", choices=("learned", "sim"), default="learned")
     ap.add_argument("--seed", type=int, default=None, help="the search's seed (default: the spec's)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
@@ -40,8 +42,11 @@ def main() -> int:
                     help="execute one placement at a time, look with the depth camera, re-plan the rest")
     args = ap.parse_args()
 
+    from mogan_sym.planning.plugins import load_plugin
     from mogan_sym.planning.spec import load_spec  # no torch, PyG or PyBullet: a spec error is fast
 
+    for ref in args.plugin:
+        load_plugin(ref, "--plugin", ref)
     task = load_spec(args.spec)
     if args.seed is not None:
         task = task.with_seed(args.seed)

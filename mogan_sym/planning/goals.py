@@ -15,7 +15,7 @@ from typing import ClassVar, Literal
 from pydantic import BaseModel, ConfigDict, model_validator
 
 from mogan_sym.planning import predicates as pr
-from mogan_sym.planning.quantities import Quantity, Reach, TaskInfo, unknown_names
+from mogan_sym.planning.quantities import Quantity, Reach, TaskInfo, register_class, unknown_names
 from mogan_sym.planning.state import State
 
 Sense = Literal["maximize", "minimize", "target", "closest", "satisfy"]
@@ -141,7 +141,8 @@ CONSTRAINTS: dict[str, type[Constraint]] = {}
 
 
 def register_constraint(cls: type[Constraint]) -> type[Constraint]:
-    CONSTRAINTS[cls.name] = cls
+    """Make ``cls`` known to specs by its ``name`` (a name another class holds is refused)."""
+    register_class(CONSTRAINTS, cls, "constraint")
     return cls
 
 

@@ -137,8 +137,19 @@ class Quantity:
 QUANTITIES: dict[str, type[Quantity]] = {}
 
 
+def register_class(registry: dict, cls: type, what: str) -> None:
+    """Register ``cls`` under its name; the same class again (a plugin loaded twice) is a no-op."""
+    if not cls.name:
+        raise ValueError(f"a {what} class needs a name (class attribute `name`)")
+    old = registry.get(cls.name)
+    if old is not None and (old.__module__, old.__qualname__) != (cls.__module__, cls.__qualname__):
+        raise ValueError(f"{what} {cls.name!r} is already registered by {old.__module__}.{old.__qualname__}")
+    registry[cls.name] = cls
+
+
 def register_quantity(cls: type[Quantity]) -> type[Quantity]:
-    QUANTITIES[cls.name] = cls
+    """Make ``cls`` known to specs by its ``name`` (a name another class holds is refused)."""
+    register_class(QUANTITIES, cls, "quantity")
     return cls
 
 

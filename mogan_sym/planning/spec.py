@@ -4,6 +4,7 @@
 task: tallest                      # a name for reports
 mode: linear                       # inventory mode: its slots, orientations, default model
 objects: [pole, ring_12, ring_9, cup_10_5, ball_1]
+plugins: [my_goals.py]              # user code registering quantities/constraints (paths relative to this file)
 define: []                         # inline objects, in the inventory's object format
 actions: {slots: [center], orientations: [up]}   # default: the mode's
 use_all: true                      # every object must be placed (default)
@@ -34,12 +35,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from mogan_sym.actions import Action, Orientation, action_grid
 from mogan_sym.errors import MoganError
-from mogan_sym.yaml_io import read_yaml
 from mogan_sym.inventory import DEFAULT_INVENTORY, Inventory, extend_inventory, load_inventory
 from mogan_sym.planning.goals import CONSTRAINTS, Constraint, Goal, Objective, QuantityRange, RangeParams
+from mogan_sym.planning.plugins import load_plugin
 from mogan_sym.planning.quantities import QUANTITIES, Quantity, Size, TaskInfo
 from mogan_sym.planning.search import Budget
 from mogan_sym.planning.state import State
+from mogan_sym.yaml_io import read_yaml
 
 LEARNED = Path(__file__).resolve().parents[2] / "learned"
 MAX_PLAN_RISK = 0.5  # the default plan-risk limit: chosen on seed 0 (1.0: 203/240, 0.5: 205/240), README "Results"
@@ -86,6 +88,7 @@ class SpecFile(_Strict):
     inventory: str | None = None
     mode: str = "linear"
     objects: list[str] = Field(min_length=1)
+    plugins: list[str] = []  # .py files (relative to the spec) or modules that register goal types
     define: list[dict[str, Any]] = []
     actions: ActionsSpec = ActionsSpec()
     use_all: bool = True
@@ -246,6 +249,8 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
         spec = SpecFile.model_validate(raw)
     except ValidationError as e:
         raise SpecError(where, _loc(e)) from None
+    for i, ref in enumerate(spec.plugins):
+        load_plugin(ref, where, f"plugins[{i}]", base)
     if inventory is None:
         inv_path = DEFAULT_INVENTORY if spec.inventory is None else (base / spec.inventory)
         inventory = load_inventory(inv_path)

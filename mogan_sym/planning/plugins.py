@@ -1,0 +1,68 @@
+"""User code that registers goal types: quantities (:func:`~mogan_sym.planning.quantities.register_quantity`)
+and constraints (:func:`~mogan_sym.planning.goals.register_constraint`), loaded by reference.
+
+A reference is a Python file (``path/to/goals.py``, relative to ``base``: the spec's folder for a
+spec's ``plugins:`` key, the working directory for ``--plugin``) or an importable module
+(``mylab.goals``; the working directory is importable). Loading the same file twice runs it once.
+Any failure is one :class:`~mogan_sym.planning.spec.SpecError` line naming where the reference
+was given.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import os
+import sys
+from pathlib import Path
+from types import ModuleType
+
+from mogan_sym.errors import MoganError
+
+_LOADED: dict[Path, ModuleType] = {}
+
+
+class PluginError(MoganError):
+    """A plugin that cannot be found or fails while it loads."""
+
+
+def is_path(ref: str) -> bool:
+    return ref.endswith(".py") or "/" in ref or os.sep in ref
+
+
+def load_plugin(ref: str, where: str, key: str, base: Path = Path(".")) -> ModuleType:
+    """The module of plugin ``ref`` (a .py path or a module name), run once."""
+    try:
+        if is_path(ref):
+            return _load_file((base / ref).resolve(), ref, where, key)
+        cwd = os.getcwd()
+        if cwd not in sys.path:
+            sys.path.append(cwd)  # `--plugin mylab.goals` from the folder that holds mylab/
+        return importlib.import_module(ref)
+    except MoganError:
+        raise
+    except ModuleNotFoundError as e:
+        raise PluginError(where, f"{key}: no module named {e.name!r} (a plugin is a .py path or an importable "
+                                 f"module)") from None
+    except Exception as e:  # the plugin's own code failed: say what, on one line
+        msg = " ".join(str(e).split())
+        raise PluginError(where, f"{key}: plugin {ref} failed while loading ({type(e).__name__}: {msg})") from None
+
+
+def _load_file(path: Path, ref: str, where: str, key: str) -> ModuleType:
+    if path in _LOADED:
+        return _LOADED[path]
+    if not path.is_file():
+        raise PluginError(where, f"{key}: no plugin file {ref} (looked for {path})")
+    name = f"mogan_plugin_{path.stem}_{hashlib.sha1(str(path).encode()).hexdigest()[:8]}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses and pickling look the module up by name
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    _LOADED[path] = module
+    return module
