@@ -1,8 +1,8 @@
 # "Exactly 5 of these objects": use_all false and a bound on the number placed.
 task: five
-description: The tallest tower of exactly five of these seven objects.
+description: The tallest tower of exactly five of these six objects.
 mode: linear
-objects: [pole, ring_12, ring_9, cube, cup_10_5, cup_6_5, ball_1]
+objects: [cube, cup_10_5, cup_7_5, ring_12, ball_1, ball_2]
 use_all: false
 objective: {maximize: height}
 constraints:

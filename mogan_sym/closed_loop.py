@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -68,9 +67,12 @@ def _tail(s: State, k: int) -> list[tuple[str, str]]:
 
 
 def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None = None,
-                    render: str | Path | None = None) -> ClosedLoopRun:
+                    pictures: bool = False) -> ClosedLoopRun:
     """Execute ``task`` closed loop in a scene seeded ``seed``, re-planning with ``oracle`` after
-    every placement (``first``: the plan to start from, else one is searched)."""
+    every placement (``first``: the plan to start from, else one is searched; ``pictures``: keep
+    the frames, as :func:`~mogan_sym.verify.execute` does)."""
+    from mogan_sym.reporting.pictures import Pictures, view_box
+
     t0 = time.perf_counter()
     kinds = task.info.identity
     plan = first if first is not None else search(task.root(), task.goal, oracle, task.actions, kinds,
@@ -78,6 +80,8 @@ def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None =
     belief = task.root()
     measured = task.root()
     steps, vsteps = [], []
+    sides = []
+    framing = None if plan is None else view_box(plan)  # the first plan's compound frames every side view
     replans = changes = 0
     with Scene(task.inventory, list(task.objects), seed=seed) as scene:
         while plan is not None and belief.size < plan.size:
@@ -86,6 +90,8 @@ def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None =
             pl = scene.place(name, action)
             measured = measured_child(measured, name, action, pl, kinds)
             vsteps.append(step_of(plan, j, measured))
+            if pictures:
+                sides.append(scene.render_side(framing))
             # the plan's own prediction of this step, then corrected by what the camera sees
             predicted = belief.child(name, action, plan.boxes[j], plan.e1[j], plan.e2[j], plan.hit[j], False,
                                      plan.p_steps[j], kinds, plan.sigma[j] if plan.sigma else 0.0)
@@ -110,7 +116,8 @@ def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None =
             plan = r.state
         frame = scene.render()
     final = plan if plan is not None else belief
-    v = judge_measured(task, final, measured, vsteps, frame, seed, render)
+    v = judge_measured(task, final, measured, vsteps, frame, seed)
+    v.pictures = Pictures(frame, sides) if pictures else None
     return ClosedLoopRun(v, steps, replans, changes, time.perf_counter() - t0, final)
 
 

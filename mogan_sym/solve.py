@@ -16,6 +16,7 @@ from mogan_sym.oracles.sim import ParallelSimOracle, SimOracle
 from mogan_sym.planning.oracle import Oracle
 from mogan_sym.planning.search import SearchResult, search
 from mogan_sym.planning.spec import Task
+from mogan_sym.planning.state import State
 from mogan_sym.verify import Verification, execute
 
 
@@ -47,6 +48,7 @@ class Report:
     against_sim: dict | None = None
     seconds: float = 0.0
     loops: list = field(default_factory=list)  # closed-loop runs (one per verification seed), if any
+    files: list[Path] = field(default_factory=list)  # pictures and pages written (--render, --report)
 
     @property
     def verified(self) -> bool | None:
@@ -111,7 +113,10 @@ def gap(task: Task, measured: float | None, optimum: float | None) -> float | No
 
 def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
           graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False,
-          closed_loop: bool = False) -> Report:
+          closed_loop: bool = False, report_dir: str | Path | None = None) -> Report:
+    """Plan ``task`` with the learned (or ``"sim"``) oracle, verify the plan in PyBullet and write
+    what was asked for: ``render`` (top view there, side view beside it), ``graph`` (GraphML, the
+    chosen plan marked), ``report_dir`` (an HTML page with its images)."""
     t0 = time.perf_counter()
     for out in (render, graph):  # where the user asked for files, make room before the work
         if out is not None:
@@ -126,15 +131,31 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     report = Report(task, oracle.name, result)
     if graph is not None:
         nx.write_graphml(result.graph, str(graph))
-    judge(report, verify, render, against_sim, oracle if closed_loop else None)
+        report.files.append(Path(graph))
+    judge(report, verify, render is not None or report_dir is not None, against_sim,
+          oracle if closed_loop else None)
     close = getattr(oracle, "close", None)
     if close is not None:
         close()
     report.seconds = time.perf_counter() - t0
+    first = report.verifications[0] if report.verifications else None
+    if render is not None and first is not None:
+        from mogan_sym.reporting.pictures import write_render
+
+        report.files += write_render(render, first.pictures, first_plan(report), first.state)
+    if report_dir is not None:
+        from mogan_sym.reporting.html import write_report
+
+        report.files += write_report(report, report_dir)
     return report
 
 
-def judge(report: Report, verify: bool = True, render: str | Path | None = None, against_sim: bool = False,
+def first_plan(report: Report) -> State:
+    """The plan the first verification executed (the closed loop's final plan, else the search's)."""
+    return report.loops[0].final_plan if report.loops else report.result.state
+
+
+def judge(report: Report, verify: bool = True, pictures: bool = False, against_sim: bool = False,
           closed_loop: Oracle | None = None) -> Report:
     """Verify ``report``'s plan under every verification seed and, with ``against_sim``, compare
     it with the simulator oracle's own optimum (the verdicts ``goal_met``, ``promise_kept``,
@@ -145,11 +166,11 @@ def judge(report: Report, verify: bool = True, render: str | Path | None = None,
     if result.state is not None and verify:
         for i, seed in enumerate(task.verify_seeds):
             if closed_loop is not None:
-                run = run_closed_loop(task, closed_loop, seed, first=result.state, render=render if i == 0 else None)
+                run = run_closed_loop(task, closed_loop, seed, first=result.state, pictures=pictures and i == 0)
                 report.loops.append(run)
                 report.verifications.append(run.verification)
             else:
-                report.verifications.append(execute(task, result.state, seed, render if i == 0 else None))
+                report.verifications.append(execute(task, result.state, seed, pictures=pictures and i == 0))
     if against_sim:
         oracle = sim_oracle(task)
         try:
@@ -157,13 +178,16 @@ def judge(report: Report, verify: bool = True, render: str | Path | None = None,
         finally:
             oracle.close()
         opt = None if sim.state is None else task.goal.objective.measure(sim.state)
+        # the simulator's optimum is one noise seed's: an optimum that does not hold under the
+        # verification's seeds (a ball balanced on a pole's rod) is no yardstick for optimality
+        holds = None if sim.state is None else all(execute(task, sim.state, seed).goal_met for seed in task.verify_seeds)
         measured = report.verifications[0].value if report.verifications else None
         g = gap(task, measured, opt)
-        optimal = task.goal.objective.optimal(measured, opt)
+        optimal = task.goal.objective.optimal(measured, opt) if holds is not False else None
         if task.goal.objective.quantity is None:  # no objective: any verified plan is as good as any other
             optimal = bool(report.verified) if report.verifications else None
         report.against_sim = {"status": sim.status, "optimum": None if opt is None else round(opt, 4),
-                              "gap": None if g is None else round(g, 4), "optimal": optimal,
+                              "optimum_holds": holds, "gap": None if g is None else round(g, 4), "optimal": optimal,
                               "feasible": sim.state is not None, "plan": sim.plan,
                               "seconds": round(sim.stats.seconds, 3)}
     return report
@@ -230,6 +254,8 @@ def text(report: Report) -> str:
                          f"{'a plan exists' if a['feasible'] else 'no plan found'} (no objective to compare)")
         else:
             verdict = {None: "optimal: unknown", True: "optimal: yes", False: "optimal: NO"}[a["optimal"]]
+            if a["optimum_holds"] is False:
+                verdict += " (the simulator's optimum does not hold under the verification seeds)"
             lines.append(f"against the simulator's own search ({a['status']}, {a['seconds']} s): optimum "
                          f"{a['optimum']}, gap {a['gap']} (measured value short of the optimum); {verdict} "
                          f"(tolerance {t.goal.objective.tolerance:g} {unit})")

@@ -4,10 +4,8 @@ measured state with the same predicates the planner used on its predictions."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 from mogan_sym.perception.crops import segment_by_mask
 from mogan_sym.planning.spec import Task
@@ -49,6 +47,7 @@ class Verification:
     visible: int  # placed objects the top camera sees at the end
     state: State = field(repr=False)
     constraints: list[dict] = field(default_factory=list)  # per constraint: holds, measured and predicted value
+    pictures: object = field(default=None, repr=False)  # reporting.pictures.Pictures, when asked for
 
     @property
     def success(self) -> bool:
@@ -62,20 +61,28 @@ class Verification:
                 "constraints": self.constraints, "steps": [s.to_dict() for s in self.steps]}
 
 
-def execute(task: Task, plan: State, seed: int, render: str | Path | None = None) -> Verification:
-    """Place ``plan``'s objects in a fresh scene seeded ``seed`` and judge the goal there."""
+def execute(task: Task, plan: State, seed: int, pictures: bool = False) -> Verification:
+    """Place ``plan``'s objects in a fresh scene seeded ``seed`` and judge the goal there (with
+    ``pictures``, keep the top frame and a side view after every placement)."""
+    from mogan_sym.reporting.pictures import Pictures, view_box
+
     kinds = task.info.identity
     measured = task.root()
     steps: list[Step] = []
+    sides = []
     with Scene(task.inventory, list(task.objects), seed=seed) as scene:
         for j, (name, action) in enumerate(zip(plan.names, plan.actions)):
             pl = scene.place(name, action)
             measured = measured_child(measured, name, action, pl, kinds)
             steps.append(step_of(plan, j, measured))
+            if pictures:
+                sides.append(scene.render_side(view_box(plan)))
             if pl.e3:
                 break
         frame = scene.render()
-    return judge_measured(task, plan, measured, steps, frame, seed, render)
+    v = judge_measured(task, plan, measured, steps, frame, seed)
+    v.pictures = Pictures(frame, sides) if pictures else None
+    return v
 
 
 def measured_child(measured: State, name: str, action, placement, kinds) -> State:
@@ -91,13 +98,10 @@ def step_of(plan: State, j: int, measured: State) -> Step:
                 float(plan.boxes[j, 2]), float(measured.boxes[j, 2]), err, plan.p_steps[j], measured.collapsed)
 
 
-def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], frame, seed: int,
-                   render: str | Path | None = None) -> Verification:
+def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], frame, seed: int) -> Verification:
     """The verdicts on a built compound: the goal on the measured state, the promise against the
     plan's prediction, the top camera's view of it (``frame``, after the last placement)."""
     segments = segment_by_mask(frame)
-    if render is not None:
-        _save_view(render, frame.rgb, [segments[n] for n in measured.names if n in segments])
     seen = {n for n, m in segments.items() if m.sum() >= VISIBLE_PIXELS}
     visible = sum(n in seen for n in measured.names)
     goal, obj = task.goal, task.goal.objective
@@ -116,14 +120,3 @@ def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], 
         checks.append({"constraint": c.describe(), "holds": bool(complete and c.holds(measured)),
                        "measured": None if m is None else round(m, 4), "predicted": None if p is None else round(p, 4)})
     return Verification(seed, met, kept, value, predicted, violated, steps, visible, measured, checks)
-
-
-def _save_view(path: str | Path, rgb: np.ndarray, masks: list[np.ndarray], pad: int = 30, scale: int = 3) -> None:
-    """The top camera's image around the built compound, enlarged (the full frame if nothing shows)."""
-    img = rgb
-    if masks:
-        rows, cols = np.nonzero(np.any(masks, axis=0))
-        r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, rgb.shape[0])
-        c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, rgb.shape[1])
-        img = np.kron(rgb[r0:r1, c0:c1], np.ones((scale, scale, 1), dtype=rgb.dtype))
-    Image.fromarray(img).save(path)

@@ -32,8 +32,11 @@ def main() -> int:
     ap.add_argument("--oracle", choices=("learned", "sim"), default="learned")
     ap.add_argument("--seed", type=int, default=None, help="the search's seed (default: the spec's)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--render", metavar="PNG", help="write the built compound as seen by the top camera")
-    ap.add_argument("--graph", metavar="GRAPHML", help="write the search graph")
+    ap.add_argument("--render", metavar="PNG", help="write the built compound: the top camera's view at PNG and a "
+                                                    "labelled side view beside it (PNG stem + _side)")
+    ap.add_argument("--graph", metavar="GRAPHML", help="write the search graph (attribute chosen marks the plan)")
+    ap.add_argument("--report", metavar="DIR", help="write DIR/index.html: spec, plan, side view per step, verdicts, "
+                                                    "the search's best branches")
     ap.add_argument("--no-verify", action="store_true")
     ap.add_argument("--up", action="store_true", help="solve through unified-planning's OneshotPlanner")
     ap.add_argument("--against-sim", action="store_true", help="also solve with the simulator oracle; report the gap")
@@ -60,7 +63,9 @@ def main() -> int:
         print("note: --render shows the compound the verification builds; with --no-verify nothing is built",
               file=sys.stderr)
     report = solve(task, args.oracle, verify=not args.no_verify, render=args.render, graph=args.graph,
-                   against_sim=args.against_sim, via_up=args.up, closed_loop=args.closed_loop)
+                   against_sim=args.against_sim, via_up=args.up, closed_loop=args.closed_loop, report_dir=args.report)
+    for path in report.files:
+        print(f"wrote {path}", file=sys.stderr)
     if args.json:
         print(json.dumps(report.to_dict()))
     else:

@@ -30,7 +30,10 @@ def test_domain_solves_verifies_and_matches_the_simulator(path):
     if has_objective:
         tol = 0.01 if task.goal.objective.quantity.unit == "m" else 0.0
         assert d["against_sim"]["status"] == "optimal"
-        assert d["against_sim"]["gap"] <= tol + 1e-9, d["against_sim"]
+        if d["against_sim"]["optimum_holds"] is False:  # hidden.yaml: a ball balanced on the pole's rod
+            assert d["against_sim"]["optimal"] is None
+        else:
+            assert d["against_sim"]["gap"] <= tol + 1e-9, d["against_sim"]
 
 
 def test_solve_script_json_layout(tmp_path):

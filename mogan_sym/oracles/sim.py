@@ -87,11 +87,12 @@ def _answer_all(jobs: list[tuple]) -> list[Outcome]:
 
 
 class ParallelSimOracle:
-    """The simulator oracle on several processes, each with its own scene: a round's queries are
-    split by the state they extend (all children of a state on one process, which replays the
-    state's path if it has not reached it yet). The same seeds and paths as :class:`SimOracle`;
-    a state replayed on another process can differ from the first by what a restored warm start
-    does (``scripts/bench_plan.py --restore``)."""
+    """The simulator oracle on several processes, each with its own scene. A state's children are
+    placed by the process that placed the state (it holds the state saved; the root's children are
+    spread over all), so each process answers a fixed sequence of queries: the same search gives
+    the same answers whatever the timing (restoreState's warm start depends on what the process
+    did before). The same seeds and paths as :class:`SimOracle`; its answers can differ from a
+    single process's by that warm start (``scripts/bench_plan.py --restore``)."""
 
     name = "sim"
     width = 4  # states per round: two per process
@@ -100,31 +101,42 @@ class ParallelSimOracle:
     def __init__(self, inventory: Inventory, objects: Sequence[str], seed: int = 0, workers: int = 2) -> None:
         import multiprocessing
 
+        ctx = multiprocessing.get_context("fork")
         self.workers = workers
-        self.pool = multiprocessing.get_context("fork").Pool(workers, _start, (inventory, list(objects), seed))
+        self.pools = [ctx.Pool(1, _start, (inventory, list(objects), seed)) for _ in range(workers)]
         self._known: dict[str, Outcome] = {}
+        self._owner: dict[str, int] = {}  # path -> the process that placed it (and holds it saved)
 
     def predict(self, queries: Sequence[Query]) -> list[Outcome]:
         groups: dict[str, list[int]] = {}
         for i, q in enumerate(queries):
             groups.setdefault(_path(q.state.names, q.state.actions), []).append(i)
         bins: list[list[int]] = [[] for _ in range(self.workers)]
-        for idx in sorted(groups.values(), key=len, reverse=True):  # largest groups first, to the lightest bin
-            min(bins, key=len).extend(idx)
-        jobs = [[(queries[i].state.names, queries[i].state.actions, queries[i].name, queries[i].action,
-                  len(queries[i].state.left) > 1) for i in b] for b in bins if b]
+        free: list[int] = []
+        for parent, idx in groups.items():
+            if parent in self._owner:
+                bins[self._owner[parent]].extend(idx)
+            else:  # the root, or a state this oracle never placed: any process (it replays)
+                free.extend(idx)
+        for i in free:
+            min(bins, key=len).append(i)
+        pending = [(w, b, self.pools[w].apply_async(_answer_all, ([(queries[i].state.names, queries[i].state.actions,
+                                                                     queries[i].name, queries[i].action,
+                                                                     len(queries[i].state.left) > 1) for i in b],)))
+                   for w, b in enumerate(bins) if b]
         out: list[Outcome | None] = [None] * len(queries)
-        for b, outcomes in zip([b for b in bins if b], self.pool.map(_answer_all, jobs, chunksize=1)):
-            for i, o in zip(b, outcomes):
+        for w, b, job in pending:
+            for i, o in zip(b, job.get()):
                 q = queries[i]
                 child = _path(q.state.names + (q.name,), q.state.actions + (q.action,))
+                self._owner.setdefault(child, w)
                 out[i] = self._known.setdefault(child, o)  # a path answered twice keeps its first answer
         return out  # type: ignore[return-value]
 
     def close(self) -> None:
-        self.pool.terminate()
+        for pool in self.pools:
+            pool.terminate()
 
     def __del__(self) -> None:
-        pool = getattr(self, "pool", None)
-        if pool is not None:
+        for pool in getattr(self, "pools", ()):
             pool.terminate()

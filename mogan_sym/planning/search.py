@@ -159,7 +159,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             ids[child.key] = cid
             plans[cid] = f"{plans[pid]} {q.name}@{labels[q.action]}".lstrip()
             graph.add_node(cid, plan=plans[cid], size=child.size, height=round(child.height, 4),
-                           collapsed=child.collapsed)
+                           collapsed=child.collapsed, parent=pid, risk=round(child.risk, 4))
             graph.add_edge(pid, cid, object=q.name, action=labels[q.action], p_collapse=round(o.p_collapse, 4))
             if child.collapsed or o.p_collapse >= goal.max_risk:
                 stats.cut_collapse += 1
@@ -174,6 +174,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                     rejected.update(why)
                 else:
                     sc = goal.objective.score(child)
+                    graph.nodes[cid]["score"] = round(sc, 6)  # a plan: the drawing ranks branches by it
                     found_at = time.perf_counter() if found_at is None else found_at
                     if sc > best_score + EPS or (best is not None and abs(sc - best_score) <= EPS
                                                  and child.risk < best.risk):
@@ -190,12 +191,25 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                 continue
             heapq.heappush(heap, (*priority(child, b), next(tie), child))
     stats.seconds = time.perf_counter() - t0
+    mark_chosen(graph, ids[best.key] if best is not None else None)
     if best is not None:
         status: Status = "best-within-budget" if out_of_budget else "optimal"
         reason = "budget reached before the search could prove optimality" if out_of_budget else ""
         return SearchResult(status, best, best_score, reason, stats, graph)
     return SearchResult("no-plan", None, None, _no_plan_reason(stats, rejected, blocked, out_of_budget, budget),
                         stats, graph)
+
+
+def mark_chosen(graph: nx.DiGraph, node: int | None) -> None:
+    """Mark (``chosen`` = True/False on every node and edge) the branch from the root to ``node``."""
+    nx.set_node_attributes(graph, False, "chosen")
+    nx.set_edge_attributes(graph, False, "chosen")
+    while node is not None:
+        graph.nodes[node]["chosen"] = True
+        parent = graph.nodes[node].get("parent")
+        if parent is not None:
+            graph.edges[parent, node]["chosen"] = True
+        node = parent
 
 
 def _no_plan_reason(stats: SearchStats, rejected: Counter, blocked: Counter, out_of_budget: bool,

@@ -106,6 +106,34 @@ def _quiet_client() -> BulletClient:
 
 
 @dataclass(frozen=True)
+class SideFrame:
+    """A colour image from a camera beside the build site, looking along +y at ``centre``
+    (``distance`` m away, ``focal`` px), with the simulator's per-pixel object labels."""
+
+    rgb: np.ndarray  # (H, W, 3) uint8
+    mask: np.ndarray  # (H, W) body labels
+    labels: dict[int, str]
+    centre: tuple[float, float, float]
+    distance: float
+    focal: float
+
+    def pixel(self, x: float, z: float, y: float | None = None) -> tuple[float, float]:
+        """(column, row) of the world point (x, y, z); y defaults to the centre's (the compound's plane)."""
+        h, w = self.mask.shape
+        depth = self.distance + ((self.centre[1] if y is None else y) - self.centre[1])
+        return w / 2 + self.focal * (x - self.centre[0]) / depth, h / 2 - self.focal * (z - self.centre[2]) / depth
+
+    def masks(self) -> dict[str, np.ndarray]:
+        """Each labelled object's pixels (objects out of view are left out)."""
+        out = {}
+        for label, name in self.labels.items():
+            m = self.mask == label
+            if m.any():
+                out[name] = m
+        return out
+
+
+@dataclass(frozen=True)
 class SavedScene:
     """A point to come back to with :meth:`Scene.restore` (PyBullet's in-memory state + ours)."""
 
@@ -264,6 +292,28 @@ class Scene:
         labels = {b.uid: n for n, b in self._bodies.items() if b.uid >= 0}
         return DepthFrame(depth=depth, camera=self.camera, mask=np.reshape(np.asarray(seg), (h, w)), labels=labels,
                           rgb=np.reshape(np.asarray(rgb, dtype=np.uint8), (h, w, 4))[..., :3])
+
+    def render_side(self, box: np.ndarray, size: tuple[int, int] = (560, 420), fov_deg: float = 40.0,
+                    margin: float = 1.35) -> SideFrame:
+        """A side view framing ``box`` (xmin, ymin, zmin, xmax, ymax, zmax; the compound, or what
+        it is planned to be) with ``margin`` to spare, from a camera on the -y side at its mid-height."""
+        w, h = size
+        lo, hi = np.asarray(box[:3], float), np.asarray(box[3:], float)
+        centre = (lo + hi) / 2
+        half = (hi - lo) / 2
+        t = np.tan(np.radians(fov_deg) / 2)
+        # the front face is nearer than the centre by half the depth: frame it, not the centre plane
+        dist = max(margin * half[2] / t, margin * half[0] / (t * w / h), 0.25) + half[1]
+        eye = (centre[0], centre[1] - dist, centre[2])
+        c = self.client
+        view = c.computeViewMatrix(eye, tuple(centre), (0.0, 0.0, 1.0))
+        proj = c.computeProjectionMatrixFOV(fov_deg, w / h, 0.02, dist + 3.0)
+        _, _, rgb, _, seg = c.getCameraImage(w, h, view, proj, renderer=pybullet.ER_TINY_RENDERER,
+                                             lightDirection=(-0.4, -1.0, 1.0))
+        labels = {b.uid: n for n, b in self._bodies.items() if b.uid >= 0}
+        return SideFrame(np.reshape(np.asarray(rgb, dtype=np.uint8), (h, w, 4))[..., :3].copy(),
+                         np.reshape(np.asarray(seg), (h, w)), labels, tuple(float(v) for v in centre), float(dist),
+                         float((h / 2) / t))
 
     def touching_table(self, name: str) -> bool:
         return len(self.client.getContactPoints(self._bodies[name].uid, self.table)) > 0
