@@ -8,15 +8,21 @@ from typing import Callable
 from mogan_sym.errors import MoganError
 
 
-def run_main(main: Callable[[], int]) -> None:
-    """Run a script's ``main``; a :class:`MoganError` prints one line and exits 2, Ctrl-C exits 130."""
+EXIT_CODES = ("exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); "
+              "130 interrupted (Ctrl-C)")
+RESUMES = "interrupted: the chunks written so far are kept; re-run the same command to resume"
+
+
+def run_main(main: Callable[[], int], interrupted: str = "interrupted: nothing was finished") -> None:
+    """Run a script's ``main``; a :class:`MoganError` prints one line and exits 2, Ctrl-C prints
+    ``interrupted`` (what the script leaves behind) and exits 130."""
     try:
         code = main()
     except MoganError as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
     except KeyboardInterrupt:
-        print("interrupted: what was written so far is kept; re-run the same command to resume", file=sys.stderr)
+        print(interrupted, file=sys.stderr)
         sys.exit(130)
     sys.exit(code)
 

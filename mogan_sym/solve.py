@@ -3,18 +3,20 @@
 from __future__ import annotations
 
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import networkx as nx
+from tqdm import tqdm
 
 from mogan_sym.closed_loop import run_closed_loop
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.oracles.sim import ParallelSimOracle, SimOracle
 from mogan_sym.planning.oracle import Oracle
-from mogan_sym.planning.search import SearchResult, search
+from mogan_sym.planning.search import SearchResult, SearchStats, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.verify import Verification, execute
@@ -35,8 +37,28 @@ def sim_oracle(task: Task) -> Oracle:
     return SimOracle(task.inventory, task.objects, seed=task.seed)
 
 
+class SearchProgress:
+    """A status line on stderr (tqdm) for searches longer than a second, when stderr is a terminal."""
+
+    def __init__(self, what: str = "search") -> None:
+        self.bar = tqdm(desc=what, unit=" states", delay=1.0, leave=False, disable=not sys.stderr.isatty())
+
+    def __call__(self, stats: SearchStats, best: float | None) -> None:
+        self.bar.update(stats.expanded - self.bar.n)
+        self.bar.set_postfix_str(f"{stats.generated} evaluated, " + ("no plan yet" if best is None
+                                                                      else f"best score {best:.4g}"), refresh=False)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
 def plan(task: Task, oracle: Oracle) -> SearchResult:
-    return search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
+    """The search of ``task`` under ``oracle`` (with a status line on a terminal)."""
+    progress = SearchProgress(f"search ({oracle.name})")
+    try:
+        return search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget, progress)
+    finally:
+        progress.close()
 
 
 @dataclass

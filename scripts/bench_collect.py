@@ -7,14 +7,14 @@ import argparse
 import json
 
 from mogan_sym.evaluation.bench_collect import bench_collect
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__)
     ap.add_argument("--points", type=int, default=1500, help="points for the 1- and 2-worker rates")
     ap.add_argument("--full", type=int, default=5000, help="points for the wall-time run (2 workers)")
-    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--json", action="store_true", help='print one JSON object')
     a = ap.parse_args()
     r = bench_collect(a.points, a.full)
     if a.json:

@@ -12,15 +12,15 @@ from __future__ import annotations
 import argparse
 import json
 
-from mogan_sym.cli import run_main, size_range
+from mogan_sym.cli import EXIT_CODES, run_main, size_range
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", default="2-9", type=size_range)
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="2-9", type=size_range, help='compound sizes, e.g. 2-9')
     ap.add_argument("--sets", type=int, default=3, help="object sets per size")
-    ap.add_argument("--json", action="store_true")
-    ap.add_argument("--restore", action="store_true")
+    ap.add_argument("--json", action="store_true", help='print one JSON object')
+    ap.add_argument("--restore", action="store_true", help="also measure how far restoreState's warm start moves a replayed placement")
     a = ap.parse_args()
     from mogan_sym.evaluation.bench_plan import bench_plan, restore_agreement
 

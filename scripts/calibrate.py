@@ -20,12 +20,12 @@ import shlex
 import sys
 from pathlib import Path
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 epilog=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+                                 epilog=__doc__.split("\n\n", 1)[1] + "\n\n" + EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", required=True, help="the ensemble's first member (its ensemble/ folder holds the rest)")
     ap.add_argument("--data", default=None, help="dataset folder (default: the one in the model's card)")
     ap.add_argument("--test-set", default="data/test", help="fixed test set to report on (scripts/collect_testset.py)")

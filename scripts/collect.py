@@ -9,22 +9,22 @@ from __future__ import annotations
 
 import argparse
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, RESUMES, run_main
 from mogan_sym.collection.exploration import collect
 from mogan_sym.inventory import DEFAULT_INVENTORY
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--points", type=int, default=5000, help="data points to collect (default 5000)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help='the dataset seed (the same seed gives the same points)')
     ap.add_argument("--out", required=True, help="dataset folder (created; resumed if it exists)")
     ap.add_argument("--mode", default="linear", help="linear (one slot, upright) or nonlinear (3 slots x 2 "
                                                      "orientations, the bridge set)")
     ap.add_argument("--policy", default="random", help="random (the paper's) or legs (nonlinear: every second "
                                                        "episode starts with two even legs at the outer slots)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY))
+    ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY), help='object inventory YAML')
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args()
     r = collect(a.out, a.points, seed=a.seed, mode=a.mode, workers=a.workers, inventory_path=a.inventory,
@@ -34,4 +34,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    run_main(main)
+    run_main(main, RESUMES)

@@ -7,17 +7,17 @@ import argparse
 
 import numpy as np
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
 from mogan_sym.collection.single_crops import collect_single_crops, save_single_crops
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--out", default="data/crops.npz")
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__)
+    ap.add_argument("--out", default="data/crops.npz", help='where the crops go (.npz)')
     ap.add_argument("--scenes", type=int, default=150, help="scenes of 12 objects each (default 150)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY))
+    ap.add_argument("--seed", type=int, default=0, help='scene seed')
+    ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY), help='object inventory YAML')
     a = ap.parse_args()
     arrays = collect_single_crops(load_inventory(a.inventory), a.scenes, a.seed)
     arrays["seed"] = np.array(a.seed)

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import argparse
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, RESUMES, run_main
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="data/test", help="test set folder (default data/test)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -28,4 +28,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    run_main(main)
+    run_main(main, RESUMES)

@@ -14,19 +14,19 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--data", required=True)
-    ap.add_argument("--points", type=int, default=None)
-    ap.add_argument("--epochs", type=int, default=60)
-    ap.add_argument("--schedule", choices=["step", "cosine"], default="cosine")
-    ap.add_argument("--lr", type=float, default=3e-3)
-    ap.add_argument("--variants", default="paper,mogan-v1,deep4,gru,rise,rise-gru")
-    ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--out", default="results/compare.json")
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", required=True, help='dataset folder (scripts/collect.py --out)')
+    ap.add_argument("--points", type=int, default=None, help='use the first N points only')
+    ap.add_argument("--epochs", type=int, default=60, help='epochs per variant (the same for all)')
+    ap.add_argument("--schedule", choices=["step", "cosine"], default="cosine", help='learning-rate schedule')
+    ap.add_argument("--lr", type=float, default=3e-3, help='learning rate')
+    ap.add_argument("--variants", default="paper,mogan-v1,deep4,gru,rise,rise-gru", help='comma-separated names from mogan_sym/learning/variants.py')
+    ap.add_argument("--threads", type=int, default=1, help='torch threads per training')
+    ap.add_argument("--out", default="results/compare.json", help="JSON with every variant's figures")
     a = ap.parse_args()
     import torch
 

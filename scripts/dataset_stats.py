@@ -6,16 +6,16 @@ from __future__ import annotations
 import argparse
 import json
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 from mogan_sym.data import load_dataset
 from mogan_sym.data.stats import dataset_stats
 from mogan_sym.data.format import dataset_inventory
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("folder")
-    ap.add_argument("--json", action="store_true")
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__)
+    ap.add_argument("folder", help='dataset folder')
+    ap.add_argument("--json", action="store_true", help='print one JSON object')
     a = ap.parse_args()
     ds = load_dataset(a.folder)
     s = dataset_stats(ds, dataset_inventory(ds))

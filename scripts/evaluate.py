@@ -26,7 +26,7 @@ import json
 import sys
 from pathlib import Path
 
-from mogan_sym.cli import run_main, size_range
+from mogan_sym.cli import EXIT_CODES, run_main, size_range
 
 
 def loop_line(r: dict, a: argparse.Namespace) -> None:
@@ -38,17 +38,17 @@ def loop_line(r: dict, a: argparse.Namespace) -> None:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["prediction", "plans", "bridge", "all"])
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("what", choices=["prediction", "plans", "bridge", "all"], help='prediction error, plan success, the bridge ablation, or all of them with REPORT.md')
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--plot", default=None, help="where to write the plot (default results/<what>.png)")
-    ap.add_argument("--models", default="mogan,mds")
-    ap.add_argument("--sizes", type=size_range, default=[2, 3, 4, 5])
+    ap.add_argument("--models", default="mogan,mds", help='comma-separated models to plan with (plans)')
+    ap.add_argument("--sizes", type=size_range, default=[2, 3, 4, 5], help='compound sizes, e.g. 2-5')
     ap.add_argument("--configs", type=int, default=10, help="object sets per size")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="the protocol's seed (object sets, spawn places, noise)")
     ap.add_argument("--no-random", action="store_true", help="leave out the random-plan row")
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--out", default="results")
+    ap.add_argument("--quick", action="store_true", help="CI's small run; exit 1 below its threshold or not ahead of random orders")
+    ap.add_argument("--out", default="results", help='folder for JSON, REPORT.md and plots')
     ap.add_argument("--test", default="data/test", help="the fixed test sets (scripts/collect_testset.py)")
     ap.add_argument("--closed-loop", action="store_true",
                     help="plans/bridge: execute each learned model's plan closed loop (observe, re-plan after "

@@ -17,16 +17,16 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--data", required=True)
-    ap.add_argument("--points", default="5000,10000,20000,50000")
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", required=True, help='dataset folder')
+    ap.add_argument("--points", default="5000,10000,20000,50000", help='comma-separated training sizes')
     ap.add_argument("--epochs", type=int, default=None, help="default: the shipped MOGAN's")
-    ap.add_argument("--test", default="data/test")
-    ap.add_argument("--out", default="results/learning_curve")
+    ap.add_argument("--test", default="data/test", help='the fixed test sets (scripts/collect_testset.py)')
+    ap.add_argument("--out", default="results/learning_curve", help='folder for the table, plot and models')
     a = ap.parse_args()
     from mogan_sym.learning.fit import LEARNED, train_and_save
     from mogan_sym.models.checkpoint import card_path

@@ -14,13 +14,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 
 FIXTURES = {"linear": "tests/fixtures/linear_shard", "nonlinear": "tests/fixtures/bridge_shard"}
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--only", help="train only this model name")
     ap.add_argument("--mode", help="train only this mode's models")
     ap.add_argument("--test", default="data/test", help="the fixed test sets (scripts/collect_testset.py)")

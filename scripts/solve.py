@@ -11,7 +11,7 @@ and, with --against-sim, the plan is optimal (within tolerance of the simulator'
 
 Exit 0: a plan that verified (or was found, with --no-verify); 1: the plan failed verification
 (goal not met, promise not kept, not optimal with --against-sim, or rejected by UP's validator);
-2: bad input or no plan.
+2: bad input or no plan; 130: interrupted.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def main() -> int:
     ap.add_argument("spec", help="a goal spec (YAML), e.g. domains/bridge.yaml")
     ap.add_argument("--plugin", action="append", default=[], metavar="FILE.py|MODULE",
                     help="load user goal types (quantities, constraints) first; repeatable")
-    ap.add_argument("--oracle", choices=("learned", "sim"), default="learned")
+    ap.add_argument("--oracle", choices=("learned", "sim"), default="learned", help="the spec's learned model, or the simulator (ground truth, slow)")
     ap.add_argument("--seed", type=int, default=None, help="the search's seed (default: the spec's)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--render", metavar="PNG", help="write the built compound: the top camera's view at PNG and a "
@@ -37,7 +37,7 @@ def main() -> int:
     ap.add_argument("--graph", metavar="GRAPHML", help="write the search graph (attribute chosen marks the plan)")
     ap.add_argument("--report", metavar="DIR", help="write DIR/index.html: spec, plan, side view per step, verdicts, "
                                                     "the search's best branches")
-    ap.add_argument("--no-verify", action="store_true")
+    ap.add_argument("--no-verify", action="store_true", help='plan only; do not execute the plan in PyBullet')
     ap.add_argument("--up", action="store_true", help="solve through unified-planning's OneshotPlanner")
     ap.add_argument("--against-sim", action="store_true", help="also solve with the simulator oracle; report the gap")
     ap.add_argument("--pddl", metavar="DIR", help="write the PDDL of the problem's structure to DIR")
@@ -76,4 +76,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    run_main(main)
+    run_main(main, "interrupted: the search or verification was stopped; no plan was reported")

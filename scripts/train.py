@@ -11,26 +11,26 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 from mogan_sym.learning.paths import AE_PATH
 from mogan_sym.models.config import MODEL_NAMES, TrainConfig
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--model", choices=sorted(MODEL_NAMES), default="mogan")
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--model", choices=sorted(MODEL_NAMES), default="mogan", help='model kind')
     ap.add_argument("--data", required=True, help="dataset folder (scripts/collect.py --out)")
     ap.add_argument("--points", type=int, default=None, help="train on the first N points only (default all)")
     ap.add_argument("--out", help="checkpoint path (default learned/<mode>/<model>/model.pt)")
     ap.add_argument("--edges", default=None, help="edge rule <chain|alg1|alg1_all>:<prev|next|both> "
                                                    "(default chain:prev linear, alg1_all:prev nonlinear)")
     ap.add_argument("--test-set", default=None, help="also score on this fixed test set (scripts/collect_testset.py)")
-    ap.add_argument("--ae", default=str(AE_PATH))
-    ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
-    ap.add_argument("--lr", type=float, default=TrainConfig.lr)
+    ap.add_argument("--ae", default=str(AE_PATH), help='the autoencoder that makes node features')
+    ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size, help='graphs per batch')
+    ap.add_argument("--lr", type=float, default=TrainConfig.lr, help='learning rate')
     ap.add_argument("--schedule", choices=["step", "cosine"], default=TrainConfig.schedule,
                     help="learning rate: step (x0.95 every 2 epochs) or cosine (to 0 over --max-epochs)")
-    ap.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs)
+    ap.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs, help='at most this many epochs')
     ap.add_argument("--patience", type=int, default=TrainConfig.patience, help="epochs without improvement")
     ap.add_argument("--max-seconds", type=float, default=TrainConfig.max_seconds, help="wall-clock cap")
     ap.add_argument("--seed", type=int, default=TrainConfig.seed, help="initialisation and batch order (the episode "

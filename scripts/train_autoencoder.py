@@ -9,16 +9,16 @@ import sys
 
 import numpy as np
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 from mogan_sym.learning.paths import AE_PATH
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--crops", default="data/crops.npz")
-    ap.add_argument("--out", default=str(AE_PATH))
-    ap.add_argument("--epochs", type=int, default=150)
-    ap.add_argument("--seed", type=int, default=42)
+    ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__)
+    ap.add_argument("--crops", default="data/crops.npz", help='crops from scripts/collect_crops.py')
+    ap.add_argument("--out", default=str(AE_PATH), help='checkpoint path')
+    ap.add_argument("--epochs", type=int, default=150, help='training epochs')
+    ap.add_argument("--seed", type=int, default=42, help='initialisation seed')
     a = ap.parse_args()
     from mogan_sym.models.autoencoder import train_autoencoder
     from mogan_sym.models.checkpoint import save_autoencoder

@@ -155,3 +155,14 @@ def test_the_time_budget_holds_inside_a_round_for_a_slow_oracle():
                Budget(seconds=0.3, width=64))
     assert time.perf_counter() - t0 < 0.3 + 0.2  # one chunk past the budget at most
     assert r.status in ("best-within-budget", "no-plan") and r.stats.oracle_calls > 1
+
+
+def test_progress_is_reported_every_round():
+    calls = []
+    task = task_from_dict({"objects": ["pole", "ring_12", "ring_9", "cup_10_5"], "objective": {"maximize": "height"},
+                           "budget": {"width": 2}}, "progress.yaml")
+    oracle = rule_oracle(task)
+    r = search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget,
+               progress=lambda stats, best: calls.append((stats.expanded, best)))
+    assert len(calls) >= 3 and [c[0] for c in calls] == sorted(c[0] for c in calls)
+    assert calls[0][1] is None and calls[-1][1] == pytest.approx(r.score)

@@ -19,7 +19,7 @@ import itertools
 import time
 from collections import Counter
 from dataclasses import asdict, dataclass, field
-from typing import Literal, Mapping, Sequence
+from typing import Callable, Literal, Mapping, Sequence
 
 import networkx as nx
 
@@ -73,9 +73,13 @@ class SearchResult:
         return self.state.plan() if self.state is not None else []
 
 
+Progress = Callable[[SearchStats, "float | None"], None]
+
+
 def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], kinds: Mapping[str, str],
-           budget: Budget = Budget()) -> SearchResult:
-    """The best plan from ``root`` under ``oracle`` for ``goal`` (see the module docstring)."""
+           budget: Budget = Budget(), progress: Progress | None = None) -> SearchResult:
+    """The best plan from ``root`` under ``oracle`` for ``goal`` (see the module docstring);
+    ``progress(stats, best score or None)`` is called after every round."""
     t0 = time.perf_counter()
     # how far a placement can move the compound's top: exact for oracles whose boxes keep each
     # object's height (the learned one says so), else what any non-collapsing tilt allows
@@ -190,6 +194,9 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                 stats.pruned_bound += 1
                 continue
             heapq.heappush(heap, (*priority(child, b), next(tie), child))
+        if progress is not None:
+            stats.seconds = time.perf_counter() - t0
+            progress(stats, best_score if best is not None else None)
     stats.seconds = time.perf_counter() - t0
     mark_chosen(graph, ids[best.key] if best is not None else None)
     if best is not None:
