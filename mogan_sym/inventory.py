@@ -26,7 +26,9 @@ from mogan_sym.yaml_io import read_yaml
 DEFAULT_INVENTORY = Path(__file__).resolve().parent.parent / "domains" / "inventory.yaml"
 
 Positive = Annotated[float, Field(gt=0)]
-Colour = tuple[float, float, float, float]
+Channel = Annotated[float, Field(ge=0, le=1)]
+Opacity = Annotated[float, Field(ge=0.5, le=1)]  # the top camera must see every object (and its mask)
+Colour = tuple[Channel, Channel, Channel, Opacity]
 
 
 class _Strict(BaseModel):

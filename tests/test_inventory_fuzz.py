@@ -6,7 +6,7 @@ from __future__ import annotations
 import copy
 
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from mogan_sym.errors import InventoryError
@@ -35,6 +35,7 @@ PATHS = [p for p in _paths(BASE) if p]
 @settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(edits=st.lists(st.tuples(st.sampled_from(PATHS), st.sampled_from(["set", "delete", "extra"]), VALUES),
                       min_size=1, max_size=3))
+@example(edits=[(("objects", 4, "colour", 3), "set", False)])  # fresh-ci found it: a transparent ring, unseen
 def test_mutated_inventories_fail_cleanly(tmp_path, edits):
     raw = copy.deepcopy(BASE)
     for path, op, value in edits:

@@ -133,6 +133,11 @@ class Constraint:
         """The value the constraint bounds, where it bounds one (a quantity range), on ``s``."""
         return None
 
+    def distance(self, s: State) -> float:
+        """How far ``s`` is from holding the constraint, >= 0 (0: no idea, or it could hold now): a
+        heuristic that orders equally safe branches of a search without objective, never a bound."""
+        return 0.0
+
     def describe(self) -> str:
         return self.name
 
@@ -222,6 +227,13 @@ class Bridge(Constraint):
         if not s.left and self.task.use_all:
             return self.holds(s)
         return True
+
+    def distance(self, s: State) -> float:
+        """The legs' height difference (m) while no top rests across them: even legs first."""
+        p = self.params
+        if self.holds(s):
+            return 0.0
+        return abs(s.slot_top(p.legs[0]) - s.slot_top(p.legs[1]))
 
     def describe(self) -> str:
         p = self.params
@@ -386,6 +398,10 @@ class Goal:
 
     def accepts(self, s: State) -> bool:
         return not self.violated(s)
+
+    def distance(self, s: State) -> float:
+        """The constraints' :meth:`Constraint.distance`, summed (a search heuristic)."""
+        return sum(c.distance(s) for c in self.constraints)
 
     def possible(self, s: State, reach: Reach) -> bool:
         return all(c.possible(s, reach) for c in self.constraints)

@@ -2,7 +2,7 @@
 
 Each round pops the ``width`` most promising states (highest optimistic bound, deeper first,
 lower predicted collapse risk first; with no objective, whose score is the plan's safety: deeper
-first, safer first) and asks the oracle once for all their children, so the oracle sees wide
+first, safer first, then nearer to meeting the constraints, e.g. a bridge's legs more even) and asks the oracle once for all their children, so the oracle sees wide
 batches (a slow oracle asks for fewer, in chunks). A child predicted to collapse (or whose
 collapse probability reaches the goal's ``max_risk``, or whose plan risk 1 - prod(1 - p_i)
 passes ``max_plan_risk``) is cut; a child whose bound cannot beat the best plan found so far,
@@ -101,7 +101,8 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     by_bound = goal.objective.quantity is not None
 
     def priority(s: State, b: float) -> tuple:
-        return (-b, -s.size, s.risk) if by_bound else (-s.size, s.risk, -b)
+        # equally safe branches (every risk 0 under the simulator): nearer to the constraints first
+        return (-b, -s.size, s.risk) if by_bound else (-s.size, s.risk, goal.distance(s), -b)
 
     heap = [(*priority(root, goal.objective.bound(root, reach)), next(tie), root)]
     best: State | None = None
