@@ -166,3 +166,19 @@ def test_progress_is_reported_every_round():
                progress=lambda stats, best: calls.append((stats.expanded, best)))
     assert len(calls) >= 3 and [c[0] for c in calls] == sorted(c[0] for c in calls)
     assert calls[0][1] is None and calls[-1][1] == pytest.approx(r.score)
+
+
+def test_bridge_heuristic_steers_an_oracle_without_risks(monkeypatch):
+    # every placement is safe under the rule oracle (as under the simulator): only the legs' evenness
+    # tells equally safe branches apart
+    spec = {"mode": "nonlinear", "objects": ["cube_6_1", "cube_8_1", "cube_8_2", "cube_6_2", "cube"],
+            "actions": {"orientations": ["up"]}, "constraints": [{"bridge": {}}], "budget": {"width": 2}}
+    task = task_from_dict(spec, "bridge.yaml")
+    steered = search(task.root(), task.goal, rule_oracle(task), task.actions, task.info.identity, task.budget)
+    assert steered.status == "optimal" and task.goal.accepts(steered.state)
+    from mogan_sym.planning.goals import Bridge
+
+    monkeypatch.setattr(Bridge, "distance", lambda self, s: 0.0)
+    blind = search(task.root(), task.goal, rule_oracle(task), task.actions, task.info.identity, task.budget)
+    assert blind.status == "optimal"
+    assert steered.stats.expanded * 3 < blind.stats.expanded, (steered.stats.expanded, blind.stats.expanded)
