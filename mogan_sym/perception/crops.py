@@ -49,9 +49,14 @@ def segment_by_mask(frame: DepthFrame) -> dict[str, np.ndarray]:
     """Pixel masks of every labelled object in the simulator's segmentation image."""
     if frame.mask is None:
         raise ValueError("this depth frame has no segmentation mask")
+    return masks_by_label(frame.mask, frame.labels)
+
+
+def masks_by_label(mask: np.ndarray, labels: dict[int, str]) -> dict[str, np.ndarray]:
+    """Pixel masks of every labelled object present in a label image (absent ones left out)."""
     out = {}
-    for label, name in frame.labels.items():
-        m = frame.mask == label
+    for label, name in labels.items():
+        m = mask == label
         if m.any():
             out[name] = m
     return out

@@ -308,11 +308,11 @@ class Hidden(_OfObjects):
         return float(sum(c for n, c in zip(s.names, self._covered(s)) if n in of))
 
     def bounds(self, s: State, reach: Reach) -> tuple[float, float]:
-        v = self.value(s)
+        of, covered = self._of(), self._covered(s)  # once: the search asks for every child
+        v = float(sum(c for n, c in zip(s.names, covered) if n in of))
         if not self._can_cover(s):
             return v, v  # a hidden object stays hidden; nothing left can hide another
-        of = self._of()
-        open_placed = sum(n in of and not c for n, c in zip(s.names, self._covered(s)))
+        open_placed = sum(n in of and not c for n, c in zip(s.names, covered))
         of_left = sum(n in of for n in s.left)
         if of_left == len(s.left):  # the last of them to be placed has nothing above it
             of_left -= 1

@@ -37,6 +37,7 @@ with _muted(2):  # "pybullet build time: ..." on every import
 from mogan_sym.actions import Action, Orientation
 from mogan_sym.inventory import BallSpec, Instance, Inventory, grid_shape
 from mogan_sym.perception.camera import CameraModel, DepthFrame
+from mogan_sym.perception.crops import masks_by_label
 from mogan_sym.world import effects as fx
 from mogan_sym.world.shapes import Shape, build_shape
 
@@ -125,12 +126,7 @@ class SideFrame:
 
     def masks(self) -> dict[str, np.ndarray]:
         """Each labelled object's pixels (objects out of view are left out)."""
-        out = {}
-        for label, name in self.labels.items():
-            m = self.mask == label
-            if m.any():
-                out[name] = m
-        return out
+        return masks_by_label(self.mask, self.labels)
 
 
 @dataclass(frozen=True)
