@@ -67,6 +67,7 @@ class SearchResult:
     stats: SearchStats
     graph: nx.DiGraph = field(repr=False)
     up_valid: bool | None = None  # set when the plan went through unified-planning's PlanValidator
+    planner: dict | None = None  # how a bilevel planner got the plan (proposals, symbolic or refined)
 
     @property
     def plan(self) -> list[dict[str, str]]:
@@ -77,9 +78,12 @@ Progress = Callable[[SearchStats, "float | None"], None]
 
 
 def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], kinds: Mapping[str, str],
-           budget: Budget = Budget(), progress: Progress | None = None) -> SearchResult:
+           budget: Budget = Budget(), progress: Progress | None = None,
+           incumbent: State | None = None) -> SearchResult:
     """The best plan from ``root`` under ``oracle`` for ``goal`` (see the module docstring);
-    ``progress(stats, best score or None)`` is called after every round."""
+    ``progress(stats, best score or None)`` is called after every round. ``incumbent``: a plan
+    found elsewhere (a symbolic planner's, replayed through ``oracle``) that the search starts
+    from as its best so far; it prunes with it and returns it when nothing beats it."""
     t0 = time.perf_counter()
     # how far a placement can move the compound's top: exact for oracles whose boxes keep each
     # object's height (the learned one says so), else what any non-collapsing tilt allows
@@ -107,10 +111,12 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     heap = [(*priority(root, goal.objective.bound(root, reach)), next(tie), root)]
     best: State | None = None
     best_score = -float("inf")
+    if incumbent is not None and goal.finished(incumbent) and not goal.violated(incumbent):
+        best, best_score = incumbent, goal.objective.score(incumbent)
     rejected: Counter[str] = Counter()
     blocked: Counter[str] = Counter()
     out_of_budget = False
-    found_at: float | None = None  # when the first plan was found
+    found_at: float | None = t0 if best is not None else None  # when the first plan was found
     while heap:
         now = time.perf_counter()
         if stats.expanded >= budget.expansions or now - t0 > budget.seconds or (
@@ -199,7 +205,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             stats.seconds = time.perf_counter() - t0
             progress(stats, best_score if best is not None else None)
     stats.seconds = time.perf_counter() - t0
-    mark_chosen(graph, ids[best.key] if best is not None else None)
+    mark_chosen(graph, ids.get(best.key) if best is not None else None)
     if best is not None:
         status: Status = "best-within-budget" if out_of_budget else "optimal"
         reason = "budget reached before the search could prove optimality" if out_of_budget else ""

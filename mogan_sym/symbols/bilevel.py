@@ -1,0 +1,125 @@
+"""Bilevel planning: a classical planner proposes over the discovered symbols, the learned model
+checks and refines, the best-first search is the fallback.
+
+1. :func:`~mogan_sym.symbols.effects.discover` asks the oracle about every short context and
+   :func:`~mogan_sym.symbols.domain.build` turns the answers into a deterministic PDDL problem.
+2. Fast Downward (through unified-planning's ``OneshotPlanner``) proposes a symbolic plan; the
+   plan names objects, slots and orientations, so it is replayed through the oracle as it is.
+3. The replay is checked with the goal's own predicates (no predicted collapse, the step and
+   plan risk limits, every constraint and target). A proposal that fails loses the operator
+   of its first step whose full-model outcome disagrees with the symbol (or of its failing
+   step, or of its last step when only the goal fails), and the planner proposes again.
+4. A checked proposal is the incumbent of the best-first branch-and-bound, which refines it --
+   a better order, slots, orientations under the objective -- for ``refine_seconds`` (it
+   proves optimality at once when the incumbent is as good as the bound allows). Without a
+   checked proposal the search runs alone with what is left of the budget.
+
+``result.planner`` says which level solved it: ``symbolic`` (the proposal is the plan),
+``refined`` (the search improved on it) or ``search`` (no proposal held); ``stats.seconds``
+covers discovery, symbolic planning, checking and refinement together.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+from unified_planning.shortcuts import OneshotPlanner, get_environment
+
+from mogan_sym.planning.oracle import Oracle, Query
+from mogan_sym.planning.search import Budget, SearchResult, search
+from mogan_sym.planning.spec import Task
+from mogan_sym.planning.state import State
+from mogan_sym.symbols.domain import SymbolicProblem, build
+from mogan_sym.symbols.effects import EPS, discover
+
+ENGINE = "fast-downward"
+REFINE_SECONDS = 1.0
+
+
+def replay(task: Task, oracle: Oracle, steps) -> list[State]:
+    """The states after each step of ``steps``, as ``oracle`` predicts them."""
+    s, out = task.root(), []
+    for name, action in steps:
+        s = s.then(name, action, oracle.predict([Query(s, name, action)])[0], task.info.identity)
+        out.append(s)
+    return out
+
+
+def check(task: Task, states: list[State]) -> tuple[bool, int | None]:
+    """Whether the replayed plan is one the search would accept, and the first failing step."""
+    goal = task.goal
+    for j, s in enumerate(states):
+        if s.collapsed or s.p_steps[-1] >= goal.max_risk or s.risk > goal.max_plan_risk + 1e-9:
+            return False, j
+    final = states[-1] if states else None
+    if final is None or not goal.finished(final) or goal.violated(final):
+        return False, None
+    return True, None
+
+
+def _disagrees(sp: SymbolicProblem, step: int, states: list[State], op_name: str) -> bool:
+    """Whether the full model's outcome of ``step`` contradicts its operator's effect code."""
+    s = sp.operators[op_name].summary
+    after = states[step]
+    before_top = states[step - 1].slot_top(after.actions[-1].slot.name) if step else 0.0
+    rises = after.boxes[-1, 5] > before_top + EPS
+    return rises != s.rises
+
+
+def propose(sp: SymbolicProblem, seconds: float):
+    """Fast Downward's plan of the symbolic problem (None when it finds none in ``seconds``)."""
+    get_environment().credits_stream = None
+    with OneshotPlanner(name=ENGINE) as planner:
+        res = planner.solve(sp.problem, timeout=max(1.0, seconds))
+    return res.plan
+
+
+def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, proposals: int = 4,
+                 refine_seconds: float | None = None) -> SearchResult:
+    """The bilevel plan of ``task`` (module docstring); ``budget`` defaults to the task's."""
+    t0 = time.perf_counter()
+    budget = budget or task.budget
+    refine = refine_seconds if refine_seconds is not None else (
+        task.budget.improve_seconds if task.budget.improve_seconds is not None else REFINE_SECONDS)
+    ab = discover(task, oracle)
+    banned: set[str] = set()
+    info = {"engine": ENGINE, "proposals": 0, "level": "search", "categories": len(ab.members()),
+            "operators": 0, "banned": []}
+    incumbent: State | None = None
+    t_sym = 0.0
+    for _ in range(proposals):
+        left = budget.seconds - (time.perf_counter() - t0)
+        if left <= 0:
+            break
+        sp = build(ab, banned)
+        info["operators"] = len(sp.operators)
+        t1 = time.perf_counter()
+        plan = propose(sp, left)
+        t_sym += time.perf_counter() - t1
+        if plan is None:
+            break
+        info["proposals"] += 1
+        steps = sp.steps(plan)
+        states = replay(task, oracle, steps)
+        ok, bad = check(task, states)
+        if ok:
+            incumbent = states[-1]
+            break
+        names = [ai.action.name for ai in plan.actions]
+        wrong = [j for j in range(len(names)) if _disagrees(sp, j, states, names[j])]
+        j = wrong[0] if wrong else (bad if bad is not None else len(names) - 1)
+        banned.add(names[j])
+        info["banned"].append(names[j])
+    info["symbolic_seconds"] = round(t_sym, 4)
+    left = max(0.0, budget.seconds - (time.perf_counter() - t0))
+    if incumbent is not None:
+        b = replace(budget, seconds=min(left, refine), improve_seconds=None)
+    else:
+        b = replace(budget, seconds=left)
+    result = search(task.root(), task.goal, oracle, task.actions, task.info.identity, b, incumbent=incumbent)
+    if incumbent is not None:
+        info["level"] = "symbolic" if result.state is incumbent else "refined"
+    result.planner = info
+    result.stats.seconds = time.perf_counter() - t0
+    return result

@@ -1,0 +1,280 @@
+"""The discovered symbols as a real, deterministic PDDL domain (a unified-planning ``Problem``).
+
+Types: ``obj`` with one subtype per discovered object category (``k0``, ``k1``, ...), ``slot``
+and ``level``. Boolean fluents only: ``waiting``, ``placed``, ``down`` (turned over), per slot
+``empty``, ``surface``, ``inner``, ``hollow`` (nothing sunk into the surface), and where the goal
+needs them ``on`` (rests directly on), ``started``/``closed`` (first/last), ``needs`` (static:
+an object waits for another), ``bridged``/``capped`` (a span over two legs), and *counters*:
+``cnt_i(level)`` for each bounded quantity and ``lvl(slot, level)`` for a bridge's legs, moved by
+static ``add_d`` relations (level + d). One operator per category tuple and action with a
+non-collapsing effect code; its effects are the code's: a rising placement makes the new object
+the surface, a sinking one makes it the inner object, a span bridges. Action costs (constants)
+carry the objective's loss against the best single placement and the predicted risk (tenths).
+The goal encodes every constraint it can: all placed (or the placed range), first, last, order,
+on, bridge, and quantity ranges and targets over counters; what it cannot (a distance) is named
+in ``Abstraction.left_to_refinement`` and in the file's header.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import unified_planning.model as upm
+from unified_planning.shortcuts import (And, BoolType, Forall, Implies, Int, MinimizeActionCosts, Not, Or,
+                                        UserType, Variable)
+
+from mogan_sym.actions import Action, Orientation
+from mogan_sym.symbols.effects import GRID, Abstraction, Summary
+
+
+@dataclass(frozen=True)
+class Operator:
+    name: str
+    kind: str
+    cats: tuple[str, ...]
+    actions: tuple[Action, ...]  # the context's actions, then the placement's
+    summary: Summary
+    cost: int
+
+    @property
+    def action(self) -> Action:
+        return self.actions[-1]
+
+
+@dataclass
+class SymbolicProblem:
+    problem: upm.Problem
+    operators: dict[str, Operator]
+    abstraction: Abstraction
+
+    def steps(self, plan) -> list[tuple[str, Action]]:
+        """(object, action) per step of a plan of this problem (or of its PDDL read back)."""
+        out = []
+        for ai in plan.actions:
+            op = self.operators[ai.action.name]  # parameters: the context's objects, then the placed one
+            out.append((ai.actual_parameters[len(op.cats) - 1].object().name, op.action))
+        return out
+
+
+def _ident(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_]", "_", text)
+
+
+def operators(ab: Abstraction) -> list[Operator]:
+    """One operator per (record kind, category tuple, actions) whose effect does not collapse."""
+    groups: dict[tuple, Summary] = {}
+    for r in ab.records:
+        if r.summary.collapses:
+            continue
+        cats = tuple(ab.category[n] for n, _ in r.context) + (ab.category[r.name],)
+        groups.setdefault((r.kind, cats, tuple(a for _, a in r.context) + (r.action,)), r.summary)
+    obj = ab.task.goal.objective
+    gains = [s.gain for s in groups.values()]
+    best, worst = max(gains, default=0), min(gains, default=0)
+    out = []
+    for i, ((kind, cats, acts), s) in enumerate(sorted(groups.items(), key=lambda kv: repr(kv[0]))):
+        if ab.objective_unit is not None:
+            loss = best - s.gain if obj.sense == "maximize" else s.gain - worst
+        else:
+            loss = 1
+        a = acts[-1]
+        name = _ident(f"{kind}_{'_'.join(cats)}_{i}__{a.slot.name}__{a.orientation.value}")
+        out.append(Operator(name, kind, cats, acts, s, int(loss + s.risk)))
+    return out
+
+
+def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> SymbolicProblem:
+    """The UP problem of the abstraction (see the module docstring), without the ``banned`` operators."""
+    task, goal = ab.task, ab.task.goal
+    ops = [op for op in operators(ab) if op.name not in banned]
+    obj_t = UserType("obj")
+    cat_t = {k: UserType(k, obj_t) for k in ab.members()}
+    slot_t, level_t = UserType("slot"), UserType("level")
+    problem = upm.Problem(_ident(f"mogan_sym_{task.name}"))
+    objs = {n: upm.Object(n, cat_t[ab.category[n]]) for n in task.objects}
+    slot_names = list(dict.fromkeys(a.slot.name for a in task.actions))
+    slots = {s: upm.Object(f"slot_{s}", slot_t) for s in slot_names}
+    problem.add_objects(list(objs.values()) + list(slots.values()))
+
+    def fluent(name: str, default: bool = False, **params) -> upm.Fluent:
+        f = upm.Fluent(name, BoolType(), **params)
+        problem.add_fluent(f, default_initial_value=default)
+        return f
+
+    waiting, placed = fluent("waiting", o=obj_t), fluent("placed", o=obj_t)
+    turned = any(a.orientation is Orientation.DOWN for a in task.actions)
+    down = fluent("down", o=obj_t) if turned else None
+    empty, hollow = fluent("empty", True, s=slot_t), fluent("hollow", True, s=slot_t)
+    surface, inner = fluent("surface", s=slot_t, o=obj_t), fluent("inner", s=slot_t, o=obj_t)
+    started = fluent("started")
+    kinds = {type(c).name: c for c in goal.constraints}
+    needs_pairs: list[tuple[str, str]] = []
+    for c in goal.constraints:
+        if type(c).name == "first":
+            needs_pairs += [(n, c.params.object) for n in task.objects if n != c.params.object]
+        elif type(c).name == "order":
+            needs_pairs += list(zip(c.params.objects[1:], c.params.objects))
+    needs = fluent("needs", o=obj_t, p=obj_t) if needs_pairs else None
+    closing = [c.params.object for c in goal.constraints if type(c).name == "last"]
+    closed = fluent("closed") if closing else None
+    closes = fluent("closes", o=obj_t) if closing else None
+    on = fluent("on", o=obj_t, u=obj_t) if "on" in kinds else None
+    bridge = ab.bridge
+    bridged = fluent("bridged") if bridge else None
+    capped = fluent("capped", s=slot_t) if bridge else None
+    # levels: enough for every counter and leg
+    tallest = sum(task.info.sizes[n].height for n in task.objects)
+    n_levels = 1 + max([int(tallest / GRID) + 2 if bridge else 0]
+                       + [int(tallest / c.unit) + 2 if c.unit == GRID else len(task.objects) + 1 for c in ab.counters])
+    levels = [upm.Object(f"h{i}", level_t) for i in range(n_levels)] if (ab.counters or bridge) else []
+    problem.add_objects(levels)
+    cnt = [fluent(f"cnt_{i}", l=level_t) for i in range(len(ab.counters))]
+    lvl = fluent("lvl", s=slot_t, l=level_t) if bridge else None
+    adds: dict[int, upm.Fluent] = {}
+
+    def add(d: int) -> upm.Fluent:
+        if d not in adds:
+            adds[d] = fluent(f"add_{'m' if d < 0 else ''}{abs(d)}", a=level_t, b=level_t)
+        return adds[d]
+
+    costs = {}
+    for op in ops:
+        s = op.summary
+        slot = op.action.slot.name
+        params = {f"c{i}": cat_t[k] for i, k in enumerate(op.cats[:-1])}
+        params["o"] = cat_t[op.cats[-1]]
+        moves = [(i, d) for i, d in enumerate(s.deltas) if d]
+        for i, _ in moves:
+            params[f"a{i}"], params[f"b{i}"] = level_t, level_t
+        leveled = bridge is not None and op.kind in ("bare", "sink", "span") and (s.rise or op.kind == "span")
+        if leveled:
+            params["la"], params["lb"] = level_t, level_t
+        act = upm.InstantaneousAction(op.name, **params)
+        o = act.parameter("o")
+        ctx = [act.parameter(f"c{i}") for i in range(len(op.cats) - 1)]
+        pre = [waiting(o)]
+        if closed is not None:
+            pre.append(Not(closed()))
+        if needs is not None:
+            p = Variable("p", obj_t)
+            pre.append(Forall(Implies(needs(o, p), placed(p)), p))
+        if down is not None:
+            for c, a in zip(ctx, op.actions[:-1]):
+                pre.append(down(c) if a.orientation is Orientation.DOWN else Not(down(c)))
+        if capped is not None and op.kind != "span":
+            pre.append(Not(capped(slots[slot])))
+        eff: list[tuple] = [(waiting(o), False), (placed(o), True), (started(), True)]
+        if down is not None and op.action.orientation is Orientation.DOWN:
+            eff.append((down(o), True))
+        here = slots[slot]
+        if op.kind == "table":
+            pre.append(empty(here))
+            eff += [(empty(here), False), (surface(here, o), True)]
+            if bridge is not None and s.rise:
+                eff += [(lvl(here, levels[0]), False), (lvl(here, levels[min(s.rise, n_levels - 1)]), True)]
+        elif op.kind == "bare":
+            pre += [surface(here, ctx[0]), hollow(here)]
+            eff += ([(surface(here, ctx[0]), False), (surface(here, o), True)] if s.rises
+                    else [(hollow(here), False), (inner(here, o), True)])
+        elif op.kind == "sink":
+            pre += [surface(here, ctx[0]), inner(here, ctx[1])]
+            eff += ([(surface(here, ctx[0]), False), (surface(here, o), True), (inner(here, ctx[1]), False),
+                     (hollow(here), True)] if s.rises else [(inner(here, ctx[1]), False), (inner(here, o), True)])
+        else:  # span
+            leg0, leg1 = (slots[x] for x in bridge.params.legs)
+            la = act.parameter("la")
+            pre += [empty(here), surface(leg0, ctx[0]), surface(leg1, ctx[1]), lvl(leg0, la), lvl(leg1, la),
+                    Not(capped(leg0)), Not(capped(leg1))]
+            eff += [(empty(here), False), (surface(here, o), True), (capped(leg0), True), (capped(leg1), True),
+                    (bridged(), True), (lvl(here, levels[0]), False)]
+        if leveled:
+            la, lb = act.parameter("la"), act.parameter("lb")
+            pre.append(add(s.rise)(la, lb))
+            if op.kind != "span":
+                pre.append(lvl(here, la))
+                eff.append((lvl(here, la), False))
+            eff.append((lvl(here, lb), True))
+        for i, d in moves:
+            a_, b_ = act.parameter(f"a{i}"), act.parameter(f"b{i}")
+            pre += [cnt[i](a_), add(d)(a_, b_)]
+            eff += [(cnt[i](a_), False), (cnt[i](b_), True)]
+        if on is not None:
+            eff += [(on(o, ctx[j]), True) for j in s.rests]
+        for p_ in pre:
+            act.add_precondition(p_)
+        for f, v in eff:
+            act.add_effect(f, v)
+        if closes is not None:
+            act.add_effect(closed(), True, condition=closes(o))
+        problem.add_action(act)
+        costs[act] = Int(op.cost)
+    # initial state
+    for n in task.objects:
+        problem.set_initial_value(waiting(objs[n]), True)
+    for a, b in needs_pairs:
+        problem.set_initial_value(needs(objs[a], objs[b]), True)
+    for n in closing:
+        problem.set_initial_value(closes(objs[n]), True)
+    for c in cnt:
+        problem.set_initial_value(c(levels[0]), True)
+    if lvl is not None:
+        for sl in slots.values():
+            problem.set_initial_value(lvl(sl, levels[0]), True)
+    for d, f in adds.items():
+        for i in range(n_levels):
+            if 0 <= i + d < n_levels:
+                problem.set_initial_value(f(levels[i], levels[i + d]), True)
+    # goal
+    if goal.use_all:
+        for o_ in objs.values():
+            problem.add_goal(placed(o_))
+    problem.add_goal(started())
+    for c in goal.constraints:
+        name = type(c).name
+        if name in ("first", "last"):
+            problem.add_goal(placed(objs[c.params.object]))
+        elif name == "order":
+            problem.add_goal(And(*(placed(objs[x]) for x in c.params.objects)))
+        elif name == "on":
+            problem.add_goal(on(objs[c.params.object], objs[c.params.support]))
+    if bridged is not None:
+        problem.add_goal(bridged())
+    for f, c in zip(cnt, ab.counters):
+        lo = 0 if c.lo is None else max(0, c.lo)
+        hi = n_levels - 1 if c.hi is None else min(n_levels - 1, c.hi)
+        if hi < lo:  # no level meets the range: the problem is unsolvable, as it is
+            problem.add_goal(Not(started()))
+        else:
+            problem.add_goal(Or(*(f(levels[i]) for i in range(lo, hi + 1))))
+    problem.add_quality_metric(MinimizeActionCosts(costs, default=Int(1)))
+    return SymbolicProblem(problem, {op.name: op for op in ops}, ab)
+
+
+def header(ab: Abstraction) -> str:
+    """PDDL comments: where the domain comes from, the categories, what the goal leaves out."""
+    lines = [f"mogan_sym: symbols discovered from the predictions of {ab.task.model} (no human naming).",
+             "effect codes: r = the top rises, e = the new object enters what is below, c = collapse; "
+             "collapsing effects have no operator.",
+             "object categories:"]
+    lines += [f"  {k}: {', '.join(v)}" for k, v in ab.members().items()]
+    if ab.left_to_refinement:
+        lines.append("not in the goal (checked by the learned model's refinement): " + "; ".join(ab.left_to_refinement))
+    return "".join(f";; {x}\n" for x in lines)
+
+
+def write_pddl(sp: SymbolicProblem, folder: str | Path) -> list[Path]:
+    """Write exactly ``domain.pddl`` and ``problem.pddl`` into ``folder``."""
+    from unified_planning.io import PDDLWriter
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    w = PDDLWriter(sp.problem)
+    out = []
+    for name, body in (("domain.pddl", w.get_domain()), ("problem.pddl", w.get_problem())):
+        p = folder / name
+        p.write_text(header(sp.abstraction) + body)
+        out.append(p)
+    return out
+
