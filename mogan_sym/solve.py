@@ -52,8 +52,17 @@ class SearchProgress:
         self.bar.close()
 
 
-def plan(task: Task, oracle: Oracle) -> SearchResult:
-    """The search of ``task`` under ``oracle`` (with a status line on a terminal)."""
+PLANNERS = ("search", "bilevel")
+
+
+def plan(task: Task, oracle: Oracle, planner: str = "search") -> SearchResult:
+    """The search of ``task`` under ``oracle`` (with a status line on a terminal), or with
+    ``planner="bilevel"`` Fast Downward's proposals over the learned symbols, checked and
+    refined by the search (:mod:`mogan_sym.symbols.bilevel`)."""
+    if planner == "bilevel":
+        from mogan_sym.symbols.bilevel import plan_bilevel  # unified-planning loads only when asked
+
+        return plan_bilevel(task, oracle)
     progress = SearchProgress(f"search ({oracle.name})")
     try:
         return search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget, progress)
@@ -115,6 +124,8 @@ class Report:
             out["against_sim"] = self.against_sim
         if r.up_valid is not None:
             out["up"] = {"engine": "mogan-bfs", "valid": r.up_valid}
+        if r.planner is not None:
+            out["planner"] = r.planner
         if self.loops:
             out["closed_loop"] = [{"seed": run.verification.seed, **{k: v for k, v in run.to_dict().items()
                                                                      if k != "verification"}} for run in self.loops]
@@ -135,22 +146,31 @@ def gap(task: Task, measured: float | None, optimum: float | None) -> float | No
 
 def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
           graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False,
-          closed_loop: bool = False, report_dir: str | Path | None = None) -> Report:
+          closed_loop: bool = False, report_dir: str | Path | None = None, planner: str = "search",
+          pddl_dir: str | Path | None = None) -> Report:
     """Plan ``task`` with the learned (or ``"sim"``) oracle, verify the plan in PyBullet and write
     what was asked for: ``render`` (top view there, side view beside it), ``graph`` (GraphML, the
-    chosen plan marked), ``report_dir`` (an HTML page with its images)."""
+    chosen plan marked), ``report_dir`` (an HTML page with its images), ``pddl_dir`` (the learned
+    symbols' domain.pddl and problem.pddl); ``planner``: ``search`` or ``bilevel``."""
     t0 = time.perf_counter()
     for out in (render, graph):  # where the user asked for files, make room before the work
         if out is not None:
             Path(out).parent.mkdir(parents=True, exist_ok=True)
     oracle = make_oracle(task, oracle_kind)
+    if pddl_dir is not None:
+        from mogan_sym.symbols.domain import build, write_pddl
+        from mogan_sym.symbols.effects import discover
+
+        report_files = write_pddl(build(discover(task, oracle)), pddl_dir)
+    else:
+        report_files = []
     if via_up:
         from mogan_sym.up.engine import solve_with_up  # unified-planning loads only when asked
 
         result = solve_with_up(task, oracle)
     else:
-        result = plan(task, oracle)
-    report = Report(task, oracle.name, result)
+        result = plan(task, oracle, planner)
+    report = Report(task, oracle.name, result, files=report_files)
     if graph is not None:
         nx.write_graphml(result.graph, str(graph))
         report.files.append(Path(graph))

@@ -53,6 +53,8 @@ def main() -> int:
     ap.add_argument("--closed-loop", action="store_true",
                     help="plans/bridge: execute each learned model's plan closed loop (observe, re-plan after "
                          "every placement); same layout as open loop")
+    ap.add_argument("--planner", choices=("search", "bilevel"), default="search",
+                    help="plans: the planner (bilevel: Fast Downward over the learned symbols, checked and refined)")
     ap.add_argument("--bridge-models", default="mogan,mogaan,moffan", help="bridge: the models compared")
     ap.add_argument("--budget", type=float, default=10.0,
                     help="bridge: seconds each search goes on improving a plan once it has one (default 10)")
@@ -78,7 +80,8 @@ def main() -> int:
         return 0
     if a.what == "plans":
         models = [m for m in a.models.split(",") if m] + ([] if a.no_random else ["random"])
-        r = run_plans(models, a.sizes, a.configs, a.seed, closed_loop=a.closed_loop, max_plan_risk=a.max_plan_risk)
+        r = run_plans(models, a.sizes, a.configs, a.seed, closed_loop=a.closed_loop, max_plan_risk=a.max_plan_risk,
+                      planner=a.planner)
         plot_plans(a.plot or out / "plans.png", r["results"])
         loop_line(r, a)
         if a.json:

@@ -1,7 +1,7 @@
 """Solve a goal spec with the shipped model (or the simulator), verify the plan in PyBullet.
 
     python scripts/solve.py domains/bridge.yaml [--oracle learned|sim] [--seed N] [--json]
-        [--render out.png] [--graph out.graphml] [--no-verify] [--up] [--against-sim] [--pddl DIR]
+        [--render out.png] [--graph out.graphml] [--no-verify] [--up] [--against-sim] [--pddl DIR] [--planner search|bilevel]
         [--closed-loop]
 
 Verification judges three things: the goal is met (no collapse, the constraints hold, a target is
@@ -40,7 +40,11 @@ def main() -> int:
     ap.add_argument("--no-verify", action="store_true", help='plan only; do not execute the plan in PyBullet')
     ap.add_argument("--up", action="store_true", help="solve through unified-planning's OneshotPlanner")
     ap.add_argument("--against-sim", action="store_true", help="also solve with the simulator oracle; report the gap")
-    ap.add_argument("--pddl", metavar="DIR", help="write the PDDL of the problem's structure to DIR")
+    ap.add_argument("--pddl", metavar="DIR", help="write DIR/domain.pddl and DIR/problem.pddl: the symbols learned from "
+                                                  "the model as a deterministic PDDL task (STRIPS, action costs)")
+    ap.add_argument("--planner", choices=("search", "bilevel"), default="search",
+                    help="search: best-first branch-and-bound over the oracle; bilevel: Fast Downward proposes over "
+                         "the learned symbols, the model checks, the search refines (and is the fallback)")
     ap.add_argument("--closed-loop", action="store_true",
                     help="execute one placement at a time, look with the depth camera, re-plan the rest")
     args = ap.parse_args()
@@ -54,16 +58,12 @@ def main() -> int:
     if args.seed is not None:
         task = task.with_seed(args.seed)
     from mogan_sym.solve import solve, text
-    if args.pddl:
-        from mogan_sym.up.problem import write_pddl
-
-        for path in write_pddl(task, args.pddl):
-            print(f"wrote {path}", file=sys.stderr)
     if args.render and args.no_verify:
         print("note: --render shows the compound the verification builds; with --no-verify nothing is built",
               file=sys.stderr)
     report = solve(task, args.oracle, verify=not args.no_verify, render=args.render, graph=args.graph,
-                   against_sim=args.against_sim, via_up=args.up, closed_loop=args.closed_loop, report_dir=args.report)
+                   against_sim=args.against_sim, via_up=args.up, closed_loop=args.closed_loop, report_dir=args.report,
+                   planner=args.planner, pddl_dir=args.pddl)
     for path in report.files:
         print(f"wrote {path}", file=sys.stderr)
     if args.json:

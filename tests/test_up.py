@@ -1,6 +1,6 @@
 """The unified-planning bridge: every shipped domain solved through UP gives the native plan and
-passes UP's validator; the validator rejects a plan the model says collapses; the exported PDDL
-reads back with UP's own reader."""
+passes UP's validator; the validator rejects a plan the model says collapses; position
+constraints are symbolic goals (the learned symbols' real PDDL: tests/test_symbols.py)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 from unified_planning.engines import ValidationResultStatus
-from unified_planning.io import PDDLReader
+from unified_planning.io import PDDLWriter
 from unified_planning.plans import ActionInstance, SequentialPlan
 from unified_planning.shortcuts import PlanValidator
 
@@ -16,7 +16,7 @@ from mogan_sym.oracles.sim import SimOracle
 from mogan_sym.planning.spec import load_spec, task_from_dict
 from mogan_sym.solve import make_oracle, plan, solve
 from mogan_sym.up.engine import solve_with_up
-from mogan_sym.up.problem import PDDL_HEADER, build_problem, write_pddl
+from mogan_sym.up.problem import build_problem
 
 ROOT = Path(__file__).resolve().parent.parent
 DOMAINS = sorted(p for p in (ROOT / "domains").glob("*.yaml") if p.name != "inventory.yaml")
@@ -53,24 +53,12 @@ def test_up_validator_rejects_a_cube_dropped_on_a_ball():
     assert validate(["ball_1", "cube"]) is ValidationResultStatus.INVALID
 
 
-@pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
-def test_pddl_export_reads_back_with_up(path, tmp_path):
-    task = load_spec(path)
-    domain, problem = write_pddl(task, tmp_path)
-    assert domain.read_text().startswith(PDDL_HEADER) and "(:action place_up" in domain.read_text()
-    back = PDDLReader().parse_problem(str(domain), str(problem))
-    assert {o.name for o in back.all_objects} >= set(task.objects)
-    assert {a.name for a in back.actions} == {f"place_{a.orientation.value}" for a in task.actions}
-    assert len(back.goals) >= 1
-
-
-def test_position_constraints_are_symbolic_goals_and_closest_is_a_metric(tmp_path):
+def test_position_constraints_are_symbolic_goals_and_closest_is_a_metric():
     task = task_from_dict({"objects": ["cube", "ring_12", "cup_10_5"], "objective": {"closest": "height", "value": 0.2},
                            "constraints": [{"first": "cup_10_5"}, {"order": ["cube", "ring_12"]}]}, "pos.yaml")
-    domain, problem_file = write_pddl(task, tmp_path)
-    text = problem_file.read_text()
-    assert "(= (order cup_10_5) 1)" in text and "(< (order cube) (order ring_12))" in text
     problem = build_problem(task, SimOracle(task.inventory, task.objects, seed=task.seed))
+    text = PDDLWriter(problem).get_problem()
+    assert "(= (order cup_10_5) 1)" in text and "(< (order cube) (order ring_12))" in text
     assert [type(m).__name__ for m in problem.quality_metrics] == ["MinimizeExpressionOnFinalState"]
     place, slot = problem.action("place_up"), problem.object(task.actions[0].slot.name)
 

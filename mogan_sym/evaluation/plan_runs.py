@@ -93,10 +93,12 @@ def execute_many(jobs: list, closed: list, workers: int, progress=None) -> tuple
 
 def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, workers: int = 2,
               exhaustive: bool = True, sim_seconds: float = 12.0, budget_seconds: float = 30.0,
-              closed_loop: bool = False, max_plan_risk: float | None = None) -> dict:
+              closed_loop: bool = False, max_plan_risk: float | None = None, planner: str = "search") -> dict:
     """The plan-success table for ``models`` (names under learned/linear/, plus ``random``); with
     ``closed_loop`` every learned model's plan is executed closed loop (random orders stay open);
-    ``max_plan_risk`` sets the planner's plan-risk limit in every task (default: the spec default)."""
+    ``max_plan_risk`` sets the planner's plan-risk limit in every task (default: the spec default);
+    ``planner="bilevel"`` plans through the learned symbols (cells then count ``symbolic``: plans
+    whose proposal held unchanged, and ``proposal_held``: tasks with a proposal that passed the check)."""
     t0 = time.perf_counter()
     bar = tqdm(total=len(sizes) * configs, desc="enumerate sets in simulation", unit="set")
     if exhaustive:
@@ -145,8 +147,11 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                     if m not in oracles:
                         frame = frame if frame is not None else photograph(task.inventory, task.objects, task.seed)
                         oracles[m] = learned_oracle(m, task, frame)
-                    r = plan(task, oracles[m])
+                    r = plan(task, oracles[m], planner)
                     state, secs = r.state, r.stats.seconds
+                    if r.planner is not None:
+                        cell["symbolic"] = cell.get("symbolic", 0) + (r.planner["level"] == "symbolic")
+                        cell["proposal_held"] = cell.get("proposal_held", 0) + (r.planner["level"] != "search")
                 cell["seconds"] += secs
                 plan_bar.update(1)
                 if state is None:

@@ -3,8 +3,9 @@ checks and refines, the best-first search is the fallback.
 
 1. :func:`~mogan_sym.symbols.effects.discover` asks the oracle about every short context and
    :func:`~mogan_sym.symbols.domain.build` turns the answers into a deterministic PDDL problem.
-2. Fast Downward (through unified-planning's ``OneshotPlanner``) proposes a symbolic plan; the
-   plan names objects, slots and orientations, so it is replayed through the oracle as it is.
+2. Fast Downward (through unified-planning's ``OneshotPlanner``: A* with LM-cut, the cheapest
+   plan under the symbolic costs, or LAMA's first plan when A* takes too long) proposes a
+   symbolic plan; it names objects, slots and orientations, so it is replayed as it is.
 3. The replay is checked with the goal's own predicates (no predicted collapse, the step and
    plan risk limits, every constraint and target). A proposal that fails loses the operator
    of its first step whose full-model outcome disagrees with the symbol (or of its failing
@@ -33,7 +34,8 @@ from mogan_sym.planning.state import State
 from mogan_sym.symbols.domain import SymbolicProblem, build
 from mogan_sym.symbols.effects import EPS, discover
 
-ENGINE = "fast-downward"
+ENGINES = ("fast-downward-opt", "fast-downward")  # A* with LM-cut (optimal under the costs), then LAMA's first plan
+OPTIMAL_SECONDS = 15.0  # at most this (and half of what is left) for the optimal engine, then the satisficing one
 REFINE_SECONDS = 1.0
 
 
@@ -68,11 +70,21 @@ def _disagrees(sp: SymbolicProblem, step: int, states: list[State], op_name: str
 
 
 def propose(sp: SymbolicProblem, seconds: float):
-    """Fast Downward's plan of the symbolic problem (None when it finds none in ``seconds``)."""
+    """Fast Downward's plan of the symbolic problem and the engine that found it: the cheapest
+    plan (the lowest symbolic risk, the best symbolic objective) when A* proves it within
+    ``OPTIMAL_SECONDS`` (and half of ``seconds``), else LAMA's first plan; (None, None) when neither finds one in ``seconds``."""
     get_environment().credits_stream = None
-    with OneshotPlanner(name=ENGINE) as planner:
-        res = planner.solve(sp.problem, timeout=max(1.0, seconds))
-    return res.plan
+    t0 = time.perf_counter()
+    for engine in ENGINES:
+        left = seconds - (time.perf_counter() - t0)
+        if left <= 0:
+            break
+        limit = min(left / 2, OPTIMAL_SECONDS) if engine == ENGINES[0] else left
+        with OneshotPlanner(name=engine) as planner:
+            res = planner.solve(sp.problem, timeout=max(1.0, limit))
+        if res.plan is not None:
+            return res.plan, engine
+    return None, None
 
 
 def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, proposals: int = 4,
@@ -84,7 +96,7 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         task.budget.improve_seconds if task.budget.improve_seconds is not None else REFINE_SECONDS)
     ab = discover(task, oracle)
     banned: set[str] = set()
-    info = {"engine": ENGINE, "proposals": 0, "level": "search", "categories": len(ab.members()),
+    info = {"engines": [], "proposals": 0, "level": "search", "categories": len(ab.members()),
             "operators": 0, "banned": []}
     incumbent: State | None = None
     t_sym = 0.0
@@ -95,11 +107,12 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         sp = build(ab, banned)
         info["operators"] = len(sp.operators)
         t1 = time.perf_counter()
-        plan = propose(sp, left)
+        plan, engine = propose(sp, left)
         t_sym += time.perf_counter() - t1
         if plan is None:
             break
         info["proposals"] += 1
+        info["engines"].append(engine)
         steps = sp.steps(plan)
         states = replay(task, oracle, steps)
         ok, bad = check(task, states)

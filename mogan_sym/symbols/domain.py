@@ -9,7 +9,8 @@ an object waits for another), ``bridged``/``capped`` (a span over two legs), and
 static ``add_d`` relations (level + d). One operator per category tuple and action with a
 non-collapsing effect code; its effects are the code's: a rising placement makes the new object
 the surface, a sinking one makes it the inner object, a span bridges. Action costs (constants)
-carry the objective's loss against the best single placement and the predicted risk (tenths).
+carry the objective's loss against the best single placement (x10) plus the predicted risk
+(``-10 ln(1 - p)``), or without an additive objective ``1 - 100 ln(1 - p)``: the plan's risk.
 The goal encodes every constraint it can: all placed (or the placed range), first, last, order,
 on, bridge, and quantity ranges and targets over counters; what it cannot (a distance) is named
 in ``Abstraction.left_to_refinement`` and in the file's header.
@@ -75,13 +76,13 @@ def operators(ab: Abstraction) -> list[Operator]:
     best, worst = max(gains, default=0), min(gains, default=0)
     out = []
     for i, ((kind, cats, acts), s) in enumerate(sorted(groups.items(), key=lambda kv: repr(kv[0]))):
-        if ab.objective_unit is not None:
-            loss = best - s.gain if obj.sense == "maximize" else s.gain - worst
-        else:
-            loss = 1
+        if ab.objective_unit is not None:  # the objective first; risk (in tenths of its unit) breaks ties
+            cost = 10 * (best - s.gain if obj.sense == "maximize" else s.gain - worst) + s.risk // 10
+        else:  # no additive objective: the plan's risk (costs add up to -100 ln(1 - risk)), then length
+            cost = 1 + s.risk
         a = acts[-1]
         name = _ident(f"{kind}_{'_'.join(cats)}_{i}__{a.slot.name}__{a.orientation.value}")
-        out.append(Operator(name, kind, cats, acts, s, int(loss + s.risk)))
+        out.append(Operator(name, kind, cats, acts, s, int(cost)))
     return out
 
 
@@ -123,10 +124,16 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
     on = fluent("on", o=obj_t, u=obj_t) if "on" in kinds else None
     bridge = ab.bridge
     bridged = fluent("bridged") if bridge else None
+    spanning = fluent("spanning", o=obj_t) if bridge else None
     capped = fluent("capped", s=slot_t) if bridge else None
     # levels: enough for every counter and leg
     tallest = sum(task.info.sizes[n].height for n in task.objects)
-    n_levels = 1 + max([int(tallest / GRID) + 2 if bridge else 0]
+    leg_unit = max(GRID, bridge.params.tolerance) if bridge else GRID  # a leg's level: steps of the tolerance
+
+    def leg_steps(rise: int) -> int:
+        return round(rise * GRID / leg_unit)
+
+    n_levels = 1 + max([int(tallest / leg_unit) + 2 if bridge else 0]
                        + [int(tallest / c.unit) + 2 if c.unit == GRID else len(task.objects) + 1 for c in ab.counters])
     levels = [upm.Object(f"h{i}", level_t) for i in range(n_levels)] if (ab.counters or bridge) else []
     problem.add_objects(levels)
@@ -148,9 +155,13 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
         moves = [(i, d) for i, d in enumerate(s.deltas) if d]
         for i, _ in moves:
             params[f"a{i}"], params[f"b{i}"] = level_t, level_t
-        leveled = bridge is not None and op.kind in ("bare", "sink", "span") and (s.rise or op.kind == "span")
+        # only the legs keep levels (the span compares them); the top slot's height is the objective's business
+        leveled = (bridge is not None and op.kind in ("bare", "sink") and leg_steps(s.rise) > 0
+                   and slot in bridge.params.legs)
         if leveled:
             params["la"], params["lb"] = level_t, level_t
+        elif op.kind == "span":
+            params["la"] = level_t
         act = upm.InstantaneousAction(op.name, **params)
         o = act.parameter("o")
         ctx = [act.parameter(f"c{i}") for i in range(len(op.cats) - 1)]
@@ -172,11 +183,18 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
         if op.kind == "table":
             pre.append(empty(here))
             eff += [(empty(here), False), (surface(here, o), True)]
-            if bridge is not None and s.rise:
-                eff += [(lvl(here, levels[0]), False), (lvl(here, levels[min(s.rise, n_levels - 1)]), True)]
+            if bridge is not None and leg_steps(s.rise) and slot in bridge.params.legs:
+                eff += [(lvl(here, levels[0]), False), (lvl(here, levels[min(leg_steps(s.rise), n_levels - 1)]), True)]
         elif op.kind == "bare":
             pre += [surface(here, ctx[0]), hollow(here)]
+            if bridge is not None and slot == bridge.params.top:
+                pre.append(Not(spanning(ctx[0])))
             eff += ([(surface(here, ctx[0]), False), (surface(here, o), True)] if s.rises
+                    else [(hollow(here), False), (inner(here, o), True)])
+        elif op.kind == "over":  # onto the span: its legs' surfaces and the span in the context
+            leg0, leg1 = (slots[x] for x in bridge.params.legs)
+            pre += [surface(leg0, ctx[0]), surface(leg1, ctx[1]), surface(here, ctx[2]), hollow(here), bridged()]
+            eff += ([(surface(here, ctx[2]), False), (surface(here, o), True)] if s.rises
                     else [(hollow(here), False), (inner(here, o), True)])
         elif op.kind == "sink":
             pre += [surface(here, ctx[0]), inner(here, ctx[1])]
@@ -188,14 +206,11 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
             pre += [empty(here), surface(leg0, ctx[0]), surface(leg1, ctx[1]), lvl(leg0, la), lvl(leg1, la),
                     Not(capped(leg0)), Not(capped(leg1))]
             eff += [(empty(here), False), (surface(here, o), True), (capped(leg0), True), (capped(leg1), True),
-                    (bridged(), True), (lvl(here, levels[0]), False)]
+                    (bridged(), True), (spanning(o), True)]
         if leveled:
             la, lb = act.parameter("la"), act.parameter("lb")
-            pre.append(add(s.rise)(la, lb))
-            if op.kind != "span":
-                pre.append(lvl(here, la))
-                eff.append((lvl(here, la), False))
-            eff.append((lvl(here, lb), True))
+            pre += [add(leg_steps(s.rise))(la, lb), lvl(here, la)]
+            eff += [(lvl(here, la), False), (lvl(here, lb), True)]
         for i, d in moves:
             a_, b_ = act.parameter(f"a{i}"), act.parameter(f"b{i}")
             pre += [cnt[i](a_), add(d)(a_, b_)]
@@ -220,8 +235,8 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
     for c in cnt:
         problem.set_initial_value(c(levels[0]), True)
     if lvl is not None:
-        for sl in slots.values():
-            problem.set_initial_value(lvl(sl, levels[0]), True)
+        for leg in bridge.params.legs:
+            problem.set_initial_value(lvl(slots[leg], levels[0]), True)
     for d, f in adds.items():
         for i in range(n_levels):
             if 0 <= i + d < n_levels:

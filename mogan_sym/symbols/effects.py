@@ -26,6 +26,7 @@ summary) until stable; where records of one category tuple still disagree, split
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -53,7 +54,7 @@ class Summary:
     deltas: tuple[int, ...]  # per counter: the change of its quantity (GRID steps for lengths, counts)
     gain: int  # the objective's change, in its unit steps (0 without an additive objective)
     rests: tuple[int, ...]  # positions in the context the new object rests directly on
-    risk: int  # p(collapse) in tenths
+    risk: int  # -100 ln(1 - p(collapse)): summed along a plan, 100 x -ln(1 - the plan's risk)
 
     @property
     def rises(self) -> bool:
@@ -66,7 +67,7 @@ class Summary:
 
 @dataclass(frozen=True)
 class Record:
-    kind: str  # "table", "bare", "sink" or "span"
+    kind: str  # "table", "bare", "sink", "span" or "over" (onto a span, its legs in the context)
     context: tuple[Step, ...]  # the short compound before the placement
     name: str
     action: Action
@@ -195,13 +196,13 @@ def discover(task: Task, oracle: Oracle) -> Abstraction:
         if kind == "span":
             legs = [before.slot_top(s) for s in bridge.params.legs]
             level = sum(legs) / 2
-            tol = bridge.params.tolerance + pr.REST_TOL + abs(legs[0] - legs[1])
+            tol = bridge.params.tolerance  # the bridge predicate's own test of resting across
             across = all(pr.resting_on(after, after.size - 1, j, tol) for j in range(before.size))
             collapsed = after.collapsed or p >= goal.max_risk or not across
             code = f"r1e0c{int(collapsed)}"
             rise = max(0, round((box[5] - level) / GRID))
             rests = tuple(range(before.size)) if across else ()
-        else:
+        else:  # table, bare, sink, over (on the span: the context's top is the span's)
             top = before.slot_top(slot) if before.size else 0.0
             rises = box[5] > top + EPS
             enters = before.size > 0 and box[2] < top - EPS
@@ -211,7 +212,7 @@ def discover(task: Task, oracle: Oracle) -> Abstraction:
             rests = tuple(j for j in range(before.size) if pr.resting_on(after, after.size - 1, j))
         deltas = tuple(round((_value(c.quantity, after) - _value(c.quantity, before)) / c.unit) for c in counters)
         gain = round((_value(obj.quantity, after) - _value(obj.quantity, before)) / ounit) if additive else 0
-        return Summary(code, int(rise), deltas, int(gain), rests, min(10, round(10 * p)))
+        return Summary(code, int(rise), deltas, int(gain), rests, round(-100 * math.log(max(1e-6, 1.0 - p))))
 
     def ask(kind: str, contexts: list[tuple[Step, ...]], places) -> list[Record]:
         """Summaries of every (context, object, action) asked, one oracle query per new key."""
@@ -255,7 +256,10 @@ def discover(task: Task, oracle: Oracle) -> Abstraction:
         legs = [((u, a), (w, b)) for u in task.objects for a in by_slot[l0] for w in task.objects
                 for b in by_slot[l1] if u != w]
         legs = [lg for lg in legs if any(r.kind == "table" and (r.name, r.action) == lg[0] for r in records)]
-        records += ask("span", legs, at_slot(top_slot))
+        spans = ask("span", legs, at_slot(top_slot))
+        records += spans
+        tops = [r.context + ((r.name, r.action),) for r in spans if not r.summary.collapses]
+        records += ask("over", tops, at_slot(top_slot))  # the first object on the span
     category = categories(task, records)
     return Abstraction(task, records, category, counters, ounit, bridge, left)
 

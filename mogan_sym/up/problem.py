@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import itertools
 from fractions import Fraction
-from pathlib import Path
 from typing import Callable
 
 import unified_planning.model as upm
@@ -152,31 +151,3 @@ def _order_goals(c, order_of: dict, placed, objs: dict, last) -> list:
         seq = c.params.objects
         return [placed(objs[a]) for a in seq] + [LT(order_of[a], order_of[b]) for a, b in zip(seq, seq[1:])]
     return []
-
-
-PDDL_HEADER = (";; mogan_sym: the structure of the task only. unified-planning's PDDL writer drops the\n"
-               ";; simulated effects, so top/bottom/height/collapsed/value/ok never change here: the geometry\n"
-               ";; comes from the learned oracle, which PDDL cannot express. Solve with mogan-bfs for plans.\n")
-
-
-def write_pddl(task: Task, folder: str | Path) -> list[Path]:
-    """Write domain.pddl and problem.pddl of the task's structure (see :data:`PDDL_HEADER`)."""
-    from unified_planning.io import PDDLWriter
-
-    class _NoOracle:
-        name = "none"
-
-        def predict(self, queries):  # pragma: no cover - never called: PDDL is only written
-            raise RuntimeError("the PDDL export does not evaluate effects")
-
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    problem = build_problem(task, _NoOracle())
-    ATTACHED.pop(problem.name, None)
-    w = PDDLWriter(problem)
-    out = []
-    for name, body in (("domain.pddl", w.get_domain()), ("problem.pddl", w.get_problem())):
-        p = folder / name
-        p.write_text(PDDL_HEADER + body)
-        out.append(p)
-    return out

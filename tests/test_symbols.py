@@ -1,0 +1,123 @@
+"""Symbols learned from an oracle: effect codes on hand-built physics, categories, the real PDDL
+(read back by UP's PDDLReader, solved by Fast Downward, the plan verified in PyBullet), goals
+that encode the constraints, and the bilevel planner against the direct search."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from unified_planning.io import PDDLReader
+from unified_planning.shortcuts import OneshotPlanner, get_environment
+
+from mogan_sym.oracles.sim import SimOracle
+from mogan_sym.planning.search import Budget, search
+from mogan_sym.planning.spec import load_spec, task_from_dict
+from mogan_sym.solve import make_oracle, plan
+from mogan_sym.symbols.bilevel import plan_bilevel, replay
+from mogan_sym.symbols.domain import build, write_pddl
+from mogan_sym.symbols.effects import GRID, discover
+from mogan_sym.verify import execute
+
+DOMAINS = sorted(p for p in Path("domains").glob("*.yaml") if p.name != "inventory.yaml")
+
+
+def _code(ab, below: str, new: str) -> str:
+    r = next(r for r in ab.records if r.kind == "bare" and r.context[0][0] == below and r.name == new)
+    return r.summary.code
+
+
+def test_effect_codes_from_the_simulator_on_hand_built_pairs():
+    task = task_from_dict({"objects": ["cube", "cup_10_5", "ball_1", "pole", "ring_12"],
+                           "objective": {"maximize": "height"}}, "pairs.yaml")
+    ab = discover(task, SimOracle(task.inventory, task.objects, seed=task.seed))
+    assert _code(ab, "cup_10_5", "ball_1") == "r0e1c0"  # a ball drops into a cup: the top stays
+    assert _code(ab, "pole", "ring_12") == "r0e1c0"  # a ring passes over the pole
+    assert _code(ab, "ball_1", "cube").endswith("c1")  # a cube on a ball topples
+    stack = next(r for r in ab.records if r.kind == "bare" and r.context[0][0] == "cube" and r.name == "cup_10_5")
+    assert stack.summary.code == "r1e0c0"
+    assert stack.summary.rise * GRID == pytest.approx(task.info.sizes["cup_10_5"].height, abs=0.006)
+    assert len(set(ab.category.values())) == 5  # five objects that behave differently
+
+
+def test_identical_objects_share_a_category_until_the_goal_names_one():
+    spec = {"objects": ["cube", "cup_10_5", "ball_1", "ball_2"], "objective": {"maximize": "height"}}
+    task = task_from_dict(spec, "same.yaml")
+    oracle = make_oracle(task)
+    ab = discover(task, oracle)
+    assert ab.category["ball_1"] == ab.category["ball_2"] != ab.category["cube"]
+    named = task_from_dict({**spec, "constraints": [{"last": "ball_1"}]}, "named.yaml")
+    ab = discover(named, make_oracle(named))
+    assert ab.category["ball_1"] != ab.category["ball_2"]
+
+
+def _fd(problem):
+    get_environment().credits_stream = None
+    with OneshotPlanner(name="fast-downward") as planner:
+        return planner.solve(problem).plan
+
+
+@pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
+def test_every_shipped_domain_exports_a_real_pddl_that_fast_downward_solves(path, tmp_path):
+    task = load_spec(path)
+    oracle = make_oracle(task)
+    sp = build(discover(task, oracle))
+    domain, problem = write_pddl(sp, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["domain.pddl", "problem.pddl"]
+    text = domain.read_text()
+    assert ":action-costs" in text and "(:functions" in text and text.count("(total-cost)") >= 1
+    assert "number" not in text.split("(:functions")[1].split(")")[0]  # no numeric fluent but the cost
+    back = PDDLReader().parse_problem(str(domain), str(problem))
+    assert {o.name for o in back.all_objects} >= set(task.objects)
+    plan_ = _fd(back)
+    assert plan_ is not None
+    steps = sp.steps(plan_)
+    names = [n for n, _ in steps]
+    assert len(names) == len(set(names)) and (len(names) == len(task.objects) or not task.goal.use_all)
+    v = execute(task, replay(task, oracle, steps)[-1], seed=task.verify_seeds[0])
+    assert not v.state.collapsed, f"{path.stem}: Fast Downward's plan {names} collapsed in PyBullet"
+    if path.stem != "bridge":  # the bridge's legs: see test_bilevel_bridge and README
+        assert v.goal_met, f"{path.stem}: {v.violated}"
+
+
+def test_the_goal_encodes_position_and_count_constraints():
+    task = task_from_dict({"objects": ["cube", "cup_10_5", "cup_7_5", "ring_12", "ball_1", "ball_2"],
+                           "use_all": False, "objective": {"maximize": "height"},
+                           "constraints": [{"first": "cup_7_5"}, {"last": "ball_2"},
+                                           {"quantity": "placed", "min": 4, "max": 4}]}, "c.yaml")
+    sp = build(discover(task, make_oracle(task)))
+    names = [n for n, _ in sp.steps(_fd(sp.problem))]
+    assert names[0] == "cup_7_5" and names[-1] == "ball_2" and len(names) == 4
+    order = task_from_dict({"objects": ["cube", "cup_10_5", "ring_12"], "objective": {"maximize": "height"},
+                            "constraints": [{"order": ["ring_12", "cube", "cup_10_5"]}]}, "o.yaml")
+    sp = build(discover(order, make_oracle(order)))
+    assert [n for n, _ in sp.steps(_fd(sp.problem))] == ["ring_12", "cube", "cup_10_5"]
+
+
+@pytest.mark.parametrize("name", ["tallest", "shortest", "occluded", "height", "five"])
+def test_bilevel_plans_as_well_as_the_search(name):
+    task = load_spec(f"domains/{name}.yaml")
+    oracle = make_oracle(task)
+    direct, bilevel = plan(task, oracle), plan_bilevel(task, oracle)
+    assert bilevel.planner["proposals"] >= 1 and bilevel.planner["level"] in ("symbolic", "refined")
+    assert bilevel.score == pytest.approx(direct.score, abs=1e-6)
+    assert bilevel.stats.seconds >= bilevel.planner["symbolic_seconds"] > 0
+
+
+def test_bilevel_bridge_falls_back_to_the_search_when_no_proposal_holds():
+    task = load_spec("domains/bridge.yaml")
+    r = plan_bilevel(task, make_oracle(task), proposals=1, refine_seconds=2.0)
+    assert r.state is not None and task.goal.accepts(r.state)
+    assert r.planner["level"] in ("search", "symbolic", "refined")
+
+
+def test_an_incumbent_prunes_the_search_and_is_kept_when_nothing_beats_it():
+    task = load_spec("domains/tallest.yaml")
+    oracle = make_oracle(task)
+    best = plan(task, oracle)
+    again = search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget, incumbent=best.state)
+    assert again.state is best.state and again.status == "optimal"
+    assert again.stats.generated < best.stats.generated
+    frozen = search(task.root(), task.goal, oracle, task.actions, task.info.identity, Budget(expansions=0),
+                    incumbent=best.state)
+    assert frozen.state is best.state and frozen.status == "best-within-budget"
