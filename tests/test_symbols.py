@@ -20,6 +20,10 @@ from mogan_sym.symbols.effects import GRID, discover
 from mogan_sym.verify import execute
 
 DOMAINS = sorted(p for p in Path("domains").glob("*.yaml") if p.name != "inventory.yaml")
+# Fast Downward's cheapest symbolic plan that PyBullet knocks over (a pair-level abstraction: the
+# pole on the small cup, the ball on the pole's plate); the bilevel planner's model check and
+# refinement give the verified plan (test_bilevel_plans_as_well_as_the_search). strict: a fix shows.
+RAW_PLAN_COLLAPSES = {"hidden"}
 
 
 def _code(ab, below: str, new: str) -> str:
@@ -52,13 +56,16 @@ def test_identical_objects_share_a_category_until_the_goal_names_one():
 
 
 def _fd(problem):
+    """Fast Downward's cheapest plan (A* with LM-cut) through unified-planning."""
     get_environment().credits_stream = None
-    with OneshotPlanner(name="fast-downward") as planner:
+    with OneshotPlanner(name="fast-downward-opt") as planner:
         return planner.solve(problem).plan
 
 
 @pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
-def test_every_shipped_domain_exports_a_real_pddl_that_fast_downward_solves(path, tmp_path):
+def test_every_shipped_domain_exports_a_real_pddl_that_fast_downward_solves(path, tmp_path, request):
+    if path.stem in RAW_PLAN_COLLAPSES:
+        request.applymarker(pytest.mark.xfail(strict=True, reason="the raw symbolic plan collapses in PyBullet"))
     task = load_spec(path)
     oracle = make_oracle(task)
     sp = build(discover(task, oracle))
@@ -75,9 +82,7 @@ def test_every_shipped_domain_exports_a_real_pddl_that_fast_downward_solves(path
     names = [n for n, _ in steps]
     assert len(names) == len(set(names)) and (len(names) == len(task.objects) or not task.goal.use_all)
     v = execute(task, replay(task, oracle, steps)[-1], seed=task.verify_seeds[0])
-    assert not v.state.collapsed, f"{path.stem}: Fast Downward's plan {names} collapsed in PyBullet"
-    if path.stem != "bridge":  # the bridge's legs: see test_bilevel_bridge and README
-        assert v.goal_met, f"{path.stem}: {v.violated}"
+    assert v.goal_met, f"{path.stem}: Fast Downward's plan {names} in PyBullet: {v.violated}"
 
 
 def test_the_goal_encodes_position_and_count_constraints():
@@ -94,7 +99,7 @@ def test_the_goal_encodes_position_and_count_constraints():
     assert [n for n, _ in sp.steps(_fd(sp.problem))] == ["ring_12", "cube", "cup_10_5"]
 
 
-@pytest.mark.parametrize("name", ["tallest", "shortest", "occluded", "height", "five"])
+@pytest.mark.parametrize("name", ["tallest", "shortest", "occluded", "height", "five", "hidden"])
 def test_bilevel_plans_as_well_as_the_search(name):
     task = load_spec(f"domains/{name}.yaml")
     oracle = make_oracle(task)

@@ -3,16 +3,16 @@
 Types: ``obj`` with one subtype per discovered object category (``k0``, ``k1``, ...), ``slot``
 and ``level``. Boolean fluents only: ``waiting``, ``placed``, ``down`` (turned over), per slot
 ``empty``, ``surface``, ``inner``, ``hollow`` (nothing sunk into the surface), and where the goal
-needs them ``on`` (rests directly on), ``started``/``closed`` (first/last), ``needs`` (static:
-an object waits for another), ``bridged``/``capped`` (a span over two legs), and *counters*:
+needs them ``on`` (rests directly on), ``closed`` (the last object is placed), ``bridged``/``capped`` (a span over two legs), and *counters*:
 ``cnt_i(level)`` for each bounded quantity and ``lvl(slot, level)`` for a bridge's legs, moved by
 static ``add_d`` relations (level + d). One operator per category tuple and action with a
 non-collapsing effect code; its effects are the code's: a rising placement makes the new object
 the surface, a sinking one makes it the inner object, a span bridges. Action costs (constants)
 carry the objective's loss against the best single placement (x10) plus the predicted risk
 (``-10 ln(1 - p)``), or without an additive objective ``1 - 100 ln(1 - p)``: the plan's risk.
-The goal encodes every constraint it can: all placed (or the placed range), first, last, order,
-on, bridge, and quantity ranges and targets over counters; what it cannot (a distance) is named
+The goal encodes every constraint it can: all placed (or the placed range), first and order
+(an object's operators need what it waits for placed: the goal's objects have categories of
+their own, so these are preconditions on constants), last, on, bridge, and quantity ranges and targets over counters; what it cannot (a distance) is named
 in ``Abstraction.left_to_refinement`` and in the file's header.
 """
 
@@ -23,8 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import unified_planning.model as upm
-from unified_planning.shortcuts import (And, BoolType, Forall, Implies, Int, MinimizeActionCosts, Not, Or,
-                                        UserType, Variable)
+from unified_planning.shortcuts import And, BoolType, Int, MinimizeActionCosts, Not, Or, UserType
 
 from mogan_sym.actions import Action, Orientation
 from mogan_sym.symbols.effects import GRID, Abstraction, Summary
@@ -117,10 +116,9 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
             needs_pairs += [(n, c.params.object) for n in task.objects if n != c.params.object]
         elif type(c).name == "order":
             needs_pairs += list(zip(c.params.objects[1:], c.params.objects))
-    needs = fluent("needs", o=obj_t, p=obj_t) if needs_pairs else None
     closing = [c.params.object for c in goal.constraints if type(c).name == "last"]
     closed = fluent("closed") if closing else None
-    closes = fluent("closes", o=obj_t) if closing else None
+    members = ab.members()
     on = fluent("on", o=obj_t, u=obj_t) if "on" in kinds else None
     bridge = ab.bridge
     bridged = fluent("bridged") if bridge else None
@@ -168,9 +166,10 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
         pre = [waiting(o)]
         if closed is not None:
             pre.append(Not(closed()))
-        if needs is not None:
-            p = Variable("p", obj_t)
-            pre.append(Forall(Implies(needs(o, p), placed(p)), p))
+        # what the placed object waits for (first / order), and whether it ends the plan (last): the goal's
+        # objects have categories of their own, so these are preconditions on constants (plain STRIPS)
+        who = members[op.cats[-1]]
+        pre += [placed(objs[b]) for b in sorted({b for a, b in needs_pairs if a in who})]
         if down is not None:
             for c, a in zip(ctx, op.actions[:-1]):
                 pre.append(down(c) if a.orientation is Orientation.DOWN else Not(down(c)))
@@ -221,17 +220,13 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
             act.add_precondition(p_)
         for f, v in eff:
             act.add_effect(f, v)
-        if closes is not None:
-            act.add_effect(closed(), True, condition=closes(o))
+        if closed is not None and set(who) & set(closing):
+            act.add_effect(closed(), True)
         problem.add_action(act)
         costs[act] = Int(op.cost)
     # initial state
     for n in task.objects:
         problem.set_initial_value(waiting(objs[n]), True)
-    for a, b in needs_pairs:
-        problem.set_initial_value(needs(objs[a], objs[b]), True)
-    for n in closing:
-        problem.set_initial_value(closes(objs[n]), True)
     for c in cnt:
         problem.set_initial_value(c(levels[0]), True)
     if lvl is not None:
