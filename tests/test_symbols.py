@@ -85,18 +85,23 @@ def test_every_shipped_domain_exports_a_real_pddl_that_fast_downward_solves(path
     assert v.goal_met, f"{path.stem}: Fast Downward's plan {names} in PyBullet: {v.violated}"
 
 
-def test_the_goal_encodes_position_and_count_constraints():
-    task = task_from_dict({"objects": ["cube", "cup_10_5", "cup_7_5", "ring_12", "ball_1", "ball_2"],
-                           "use_all": False, "objective": {"maximize": "height"},
-                           "constraints": [{"first": "cup_7_5"}, {"last": "ball_2"},
-                                           {"quantity": "placed", "min": 4, "max": 4}]}, "c.yaml")
+def _fd_order(spec: dict) -> list[str]:
+    task = task_from_dict(spec, "c.yaml")
     sp = build(discover(task, make_oracle(task)))
-    names = [n for n, _ in sp.steps(_fd(sp.problem))]
-    assert names[0] == "cup_7_5" and names[-1] == "ball_2" and len(names) == 4
-    order = task_from_dict({"objects": ["cube", "cup_10_5", "ring_12"], "objective": {"maximize": "height"},
-                            "constraints": [{"order": ["ring_12", "cube", "cup_10_5"]}]}, "o.yaml")
-    sp = build(discover(order, make_oracle(order)))
-    assert [n for n, _ in sp.steps(_fd(sp.problem))] == ["ring_12", "cube", "cup_10_5"]
+    return [n for n, _ in sp.steps(_fd(sp.problem))]
+
+
+def test_the_goal_encodes_position_and_count_constraints():
+    base = {"objects": ["cube", "cup_10_5", "cup_7_5", "ring_12", "ball_1", "ball_2"], "use_all": False,
+            "objective": {"maximize": "height"}}
+    free = _fd_order(base)  # the cheapest plan without constraints; each constraint below contradicts it
+    first = next(n for n in base["objects"] if n != free[0] and n != "ball_2")
+    names = _fd_order({**base, "constraints": [{"first": first}, {"last": "ball_2"},
+                                               {"quantity": "placed", "min": 4, "max": 4}]})
+    assert names[0] == first and names[-1] == "ball_2" and len(names) == 4
+    three = {"objects": ["cube", "cup_10_5", "ring_12"], "objective": {"maximize": "height"}}
+    wanted = _fd_order(three)[::-1]
+    assert _fd_order({**three, "constraints": [{"order": wanted}]}) == wanted
 
 
 @pytest.mark.parametrize("name", ["tallest", "shortest", "occluded", "height", "five", "hidden"])
