@@ -25,6 +25,7 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
+from unified_planning.exceptions import UPException
 from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 from mogan_sym.planning.oracle import Oracle, Query
@@ -80,9 +81,12 @@ def propose(sp: SymbolicProblem, seconds: float):
         if left <= 0:
             break
         limit = min(left / 2, OPTIMAL_SECONDS) if engine == ENGINES[0] else left
-        with OneshotPlanner(name=engine) as planner:
-            res = planner.solve(sp.problem, timeout=max(1.0, limit))
-        if res.plan is not None:
+        try:
+            with OneshotPlanner(name=engine) as planner:
+                res = planner.solve(sp.problem, timeout=max(1.0, limit))
+        except UPException:  # seen once: after a timed-out run, a plan file naming another problem's operators
+            continue
+        if res.plan is not None and all(ai.action.name in sp.operators for ai in res.plan.actions):
             return res.plan, engine
     return None, None
 
