@@ -6,7 +6,7 @@ of the linear set, each plan verified in PyBullet.
 Per task: ``stats.seconds`` (discovery, Fast Downward, the model's check and refinement
 together), which level solved it, how many objects the plan places (``use_all: true`` first;
 ``false`` where no order of all of them holds under the model) and the PyBullet verdict.
-Exit 0 always (a benchmark, not a test).
+A benchmark: it reports, it does not judge (exit 0 unless interrupted or given bad options).
 """
 
 from __future__ import annotations
@@ -15,13 +15,13 @@ import argparse
 import json
 import random
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import EXIT_CODES, run_main
 
 TASKS = {"tallest": {"maximize": "height"}, "shortest": {"minimize": "height"}, "occluded": {"maximize": "occluded"}}
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], epilog=EXIT_CODES)
     ap.add_argument("--sizes", default="10,12,15", help="object counts, comma-separated (at most 15: the linear set)")
     ap.add_argument("--sets", type=int, default=1, help="random object sets per size")
     ap.add_argument("--seed", type=int, default=1, help="which sets")
