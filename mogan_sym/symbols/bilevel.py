@@ -86,7 +86,7 @@ def propose(sp: SymbolicProblem, seconds: float):
                 res = planner.solve(sp.problem, timeout=max(1.0, limit))
         except UPException:  # seen once: after a timed-out run, a plan file naming another problem's operators
             continue
-        if res.plan is not None and all(ai.action.name in sp.operators for ai in res.plan.actions):
+        if res.plan is not None and all(n in sp.operators for n in sp.placements(res.plan)):
             return res.plan, engine
     return None, None
 
@@ -123,7 +123,7 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         if ok:
             incumbent = states[-1]
             break
-        names = [ai.action.name for ai in plan.actions]
+        names = sp.placements(plan)
         wrong = [j for j in range(len(names)) if _disagrees(sp, j, states, names[j])]
         j = wrong[0] if wrong else (bad if bad is not None else len(names) - 1)
         banned.add(names[j])

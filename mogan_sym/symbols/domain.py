@@ -3,13 +3,16 @@
 Types: ``obj`` with one subtype per discovered object category (``k0``, ``k1``, ...), ``slot``
 and ``level``. Boolean fluents only: ``waiting``, ``placed``, ``down`` (turned over), per slot
 ``empty``, ``surface``, ``inner``, ``hollow`` (nothing sunk into the surface), and where the goal
-needs them ``on`` (rests directly on), ``closed`` (the last object is placed), ``bridged``/``capped`` (a span over two legs), and *counters*:
+needs them ``on`` (rests directly on), ``closed`` (the last object is placed), ``rk`` (the plan's risk
+so far, in steps of 1/20 of ``max_plan_risk``'s -ln(1 - r): a plan cannot pass the limit), ``bridged``/``capped`` (a span over two legs), and *counters*:
 ``cnt_i(level)`` for each bounded quantity and ``lvl(slot, level)`` for a bridge's legs, moved by
 static ``add_d`` relations (level + d). One operator per category tuple and action with a
 non-collapsing effect code; its effects are the code's: a rising placement makes the new object
 the surface, a sinking one makes it the inner object, a span bridges. Action costs (constants)
 carry the objective's loss against the best single placement (x10) plus the predicted risk
 (``-10 ln(1 - p)``), or without an additive objective ``1 - 100 ln(1 - p)``: the plan's risk.
+With ``use_all: false`` a ``skip`` action leaves an object out at the cost of a placement that
+gains nothing, so every plan decides every object and costs compare plans of any length.
 The goal encodes every constraint it can: all placed (or the placed range), first and order
 (an object's operators need what it waits for placed: the goal's objects have categories of
 their own, so these are preconditions on constants), last, on, bridge, and quantity ranges and targets over counters; what it cannot (a distance) is named
@@ -18,6 +21,7 @@ in ``Abstraction.left_to_refinement`` and in the file's header.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,16 +47,27 @@ class Operator:
         return self.actions[-1]
 
 
+RISK_LEVELS = 20  # the plan-risk budget in this many steps
+SKIP = "skip"  # with use_all: false, leaving an object out is an action too (every plan decides every object)
+
+
 @dataclass
 class SymbolicProblem:
     problem: upm.Problem
     operators: dict[str, Operator]
     abstraction: Abstraction
+    skip_cost: int | None = None  # the skip action's cost (None: use_all, no skip action)
+
+    def placements(self, plan) -> list[str]:
+        """The names of the plan's placing actions (skips left out), in order."""
+        return [ai.action.name for ai in plan.actions if ai.action.name != SKIP]
 
     def steps(self, plan) -> list[tuple[str, Action]]:
-        """(object, action) per step of a plan of this problem (or of its PDDL read back)."""
+        """(object, action) per placement of a plan of this problem (or of its PDDL read back)."""
         out = []
         for ai in plan.actions:
+            if ai.action.name == SKIP:
+                continue
             op = self.operators[ai.action.name]  # parameters: the context's objects, then the placed one
             out.append((ai.actual_parameters[len(op.cats) - 1].object().name, op.action))
         return out
@@ -60,6 +75,12 @@ class SymbolicProblem:
 
 def _ident(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]", "_", text)
+
+
+def _gain_range(ab: Abstraction) -> tuple[int, int]:
+    """The best and worst single placement's objective gain, each counted against leaving it out (0)."""
+    gains = [r.summary.gain for r in ab.records if not r.summary.collapses]
+    return max(gains + [0]), min(gains + [0])
 
 
 def operators(ab: Abstraction) -> list[Operator]:
@@ -71,8 +92,7 @@ def operators(ab: Abstraction) -> list[Operator]:
         cats = tuple(ab.category[n] for n, _ in r.context) + (ab.category[r.name],)
         groups.setdefault((r.kind, cats, tuple(a for _, a in r.context) + (r.action,)), r.summary)
     obj = ab.task.goal.objective
-    gains = [s.gain for s in groups.values()]
-    best, worst = max(gains, default=0), min(gains, default=0)
+    best, worst = _gain_range(ab)
     out = []
     for i, ((kind, cats, acts), s) in enumerate(sorted(groups.items(), key=lambda kv: repr(kv[0]))):
         if ab.objective_unit is not None:  # the objective first; risk (in tenths of its unit) breaks ties
@@ -136,6 +156,19 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
     levels = [upm.Object(f"h{i}", level_t) for i in range(n_levels)] if (ab.counters or bridge) else []
     problem.add_objects(levels)
     cnt = [fluent(f"cnt_{i}", l=level_t) for i in range(len(ab.counters))]
+    # the plan-risk limit: the risks -100 ln(1 - p) add up to at most -100 ln(1 - max_plan_risk)
+    cap = -100 * math.log(1 - goal.max_plan_risk) if goal.max_plan_risk < 1 else None
+    risk_unit = max(1.0, cap / RISK_LEVELS) if cap is not None else 1.0
+    risk_t = UserType("risk")
+    risk_levels = [upm.Object(f"r{i}", risk_t) for i in range(int(cap / risk_unit) + 1)] if cap is not None else []
+    problem.add_objects(risk_levels)
+    rk = fluent("rk", r=risk_t) if cap is not None else None
+    radds: dict[int, upm.Fluent] = {}
+
+    def radd(d: int) -> upm.Fluent:
+        if d not in radds:
+            radds[d] = fluent(f"risk_add_{d}", a=risk_t, b=risk_t)
+        return radds[d]
     lvl = fluent("lvl", s=slot_t, l=level_t) if bridge else None
     adds: dict[int, upm.Fluent] = {}
 
@@ -156,6 +189,9 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
         # only the legs keep levels (the span compares them); the top slot's height is the objective's business
         leveled = (bridge is not None and op.kind in ("bare", "sink") and leg_steps(s.rise) > 0
                    and slot in bridge.params.legs)
+        risk_steps = round(s.risk / risk_unit) if rk is not None else 0
+        if risk_steps:
+            params["ra"], params["rb"] = risk_t, risk_t
         if leveled:
             params["la"], params["lb"] = level_t, level_t
         elif op.kind == "span":
@@ -210,6 +246,10 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
             la, lb = act.parameter("la"), act.parameter("lb")
             pre += [add(leg_steps(s.rise))(la, lb), lvl(here, la)]
             eff += [(lvl(here, la), False), (lvl(here, lb), True)]
+        if risk_steps:
+            ra, rb = act.parameter("ra"), act.parameter("rb")
+            pre += [rk(ra), radd(risk_steps)(ra, rb)]
+            eff += [(rk(ra), False), (rk(rb), True)]
         for i, d in moves:
             a_, b_ = act.parameter(f"a{i}"), act.parameter(f"b{i}")
             pre += [cnt[i](a_), add(d)(a_, b_)]
@@ -232,6 +272,11 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
     if lvl is not None:
         for leg in bridge.params.legs:
             problem.set_initial_value(lvl(slots[leg], levels[0]), True)
+    if rk is not None:
+        problem.set_initial_value(rk(risk_levels[0]), True)
+    for d, f in radds.items():
+        for i in range(len(risk_levels) - d):
+            problem.set_initial_value(f(risk_levels[i], risk_levels[i + d]), True)
     for d, f in adds.items():
         for i in range(n_levels):
             if 0 <= i + d < n_levels:
@@ -258,8 +303,27 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
             problem.add_goal(Not(started()))
         else:
             problem.add_goal(Or(*(f(levels[i]) for i in range(lo, hi + 1))))
+    skip_cost = None
+    if not goal.use_all:  # every object is placed or skipped: plans compare at equal length
+        decided = fluent("decided", o=obj_t)
+        for act in problem.actions:
+            act.add_effect(decided(act.parameter("o")), True)
+        skip = upm.InstantaneousAction(SKIP, o=obj_t)
+        skip.add_precondition(waiting(skip.parameter("o")))
+        skip.add_effect(waiting(skip.parameter("o")), False)
+        skip.add_effect(decided(skip.parameter("o")), True)
+        problem.add_action(skip)
+        best, worst = _gain_range(ab)
+        if ab.objective_unit is None:
+            skip_cost = 1
+        else:
+            skip_cost = 10 * (best if goal.objective.sense == "maximize" else -worst)
+        costs[skip] = Int(skip_cost)
+        for o_ in objs.values():
+            problem.add_goal(decided(o_))
     problem.add_quality_metric(MinimizeActionCosts(costs, default=Int(1)))
-    return SymbolicProblem(problem, {op.name: op for op in ops}, ab)
+    return SymbolicProblem(problem, {op.name: op for op in ops}, ab, skip_cost)
+
 
 
 def header(ab: Abstraction) -> str:
