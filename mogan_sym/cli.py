@@ -31,3 +31,18 @@ def size_range(text: str) -> list[int]:
     """``"2-5"`` -> [2, 3, 4, 5]; ``"4"`` -> [4] (argparse type for --sizes)."""
     lo, _, hi = text.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))
+
+
+def add_backend_args(ap) -> None:
+    """``--backend local|ray`` and ``--address`` (where the pools of collection and evaluation run)."""
+    ap.add_argument("--backend", choices=("local", "ray"), default="local",
+                    help="local processes (default) or Ray (pip install -e '.[ray]'; a local Ray instance "
+                         "without --address); the same seed gives the same data and tables on either")
+    ap.add_argument("--address", default=None, metavar="HOST:PORT", help="the Ray cluster to use (--backend ray)")
+
+
+def use_backend(args) -> None:
+    """Configure :mod:`mogan_sym.backends` from the parsed ``--backend`` / ``--address``."""
+    from mogan_sym.backends import configure
+
+    configure(args.backend, args.address)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from mogan_sym.cli import EXIT_CODES, RESUMES, run_main
+from mogan_sym.cli import EXIT_CODES, RESUMES, add_backend_args, run_main, use_backend
 from mogan_sym.collection.exploration import collect
 from mogan_sym.inventory import DEFAULT_INVENTORY
 
@@ -26,7 +26,9 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY), help='object inventory YAML')
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_backend_args(ap)
     a = ap.parse_args()
+    use_backend(a)
     r = collect(a.out, a.points, seed=a.seed, mode=a.mode, workers=a.workers, inventory_path=a.inventory,
                 progress=not a.quiet, policy=a.policy)
     print(f"dataset {r.points} points sha256 {r.sha256}")

@@ -26,7 +26,7 @@ import json
 import sys
 from pathlib import Path
 
-from mogan_sym.cli import EXIT_CODES, run_main, size_range
+from mogan_sym.cli import EXIT_CODES, add_backend_args, run_main, size_range, use_backend
 
 
 def loop_line(r: dict, a: argparse.Namespace) -> None:
@@ -60,7 +60,9 @@ def main() -> int:
                     help="bridge: seconds each search goes on improving a plan once it has one (default 10)")
     ap.add_argument("--max-plan-risk", type=float, default=None,
                     help="plans: the planner's plan-risk limit in every task (default: the spec default)")
+    add_backend_args(ap)
     a = ap.parse_args()
+    use_backend(a)
     from mogan_sym.evaluation import suite as ev
     from mogan_sym.evaluation.plan_report import bridge_text, plan_text, plot_plans, robust_text
     from mogan_sym.evaluation.plan_runs import run_bridges, run_plans

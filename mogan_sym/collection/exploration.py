@@ -22,14 +22,14 @@ across even legs stands while one across uneven legs falls.
 from __future__ import annotations
 
 import os
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
-import multiprocessing
 
 import numpy as np
 from tqdm import tqdm
 
+from mogan_sym.backends import executor
 from mogan_sym.data.format import (FORMAT_VERSION, EpisodeRecord, load_dataset, pack_chunk, read_manifest,
                                    write_chunk, write_manifest)
 from mogan_sym.errors import DatasetError
@@ -225,8 +225,7 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
     bar = tqdm(total=points, desc=f"collect {mode}", unit="pt", disable=not progress)
     bar.update(min(points, prefix_points()))
     runs = 0
-    ctx = multiprocessing.get_context("fork")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with executor(workers, fork=True) as pool:  # local processes, or Ray (mogan_sym.backends)
         pending: dict[Future, int] = {}
         next_chunk = 0
         while prefix_points() < points or pending:

@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import random
 from collections import defaultdict
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Iterable
 
 import numpy as np
 
+from mogan_sym.backends import executor
 from mogan_sym.inventory import Inventory, load_inventory
 from mogan_sym.oracles.sim import SimOracle
 from mogan_sym.planning.oracle import Query
@@ -98,7 +98,7 @@ def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
     inv = load_inventory()
     pool = [i.name for i in inv.instances(inv.mode("linear").set)]
     out: list[ObjectSet] = []
-    with ProcessPoolExecutor(max_workers=workers) as ex:
+    with executor(workers) as ex:
         for size in sizes:
             rng = random.Random(f"sets-{seed}-{size}")
             kept: list[ObjectSet] = []
@@ -227,7 +227,7 @@ def _verify_job(job: tuple[dict, list[tuple[str, str]], tuple[int, ...]]) -> lis
 def verify_many(jobs: list, workers: int, progress=None) -> list[list[tuple[bool, float | None]]]:
     """Verification of many plans on ``workers`` processes (PyBullet only: no model there)."""
     out = []
-    with ProcessPoolExecutor(max_workers=workers) as ex:
+    with executor(workers) as ex:
         for r in ex.map(_verify_job, jobs, chunksize=4):
             out.append(r)
             if progress is not None:

@@ -13,11 +13,11 @@ from __future__ import annotations
 import random
 import time
 from collections import defaultdict
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 from tqdm import tqdm
 
+from mogan_sym.backends import executor
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, judged, optimum, random_plan,
@@ -79,7 +79,7 @@ def execute_many(jobs: list, closed: list, workers: int, progress=None) -> tuple
     loop_idx = [i for i, c in enumerate(closed) if c is not None]
     counts = {"runs": 0, "replans": 0, "plan_changes": 0}
     if loop_idx:
-        with ProcessPoolExecutor(max_workers=workers) as ex:
+        with executor(workers) as ex:
             for i, r in zip(loop_idx, ex.map(_closed_loop_job, [(jobs[i][0], closed[i][0], jobs[i][2], closed[i][1])
                                                                 for i in loop_idx], chunksize=2)):
                 out[i] = [(met, value) for met, value, _, _ in r]
@@ -115,7 +115,7 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
         keys = [(s.size, s.index, tn) for s in sets for tn in TASKS]
         specs_of = {(s.size, s.index): task_specs(s, seed) for s in sets}
         obar = tqdm(total=len(keys), desc="simulator optimum (budgeted)", unit="task")
-        with ProcessPoolExecutor(max_workers=workers) as ex:
+        with executor(workers) as ex:
             for key, (val, status) in zip(keys, ex.map(_sim_optimum_job, [specs_of[k[:2]][k[2]] for k in keys],
                                                        [sim_seconds] * len(keys))):
                 optima[key] = (val, status == "optimal")
