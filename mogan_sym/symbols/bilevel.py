@@ -8,8 +8,9 @@ checks and refines, the best-first search is the fallback.
    symbolic plan; it names objects, slots and orientations, so it is replayed as it is.
 3. The replay is checked with the goal's own predicates (no predicted collapse, the step and
    plan risk limits, every constraint and target). A proposal that fails loses the operator
-   of its first step whose full-model outcome disagrees with the symbol (or of its failing
-   step, or of its last step when only the goal fails), and the planner proposes again.
+   of its failing step (a collapse or a risk limit), or where only the goal fails, of its first
+   step whose full-model outcome contradicts the symbol (else its last), and the planner
+   proposes again.
 4. A checked proposal is the incumbent of the best-first branch-and-bound, which refines it --
    a better order, slots, orientations under the objective -- for ``refine_seconds`` (it
    proves optimality at once when the incumbent is as good as the bound allows). Without a
@@ -33,10 +34,11 @@ from mogan_sym.planning.search import Budget, SearchResult, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.symbols.domain import SymbolicProblem, build
-from mogan_sym.symbols.effects import EPS, discover
+from mogan_sym.symbols.effects import EPS, Abstraction, discover
 
 ENGINES = ("fast-downward-opt", "fast-downward")  # A* with LM-cut (optimal under the costs), then LAMA's first plan
-OPTIMAL_SECONDS = 15.0  # at most this (and half of what is left) for the optimal engine, then the satisficing one
+SMALL = 6  # objects: up to this many, A* with LM-cut proves the cheapest plan within seconds (the bridge: ~10 s)
+OPTIMAL_SECONDS = (15.0, 0.0)  # how long A* may take (small tasks; larger ones: LAMA alone), at most half of what is left
 REFINE_SECONDS = 1.0
 
 
@@ -70,25 +72,31 @@ def _disagrees(sp: SymbolicProblem, step: int, states: list[State], op_name: str
     return rises != s.rises
 
 
-def propose(sp: SymbolicProblem, seconds: float):
-    """Fast Downward's plan of the symbolic problem and the engine that found it: the cheapest
-    plan (the lowest symbolic risk, the best symbolic objective) when A* proves it within
-    ``OPTIMAL_SECONDS`` (and half of ``seconds``), else LAMA's first plan; (None, None) when neither finds one in ``seconds``."""
+def propose(ab: Abstraction, banned: set[str], seconds: float):
+    """Fast Downward's plan of the symbolic problem, the problem and the engine that found it:
+    the cheapest plan of the exact problem (the plan-risk counter, skips; the lowest symbolic
+    risk, the best symbolic objective) when A* proves it within ``OPTIMAL_SECONDS`` (and half of
+    ``seconds``), else LAMA's first plan of the smaller problem; (None, None, None) when neither
+    finds one in ``seconds``."""
     get_environment().credits_stream = None
     t0 = time.perf_counter()
+    cap = OPTIMAL_SECONDS[0] if len(ab.task.objects) <= SMALL else OPTIMAL_SECONDS[1]
     for engine in ENGINES:
         left = seconds - (time.perf_counter() - t0)
         if left <= 0:
             break
-        limit = min(left / 2, OPTIMAL_SECONDS) if engine == ENGINES[0] else left
+        optimal = engine == ENGINES[0]
+        if optimal and cap <= 0:
+            continue
+        sp = build(ab, banned, exact=optimal)
         try:
             with OneshotPlanner(name=engine) as planner:
-                res = planner.solve(sp.problem, timeout=max(1.0, limit))
+                res = planner.solve(sp.problem, timeout=max(1.0, min(left / 2, cap) if optimal else left))
         except UPException:  # seen once: after a timed-out run, a plan file naming another problem's operators
             continue
         if res.plan is not None and all(n in sp.operators for n in sp.placements(res.plan)):
-            return res.plan, engine
-    return None, None
+            return res.plan, engine, sp
+    return None, None, None
 
 
 def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, proposals: int = 4,
@@ -108,13 +116,12 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         left = budget.seconds - (time.perf_counter() - t0)
         if left <= 0:
             break
-        sp = build(ab, banned)
-        info["operators"] = len(sp.operators)
         t1 = time.perf_counter()
-        plan, engine = propose(sp, left)
+        plan, engine, sp = propose(ab, banned, left)
         t_sym += time.perf_counter() - t1
         if plan is None:
             break
+        info["operators"] = len(sp.operators)
         info["proposals"] += 1
         info["engines"].append(engine)
         steps = sp.steps(plan)
@@ -124,8 +131,11 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
             incumbent = states[-1]
             break
         names = sp.placements(plan)
-        wrong = [j for j in range(len(names)) if _disagrees(sp, j, states, names[j])]
-        j = wrong[0] if wrong else (bad if bad is not None else len(names) - 1)
+        if bad is None:  # only the goal fails: the first step where the model contradicts the symbol
+            wrong = [j for j in range(len(names)) if _disagrees(sp, j, states, names[j])]
+            j = wrong[0] if wrong else len(names) - 1
+        else:  # a step collapses or passes a risk limit: that step
+            j = bad
         banned.add(names[j])
         info["banned"].append(names[j])
     info["symbolic_seconds"] = round(t_sym, 4)

@@ -105,8 +105,10 @@ def operators(ab: Abstraction) -> list[Operator]:
     return out
 
 
-def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> SymbolicProblem:
-    """The UP problem of the abstraction (see the module docstring), without the ``banned`` operators."""
+def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bool = True) -> SymbolicProblem:
+    """The UP problem of the abstraction (see the module docstring), without the ``banned`` operators.
+    ``exact=False`` leaves out the plan-risk counter and the skip action: a smaller problem for a
+    satisficing planner that does not weigh costs anyway (LAMA's first plan)."""
     task, goal = ab.task, ab.task.goal
     ops = [op for op in operators(ab) if op.name not in banned]
     obj_t = UserType("obj")
@@ -157,7 +159,7 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
     problem.add_objects(levels)
     cnt = [fluent(f"cnt_{i}", l=level_t) for i in range(len(ab.counters))]
     # the plan-risk limit: the risks -100 ln(1 - p) add up to at most -100 ln(1 - max_plan_risk)
-    cap = -100 * math.log(1 - goal.max_plan_risk) if goal.max_plan_risk < 1 else None
+    cap = -100 * math.log(1 - goal.max_plan_risk) if goal.max_plan_risk < 1 and exact else None
     risk_unit = max(1.0, cap / RISK_LEVELS) if cap is not None else 1.0
     risk_t = UserType("risk")
     risk_levels = [upm.Object(f"r{i}", risk_t) for i in range(int(cap / risk_unit) + 1)] if cap is not None else []
@@ -304,7 +306,7 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset()) -> Symbol
         else:
             problem.add_goal(Or(*(f(levels[i]) for i in range(lo, hi + 1))))
     skip_cost = None
-    if not goal.use_all:  # every object is placed or skipped: plans compare at equal length
+    if not goal.use_all and exact:  # every object is placed or skipped: plans compare at equal length
         decided = fluent("decided", o=obj_t)
         for act in problem.actions:
             act.add_effect(decided(act.parameter("o")), True)
