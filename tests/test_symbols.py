@@ -114,11 +114,12 @@ def test_bilevel_plans_as_well_as_the_search(name):
     assert bilevel.stats.seconds >= bilevel.planner["symbolic_seconds"] > 0
 
 
-def test_bilevel_bridge_falls_back_to_the_search_when_no_proposal_holds():
-    task = load_spec("domains/bridge.yaml")
-    r = plan_bilevel(task, make_oracle(task), proposals=1, refine_seconds=2.0)
-    assert r.state is not None and task.goal.accepts(r.state)
-    assert r.planner["level"] in ("search", "symbolic", "refined")
+def test_without_a_held_proposal_the_search_alone_plans():
+    task = load_spec("domains/tallest.yaml")
+    oracle = make_oracle(task)
+    r = plan_bilevel(task, oracle, proposals=0)
+    assert r.planner["level"] == "search" and r.planner["proposals"] == 0
+    assert r.state is not None and r.score == pytest.approx(plan(task, oracle).score, abs=1e-9)
 
 
 def test_an_incumbent_prunes_the_search_and_is_kept_when_nothing_beats_it():
@@ -131,3 +132,17 @@ def test_an_incumbent_prunes_the_search_and_is_kept_when_nothing_beats_it():
     frozen = search(task.root(), task.goal, oracle, task.actions, task.info.identity, Budget(expansions=0),
                     incumbent=best.state)
     assert frozen.state is best.state and frozen.status == "best-within-budget"
+
+
+def test_solve_script_plans_bilevel_and_writes_the_pddl(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "scripts/solve.py", "domains/shortest.yaml", "--planner", "bilevel",
+                          "--pddl", str(tmp_path / "pddl"), "--json"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    assert report["planner"]["level"] in ("symbolic", "refined") and report["verified"]["success"]
+    assert sorted(p.name for p in (tmp_path / "pddl").iterdir()) == ["domain.pddl", "problem.pddl"]
+    assert f"wrote {tmp_path / 'pddl' / 'domain.pddl'}" in out.stderr

@@ -14,7 +14,8 @@ checks and refines, the best-first search is the fallback.
 4. A checked proposal is the incumbent of the best-first branch-and-bound, which refines it --
    a better order, slots, orientations under the objective -- for ``refine_seconds`` (it
    proves optimality at once when the incumbent is as good as the bound allows). Without a
-   checked proposal the search runs alone with what is left of the budget.
+   checked proposal the search runs alone with what is left of the budget (proposals take at
+   most half of it).
 
 ``result.planner`` says which level solved it: ``symbolic`` (the proposal is the plan),
 ``refined`` (the search improved on it) or ``search`` (no proposal held); ``stats.seconds``
@@ -40,6 +41,7 @@ ENGINES = ("fast-downward-opt", "fast-downward")  # A* with LM-cut (optimal unde
 SMALL = 6  # objects: up to this many, A* with LM-cut proves the cheapest plan within seconds (the bridge: ~10 s)
 OPTIMAL_SECONDS = (15.0, 0.0)  # how long A* may take (small tasks; larger ones: LAMA alone), at most half of what is left
 REFINE_SECONDS = 1.0
+SYMBOLIC_SHARE = 0.5  # of the budget, at most, for proposals: the rest stays for the search
 
 
 def replay(task: Task, oracle: Oracle, steps) -> list[State]:
@@ -113,7 +115,7 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
     incumbent: State | None = None
     t_sym = 0.0
     for _ in range(proposals):
-        left = budget.seconds - (time.perf_counter() - t0)
+        left = SYMBOLIC_SHARE * budget.seconds - (time.perf_counter() - t0)
         if left <= 0:
             break
         t1 = time.perf_counter()

@@ -33,7 +33,7 @@ from typing import Sequence
 
 from mogan_sym.actions import Action
 from mogan_sym.planning import predicates as pr
-from mogan_sym.planning.goals import Bridge, Goal, QuantityRange
+from mogan_sym.planning.goals import Bridge, QuantityRange
 from mogan_sym.planning.oracle import Oracle, Query
 from mogan_sym.planning.quantities import Quantity
 from mogan_sym.planning.spec import Task
