@@ -4,6 +4,8 @@ that encode the constraints, and the bilevel planner against the direct search."
 
 from __future__ import annotations
 
+import contextlib
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -19,7 +21,7 @@ from mogan_sym.symbols.domain import build, write_pddl
 from mogan_sym.symbols.effects import GRID, discover
 from mogan_sym.verify import execute
 
-DOMAINS = sorted(p for p in Path("domains").glob("*.yaml") if p.name != "inventory.yaml")
+DOMAINS = sorted(p.resolve() for p in Path("domains").glob("*.yaml") if p.name != "inventory.yaml")
 # Fast Downward's cheapest symbolic plan that PyBullet knocks over (a pair-level abstraction: the
 # pole on the small cup, the ball on the pole's plate); the bilevel planner's model check and
 # refinement give the verified plan (test_bilevel_plans_as_well_as_the_search). strict: a fix shows.
@@ -56,10 +58,12 @@ def test_identical_objects_share_a_category_until_the_goal_names_one():
 
 
 def _fd(problem):
-    """Fast Downward's cheapest plan (A* with LM-cut) through unified-planning."""
+    """Fast Downward's cheapest plan (A* with LM-cut) through unified-planning (in a folder of its
+    own: the driver writes output.sas into the working directory)."""
     get_environment().credits_stream = None
-    with OneshotPlanner(name="fast-downward-opt") as planner:
-        return planner.solve(problem).plan
+    with tempfile.TemporaryDirectory() as scratch, contextlib.chdir(scratch):
+        with OneshotPlanner(name="fast-downward-opt") as planner:
+            return planner.solve(problem).plan
 
 
 @pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)

@@ -24,6 +24,8 @@ covers discovery, symbolic planning, checking and refinement together.
 
 from __future__ import annotations
 
+import contextlib
+import tempfile
 import time
 from dataclasses import replace
 
@@ -91,10 +93,14 @@ def propose(ab: Abstraction, banned: set[str], seconds: float):
         if optimal and cap <= 0:
             continue
         sp = build(ab, banned, exact=optimal)
+        # Fast Downward's driver writes its translated task (output.sas) into the working directory:
+        # two planners in one folder read each other's task (seen: a plan naming another problem's
+        # operators, UPException). Each call gets a folder of its own.
         try:
-            with OneshotPlanner(name=engine) as planner:
-                res = planner.solve(sp.problem, timeout=max(1.0, min(left / 2, cap) if optimal else left))
-        except UPException:  # seen once: after a timed-out run, a plan file naming another problem's operators
+            with tempfile.TemporaryDirectory(prefix="mogan-fd-") as scratch, contextlib.chdir(scratch):
+                with OneshotPlanner(name=engine) as planner:
+                    res = planner.solve(sp.problem, timeout=max(1.0, min(left / 2, cap) if optimal else left))
+        except UPException:
             continue
         if res.plan is not None and all(n in sp.operators for n in sp.placements(res.plan)):
             return res.plan, engine, sp

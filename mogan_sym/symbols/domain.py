@@ -3,8 +3,9 @@
 Types: ``obj`` with one subtype per discovered object category (``k0``, ``k1``, ...), ``slot``
 and ``level``. Boolean fluents only: ``waiting``, ``placed``, ``down`` (turned over), per slot
 ``empty``, ``surface``, ``inner``, ``hollow`` (nothing sunk into the surface), and where the goal
-needs them ``on`` (rests directly on), ``closed`` (the last object is placed), ``rk`` (the plan's risk
-so far, in steps of 1/20 of ``max_plan_risk``'s -ln(1 - r): a plan cannot pass the limit), ``bridged``/``capped`` (a span over two legs), and *counters*:
+needs them ``on`` (rests directly on), ``closed`` (the last object is placed), ``rk`` (with an additive
+objective: the plan's risk so far, in steps of 1/20 of ``max_plan_risk``'s -ln(1 - r), so a plan
+cannot pass the limit; without one the costs are the risks and the cheapest plan the safest), ``bridged``/``capped`` (a span over two legs), and *counters*:
 ``cnt_i(level)`` for each bounded quantity and ``lvl(slot, level)`` for a bridge's legs, moved by
 static ``add_d`` relations (level + d). One operator per category tuple and action with a
 non-collapsing effect code; its effects are the code's: a rising placement makes the new object
@@ -158,8 +159,10 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
     levels = [upm.Object(f"h{i}", level_t) for i in range(n_levels)] if (ab.counters or bridge) else []
     problem.add_objects(levels)
     cnt = [fluent(f"cnt_{i}", l=level_t) for i in range(len(ab.counters))]
-    # the plan-risk limit: the risks -100 ln(1 - p) add up to at most -100 ln(1 - max_plan_risk)
-    cap = -100 * math.log(1 - goal.max_plan_risk) if goal.max_plan_risk < 1 and exact else None
+    # the plan-risk limit: the risks -100 ln(1 - p) add up to at most -100 ln(1 - max_plan_risk). Without an
+    # additive objective the costs are those risks, so the cheapest plan is the safest and needs no counter
+    cap = (-100 * math.log(1 - goal.max_plan_risk) if goal.max_plan_risk < 1 and exact
+           and ab.objective_unit is not None else None)
     risk_unit = max(1.0, cap / RISK_LEVELS) if cap is not None else 1.0
     risk_t = UserType("risk")
     risk_levels = [upm.Object(f"r{i}", risk_t) for i in range(int(cap / risk_unit) + 1)] if cap is not None else []
