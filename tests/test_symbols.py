@@ -22,9 +22,9 @@ from mogan_sym.symbols.effects import GRID, discover
 from mogan_sym.verify import execute
 
 DOMAINS = sorted(p.resolve() for p in Path("domains").glob("*.yaml") if p.name != "inventory.yaml")
-# Fast Downward's cheapest symbolic plan that PyBullet knocks over (a pair-level abstraction: the
-# pole on the small cup, the ball on the pole's plate); the bilevel planner's model check and
-# refinement give the verified plan (test_bilevel_plans_as_well_as_the_search). strict: a fix shows.
+# Fast Downward's cheapest symbolic plan that PyBullet knocks over: its last placement (cup_10_5) is
+# stable in the short contexts, and the full model predicts it to collapse (p = 0.99); the bilevel
+# planner's check rejects it (test_bilevel_plans_as_well_as_the_search). strict: a fix shows.
 RAW_PLAN_COLLAPSES = {"hidden"}
 
 
