@@ -59,6 +59,8 @@ def plan(task: Task, oracle: Oracle, planner: str = "search") -> SearchResult:
     """The search of ``task`` under ``oracle`` (with a status line on a terminal), or with
     ``planner="bilevel"`` Fast Downward's proposals over the learned symbols, checked and
     refined by the search (:mod:`mogan_sym.symbols.bilevel`)."""
+    if planner not in PLANNERS:
+        raise ValueError(f"unknown planner {planner!r} (known: {', '.join(PLANNERS)})")
     if planner == "bilevel":
         from mogan_sym.symbols.bilevel import plan_bilevel  # unified-planning loads only when asked
 
