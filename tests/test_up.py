@@ -4,6 +4,7 @@ constraints are symbolic goals (the learned symbols' real PDDL: tests/test_symbo
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -25,6 +26,8 @@ DOMAINS = sorted(p for p in (ROOT / "domains").glob("*.yaml") if p.name != "inve
 @pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
 def test_every_domain_through_up_gives_the_native_plan_and_validates(path):
     task = load_spec(path)
+    if task.budget.improve_seconds is not None:  # a wall-clock budget: two runs on a loaded machine differ
+        task = replace(task, budget=replace(task.budget, improve_seconds=None, expansions=2000, seconds=600.0))
     oracle = make_oracle(task, "learned")
     native = plan(task, oracle)
     via_up = solve_with_up(task, oracle)
