@@ -1,5 +1,6 @@
 """The Ray backend against a local Ray instance: the same dataset hash as local processes, a
-killed Ray collection resumes, and the plan evaluation's table equals the local one."""
+killed Ray collection resumes, and the plan evaluation's table equals the local one (marker
+``ray``, ~50 s: ``python -m pytest -m ray``, which .ci/run runs after the default suite)."""
 
 from __future__ import annotations
 
@@ -35,12 +36,14 @@ def on_ray():
     ray.shutdown()
 
 
+@pytest.mark.ray
 def test_ray_collection_gives_the_local_hash(local_ref, tmp_path, on_ray):
     r = collect(tmp_path / "ray", POINTS, seed=9, workers=2, chunk_episodes=2, progress=False)
     assert ray.is_initialized()  # the chunks really went through Ray
     assert (r.points, r.sha256) == (local_ref.points, local_ref.sha256)
 
 
+@pytest.mark.ray
 def test_a_killed_ray_collection_resumes_to_the_same_hash(local_ref, tmp_path):
     out = tmp_path / "killed"
     cmd = [sys.executable, "-c", "from mogan_sym import backends; backends.configure('ray'); "
@@ -66,6 +69,7 @@ def test_a_killed_ray_collection_resumes_to_the_same_hash(local_ref, tmp_path):
     assert (r.points, r.sha256) == (local_ref.points, local_ref.sha256)
 
 
+@pytest.mark.ray
 def test_plan_evaluation_on_ray_equals_local():
     from mogan_sym.evaluation.plan_runs import run_plans
 
