@@ -41,10 +41,6 @@ def configure(name: str = "local", address: str | None = None) -> None:
     _current.update(name=name, address=address)
 
 
-def current() -> str:
-    return _current["name"]
-
-
 class RayExecutor:
     """``submit`` / ``map`` over Ray tasks (one CPU each)."""
 

@@ -35,7 +35,9 @@ def size_range(text: str) -> list[int]:
 
 def add_backend_args(ap) -> None:
     """``--backend local|ray`` and ``--address`` (where the pools of collection and evaluation run)."""
-    ap.add_argument("--backend", choices=("local", "ray"), default="local",
+    from mogan_sym.backends import BACKENDS  # standard library only: --help stays fast
+
+    ap.add_argument("--backend", choices=BACKENDS, default="local",
                     help="local processes (default) or Ray (pip install -e '.[ray]'; a local Ray instance "
                          "without --address); the same seed gives the same data and tables on either")
     ap.add_argument("--address", default=None, metavar="HOST:PORT", help="the Ray cluster to use (--backend ray)")

@@ -4,18 +4,14 @@ killed Ray collection resumes, and the plan evaluation's table equals the local 
 
 from __future__ import annotations
 
-import json
-import os
-import signal
-import subprocess
 import sys
-import time
 
 import pytest
 
 from mogan_sym import backends
 from mogan_sym.collection.exploration import collect
 from mogan_sym.errors import MoganError
+from tests.collect_helpers import kill_after_chunks
 
 ray = pytest.importorskip("ray")  # the optional extra: pip install -e '.[ray]' (CI installs it)
 
@@ -49,16 +45,7 @@ def test_a_killed_ray_collection_resumes_to_the_same_hash(local_ref, tmp_path):
     cmd = [sys.executable, "-c", "from mogan_sym import backends; backends.configure('ray'); "
            "from mogan_sym.collection.exploration import collect; "
            f"collect({str(out)!r}, {POINTS}, seed=9, workers=2, chunk_episodes=2, progress=False)"]
-    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        m = out / "manifest.json"
-        if m.exists() and len(json.loads(m.read_text())["chunks"]) >= 2:
-            break
-        time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    have = json.loads((out / "manifest.json").read_text())["chunks"]
+    have = kill_after_chunks(cmd, out, timeout=120.0)
     assert len(have) >= 2 and sum(c["points"] for c in have.values()) < POINTS  # killed mid-way
     backends.configure("ray")
     try:

@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import json
-import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +13,7 @@ from mogan_sym.collection.exploration import collect, run_episode
 from mogan_sym.data import load_dataset
 from mogan_sym.data.stats import dataset_stats
 from mogan_sym.errors import DatasetError
+from tests.collect_helpers import kill_after_chunks
 
 ROOT = Path(__file__).resolve().parent.parent
 POINTS = 40
@@ -70,16 +67,7 @@ def test_resume_after_sigkill(reference, tmp_path):
     cmd = [sys.executable, "-c",
            "from mogan_sym.collection.exploration import collect; "
            f"collect({str(out)!r}, {POINTS}, seed=7, workers=1, chunk_episodes=2, progress=False)"]
-    proc = subprocess.Popen(cmd, start_new_session=True, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 60
-    while time.time() < deadline:
-        m = out / "manifest.json"
-        if m.exists() and len(json.loads(m.read_text())["chunks"]) >= 2:
-            break
-        time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    have = json.loads((out / "manifest.json").read_text())["chunks"]
+    have = kill_after_chunks(cmd, out)
     assert len(have) >= 2 and sum(c["points"] for c in have.values()) < POINTS  # killed mid-way
     r = collect(out, POINTS, seed=7, workers=2, chunk_episodes=2, progress=False)
     assert (r.points, r.sha256) == (ref.points, ref.sha256)

@@ -132,7 +132,6 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
     empty, hollow = fluent("empty", True, s=slot_t), fluent("hollow", True, s=slot_t)
     surface, inner = fluent("surface", s=slot_t, o=obj_t), fluent("inner", s=slot_t, o=obj_t)
     started = fluent("started")
-    kinds = {type(c).name: c for c in goal.constraints}
     needs_pairs: list[tuple[str, str]] = []
     for c in goal.constraints:
         if type(c).name == "first":
@@ -142,7 +141,7 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
     closing = [c.params.object for c in goal.constraints if type(c).name == "last"]
     closed = fluent("closed") if closing else None
     members = ab.members()
-    on = fluent("on", o=obj_t, u=obj_t) if "on" in kinds else None
+    on = fluent("on", o=obj_t, u=obj_t) if any(type(c).name == "on" for c in goal.constraints) else None
     bridge = ab.bridge
     bridged = fluent("bridged") if bridge else None
     spanning = fluent("spanning", o=obj_t) if bridge else None
@@ -168,19 +167,9 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
     risk_levels = [upm.Object(f"r{i}", risk_t) for i in range(int(cap / risk_unit) + 1)] if cap is not None else []
     problem.add_objects(risk_levels)
     rk = fluent("rk", r=risk_t) if cap is not None else None
-    radds: dict[int, upm.Fluent] = {}
-
-    def radd(d: int) -> upm.Fluent:
-        if d not in radds:
-            radds[d] = fluent(f"risk_add_{d}", a=risk_t, b=risk_t)
-        return radds[d]
+    radd = _Shifts("risk_add", risk_t, risk_levels, fluent)
     lvl = fluent("lvl", s=slot_t, l=level_t) if bridge else None
-    adds: dict[int, upm.Fluent] = {}
-
-    def add(d: int) -> upm.Fluent:
-        if d not in adds:
-            adds[d] = fluent(f"add_{'m' if d < 0 else ''}{abs(d)}", a=level_t, b=level_t)
-        return adds[d]
+    add = _Shifts("add", level_t, levels, fluent)
 
     costs = {}
     for op in ops:
@@ -279,13 +268,8 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
             problem.set_initial_value(lvl(slots[leg], levels[0]), True)
     if rk is not None:
         problem.set_initial_value(rk(risk_levels[0]), True)
-    for d, f in radds.items():
-        for i in range(len(risk_levels) - d):
-            problem.set_initial_value(f(risk_levels[i], risk_levels[i + d]), True)
-    for d, f in adds.items():
-        for i in range(n_levels):
-            if 0 <= i + d < n_levels:
-                problem.set_initial_value(f(levels[i], levels[i + d]), True)
+    for fact in (*radd.facts(), *add.facts()):
+        problem.set_initial_value(fact, True)
     # goal
     if goal.use_all:
         for o_ in objs.values():
@@ -329,6 +313,24 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
     problem.add_quality_metric(MinimizeActionCosts(costs, default=Int(1)))
     return SymbolicProblem(problem, {op.name: op for op in ops}, ab, skip_cost)
 
+
+class _Shifts:
+    """The static relations ``a + d = b`` over ordered level objects, one fluent per step ``d``
+    (``add_3``, ``add_m2`` for -2), made as the operators ask for them."""
+
+    def __init__(self, prefix: str, kind, objects: list, fluent) -> None:
+        self.prefix, self.kind, self.objects, self.fluent = prefix, kind, objects, fluent
+        self.made: dict[int, upm.Fluent] = {}
+
+    def __call__(self, d: int) -> upm.Fluent:
+        if d not in self.made:
+            self.made[d] = self.fluent(f"{self.prefix}_{'m' if d < 0 else ''}{abs(d)}", a=self.kind, b=self.kind)
+        return self.made[d]
+
+    def facts(self) -> list:
+        n = len(self.objects)
+        return [f(self.objects[i], self.objects[i + d]) for d, f in self.made.items() for i in range(n)
+                if 0 <= i + d < n]
 
 
 def header(ab: Abstraction) -> str:

@@ -1,0 +1,25 @@
+"""Killing a collection mid-way, for the resume tests (local processes and Ray)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+
+def kill_after_chunks(cmd: list[str], out: Path, chunks: int = 2, timeout: float = 60.0) -> dict:
+    """Run ``cmd`` (a collection into ``out``) in its own session, SIGKILL the whole group once the
+    manifest lists ``chunks`` chunks (or after ``timeout`` s), and return the manifest's chunks."""
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        m = out / "manifest.json"
+        if m.exists() and len(json.loads(m.read_text())["chunks"]) >= chunks:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    return json.loads((out / "manifest.json").read_text())["chunks"]
