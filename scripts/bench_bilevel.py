@@ -2,10 +2,14 @@
 of the linear set, each plan verified in PyBullet.
 
     python scripts/bench_bilevel.py [--sizes 10,12,15] [--sets 1] [--seed 1] [--json]
+    python scripts/bench_bilevel.py --against-sim 300 [--backend ray [--address HOST:PORT]]
 
 Per task: ``stats.seconds`` (discovery, Fast Downward, the model's check and refinement
 together), which level solved it, how many objects the plan places (``use_all: true`` first;
 ``false`` where no order of all of them holds under the model) and the PyBullet verdict.
+``--against-sim S`` also runs the simulator oracle's own search on every task with S seconds of
+budget (one job per task on the backend: the local pool or a Ray cluster) and says whether the
+bilevel plan's measured value is within the objective's tolerance of the best plan it found.
 A benchmark: it reports, it does not judge (exit 0 unless interrupted or given bad options).
 """
 
@@ -13,11 +17,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import random
 
-from mogan_sym.cli import EXIT_CODES, run_main
-
-TASKS = {"tallest": {"maximize": "height"}, "shortest": {"minimize": "height"}, "occluded": {"maximize": "occluded"}}
+from mogan_sym.cli import EXIT_CODES, add_backend_args, run_main, use_backend
 
 
 def main() -> int:
@@ -26,42 +27,44 @@ def main() -> int:
     ap.add_argument("--sets", type=int, default=1, help="random object sets per size")
     ap.add_argument("--seed", type=int, default=1, help="which sets")
     ap.add_argument("--seconds", type=float, default=20.0, help="each task's planning budget")
+    ap.add_argument("--against-sim", type=float, default=None, metavar="S",
+                    help="judge every plan against the simulator search's best with S seconds of budget")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="simulator searches at once (each runs its queries on both cores of its machine)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    add_backend_args(ap)
     a = ap.parse_args()
-    from mogan_sym.inventory import load_inventory
-    from mogan_sym.planning.spec import task_from_dict
-    from mogan_sym.solve import make_oracle
-    from mogan_sym.symbols.bilevel import plan_bilevel
-    from mogan_sym.verify import execute
+    use_backend(a)
+    from mogan_sym.backends import executor
+    from mogan_sym.evaluation.bench_bilevel import TASKS, bilevel_row, judged, object_sets, simulator_best, spec
 
-    inv = load_inventory("domains/inventory.yaml")
-    pool = [i.name for i in inv.instances() if i.spec.name in inv.data.sets["linear"]]
-    rng = random.Random(a.seed)
-    rows = []
-    for size in (int(x) for x in a.sizes.split(",")):
-        for k in range(a.sets):
-            objects = sorted(rng.sample(pool, size))
-            for name, objective in TASKS.items():
-                for use_all in (True, False):
-                    spec = {"task": name, "objects": objects, "objective": objective, "use_all": use_all,
-                            "budget": {"seconds": a.seconds}}
-                    task = task_from_dict(spec, f"bench:{name}-{size}")
-                    r = plan_bilevel(task, make_oracle(task))
-                    if r.state is None and use_all:
-                        continue  # no order of all of them holds: try use_all false
-                    v = execute(task, r.state, seed=task.verify_seeds[0]) if r.state is not None else None
-                    rows.append({"task": name, "size": size, "set": k, "use_all": use_all,
-                                 "seconds": round(r.stats.seconds, 3), "status": r.status,
-                                 "level": (r.planner or {}).get("level"), "proposals": (r.planner or {}).get("proposals"),
-                                 "placed": 0 if r.state is None else r.state.size,
-                                 "verified": None if v is None else bool(v.success),
-                                 "goal_met": None if v is None else bool(v.goal_met)})
-                    if not a.json:
-                        x = rows[-1]
-                        print(f"{name:9s} {size:3d} use_all={str(use_all):5s} {x['seconds']:7.2f} s  {x['status']:18s} "
-                              f"level={x['level']:8s} proposals={x['proposals']} placed={x['placed']:2d} "
-                              f"goal met={x['goal_met']} verified={x['verified']}", flush=True)
-                    break
+    rows, jobs = [], []
+    for size, k, objects in object_sets([int(x) for x in a.sizes.split(",")], a.sets, a.seed):
+        for name in TASKS:
+            for use_all in (True, False):
+                raw = spec(name, objects, use_all, a.seconds)
+                row = bilevel_row(raw, f"bench:{name}-{size}")
+                if row is None and use_all:
+                    continue  # no order of all of them holds: try use_all false
+                rows.append({"task": name, "size": size, "set": k, "use_all": use_all, **(row or {"placed": 0})})
+                jobs.append(raw)
+                if not a.json:
+                    x = rows[-1]
+                    print(f"{name:9s} {size:3d} use_all={str(use_all):5s} {x.get('seconds', 0):7.2f} s  "
+                          f"{x.get('status', 'no-plan'):18s} level={x.get('level')} proposals={x.get('proposals')} "
+                          f"placed={x['placed']:2d} goal met={x.get('goal_met')} promise kept={x.get('promise_kept')} "
+                          f"verified={x.get('verified')}", flush=True)
+                break
+    if a.against_sim is not None:
+        with executor(a.workers) as ex:
+            futures = [ex.submit(simulator_best, raw, f"bench:{raw['task']}", a.against_sim) for raw in jobs]
+            for i, fut in enumerate(futures):
+                rows[i] = judged(rows[i], fut.result())
+                if not a.json:
+                    x, s = rows[i], rows[i]["sim"]
+                    print(f"{x['task']:9s} {x['size']:3d} use_all={str(x['use_all']):5s} measured {x.get('measured')} "
+                          f"simulator best {s['value']} ({s['status']}, {s['seconds']} s, placed {s['placed']}, "
+                          f"holds {s['holds']}): meets best {x['meets_best']}", flush=True)
     if a.json:
         print(json.dumps(rows))
     return 0

@@ -24,6 +24,7 @@ def main() -> int:
     ap.add_argument("--epochs", type=int, default=60, help='epochs per variant (the same for all)')
     ap.add_argument("--schedule", choices=["step", "cosine"], default="cosine", help='learning-rate schedule')
     ap.add_argument("--lr", type=float, default=3e-3, help='learning rate')
+    ap.add_argument("--batch-size", type=int, default=32, help='graphs per batch (a training regime: compare at equal wall time)')
     ap.add_argument("--variants", default="paper,mogan-v1,deep4,gru,rise,rise-gru", help='comma-separated names from mogan_sym/learning/variants.py')
     ap.add_argument("--threads", type=int, default=1, help='torch threads per training')
     ap.add_argument("--out", default="results/compare.json", help="JSON with every variant's figures")
@@ -47,25 +48,26 @@ def main() -> int:
         raise MoganError("--variants", f"unknown {', '.join(unknown)} (known: {', '.join(VARIANTS)})")
     from mogan_sym.data import load_dataset
 
-    edges = "chain:prev" if load_dataset(a.data).mode == "linear" else "alg1_all:prev"
+    edges = "chain:prev" if load_dataset(a.data, a.points).mode == "linear" else "alg1_all:prev"
     (train, val, test), ds, actions = dataset_splits(a.data, ae, edges, points=a.points)
     out_path = Path(a.out)
     results = json.loads(out_path.read_text()) if out_path.exists() else {}
     for name in names:
         v = VARIANTS[name]
         cfg = replace(TrainConfig(), model=v.model, regression=v.regression, schedule=a.schedule, lr=a.lr,
-                      max_epochs=a.epochs, patience=a.epochs, max_seconds=1e9)
+                      batch_size=a.batch_size, max_epochs=a.epochs, patience=a.epochs, max_seconds=1e9)
         net, info = train_model(train, val, feature_dim(actions), cfg, progress=False, **v.options)
-        row = {"variant": name, "note": v.note, "parameters": net.parameter_count(), "points": len(ds),
+        regime = f"batch {a.batch_size}, lr {a.lr:g}, {a.epochs} epochs {a.schedule}"
+        row = {"variant": name, "note": v.note, "regime": regime, "parameters": net.parameter_count(), "points": len(ds),
                "epochs": info["epochs"], "seconds": round(info["seconds"], 1), "best_epoch": info["best_epoch"],
                "val": {str(k): r for k, r in errors_by_size(net, val).items()},
                "test": {str(k): r for k, r in errors_by_size(net, test).items()},
                "train": {str(k): r for k, r in errors_by_size(net, train[:: max(1, len(train) // len(val))]).items()}}
-        results[f"{name}@{len(ds)}"] = row
+        results[f"{name}@{len(ds)}" + (f"/b{a.batch_size}e{a.epochs}" if a.batch_size != 32 else "")] = row
         out_path.parent.mkdir(parents=True, exist_ok=True)
         out_path.write_text(json.dumps(results, indent=1))
         fmt = lambda t: " ".join(f"{k}:{r['e1_dm']:.3f}" for k, r in t.items() if r["e1_dm"] is not None and int(k) <= 8)
-        print(f"{name} ({row['parameters']} params, {row['epochs']} epochs, {row['seconds']} s)\n"
+        print(f"{name} [{regime}] ({row['parameters']} params, {row['epochs']} epochs, {row['seconds']} s)\n"
               f"  val   {fmt(row['val'])}\n  test  {fmt(row['test'])}\n  train {fmt(row['train'])}", flush=True)
     return 0
 
