@@ -85,3 +85,24 @@ def test_learning_curve_scores_each_training_size_on_the_test_set(test_set, tmp_
     cards = [json.loads((out / f"mogan_{n}" / "card.json").read_text()) for n in (50, 100)]
     assert [c["data"]["points"] for c in cards] == [50, 100]
     assert cards[0]["architecture"]["e1"] == "rise"  # the shipped configuration
+
+
+def test_a_cards_test_set_record_is_the_checkpoint_alone(test_set, tmp_path):
+    """A checkpoint's card describes that checkpoint: with an ensemble folder beside it, the card
+    still records its own errors (the ensemble's are `evaluate.py prediction`'s)."""
+    import shutil
+
+    from mogan_sym.evaluation.prediction import TestGraphs, score
+    from mogan_sym.learning.fit import record_testset
+
+    src = ROOT / "learned/linear/mogan"
+    if not (src / "ensemble").is_dir():
+        pytest.skip("no shipped ensemble")
+    dst = tmp_path / "mogan"
+    shutil.copytree(src, dst)
+    rec = record_testset(dst / "model.pt", test_set)
+    tg = TestGraphs("linear", test_set)
+    alone, together = score(dst / "model.pt", tg, ensemble=False), score(dst / "model.pt", tg)
+    assert together["members"] > 1 and alone["table"] != together["table"]
+    assert rec["by_size"] == {str(k): v for k, v in alone["table"].items()}
+    assert json.loads((dst / "card.json").read_text())["metrics"]["testset"]["by_size"] == rec["by_size"]

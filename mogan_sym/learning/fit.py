@@ -72,13 +72,15 @@ def _card_metrics(model_path: str | Path, key: str, record: dict) -> None:
 
 
 def record_testset(model_path: str | Path, test_set: str | Path, ae_path: str | Path = AE_PATH) -> dict:
-    """Write the checkpoint's errors on the fixed test set (by size, by depth) into its card."""
+    """Write the checkpoint's errors on the fixed test set (by size, by depth) into its card: of
+    the checkpoint alone, even where an ensemble folder sits beside it (the ensemble's figures are
+    ``evaluate.py prediction``'s)."""
     import json
 
     from mogan_sym.evaluation.prediction import TestGraphs, score
 
     mode = json.loads(card_path(model_path).read_text())["data"]["mode"]
-    s = score(model_path, TestGraphs(mode, test_set, load_autoencoder(ae_path)))
+    s = score(model_path, TestGraphs(mode, test_set, load_autoencoder(ae_path)), ensemble=False)
     rec = {"folder": str(test_set), "by_size": {str(k): v for k, v in s["table"].items()},
            "depth": {str(k): v for k, v in s["depth"].items()}}
     _card_metrics(model_path, "testset", rec)

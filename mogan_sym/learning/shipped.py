@@ -33,7 +33,8 @@ class Shipped:
         opts = " ".join(_flag(k, v) for k, v in self.options.items())
         c = self.config
         return (f"python scripts/train.py --model {self.model} --data {self.data} --edges {self.edges} {opts} "
-                f"--schedule {c.schedule} --max-epochs {c.max_epochs} --patience {c.patience} "
+                + (f"--batch-size {c.batch_size} " if c.batch_size != TrainConfig.batch_size else "")
+                + f"--schedule {c.schedule} --max-epochs {c.max_epochs} --patience {c.patience} "
                 f"--max-seconds {c.max_seconds:g} --lr {c.lr:g} "
                 + (f"--curve-every {c.curve_every} " if c.curve_every else "")
                 + (f"--seed {c.seed} " if c.seed != TrainConfig.seed else "") + f"--out learned/{self.out}"
@@ -54,7 +55,8 @@ LINEAR_COLLECT = "python scripts/collect.py --points 50000 --seed 0 --out data/l
 BRIDGE_DATA = "data/bridge_legs"
 BRIDGE_COLLECT = "python scripts/collect.py --points 12000 --seed 0 --out data/bridge_legs --mode nonlinear --policy legs"
 
-# every shipped model trains for at most 25 minutes on 2 cores (the issue's budget is 30)
+# every shipped model trains for at most 25 minutes on 2 cores (the issue's budget is 30); batches of
+# 256 for 150 epochs (lr 8e-3, 11 minutes) were tried 2026-12-15 and not shipped (README "Training")
 LINEAR_CONFIG = TrainConfig(schedule="cosine", max_epochs=60, patience=60, max_seconds=1500.0, curve_every=5)
 BRIDGE_CONFIG = TrainConfig(schedule="cosine", max_epochs=80, patience=80, max_seconds=1500.0, curve_every=5)
 MOGAN_OPTIONS = {"e1": "rise"}
