@@ -41,7 +41,8 @@ def bilevel_row(raw: dict, where: str) -> dict | None:
         return None
     v = execute(task, r.state, seed=task.verify_seeds[0])
     obj = task.goal.objective
-    return {"sense": obj.sense, "tolerance": obj.tolerance, "seconds": round(r.stats.seconds, 3), "status": r.status, "level": (r.planner or {}).get("level"),
+    return {"sense": obj.sense, "tolerance": obj.tolerance, "seconds": round(r.stats.seconds, 3),
+            "status": r.status, "level": (r.planner or {}).get("level"),
             "proposals": (r.planner or {}).get("proposals"), "placed": r.state.size,
             "predicted": round(obj.measure(r.state), 4), "measured": None if v.value is None else round(v.value, 4),
             "verified": bool(v.success), "goal_met": bool(v.goal_met), "promise_kept": bool(v.promise_kept)}
@@ -72,8 +73,9 @@ def simulator_best(raw: dict, where: str, seconds: float) -> dict:
 
 def judged(row: dict, best: dict) -> dict:
     """``row`` with the yardstick and its verdict: ``meets_best`` when the plan verified and its
-    measured value is at most the objective's tolerance short of the simulator's best found (None
-    when that best does not hold under the verification seeds; no plan of ours: False)."""
+    measured value is at most the objective's tolerance short of the simulator's best found. None:
+    no yardstick (that best does not hold under the verification seeds, or neither found a plan);
+    where the simulator found none, a verified plan of ours meets it; no plan of ours never does."""
     out = {**row, "sim": best}
     if "measured" not in row:
         out["meets_best"] = False if best.get("value") is not None else None
