@@ -199,6 +199,18 @@ def first_plan(report: Report) -> State:
     return report.loops[0].final_plan if report.loops else report.result.state
 
 
+def simulator_search(task: Task) -> tuple[SearchResult, list[Verification]]:
+    """The simulator oracle's own search on ``task`` (its budget) and its plan executed under every
+    verification seed (none without a plan): the yardstick of ``--against-sim``."""
+    oracle = sim_oracle(task)
+    try:
+        sim = plan(task, oracle)
+    finally:
+        oracle.close()
+    runs = [] if sim.state is None else [execute(task, sim.state, seed) for seed in task.verify_seeds]
+    return sim, runs
+
+
 def judge(report: Report, verify: bool = True, pictures: bool = False, against_sim: bool = False,
           closed_loop: Oracle | None = None) -> Report:
     """Verify ``report``'s plan under every verification seed and, with ``against_sim``, compare
@@ -216,15 +228,11 @@ def judge(report: Report, verify: bool = True, pictures: bool = False, against_s
             else:
                 report.verifications.append(execute(task, result.state, seed, pictures=pictures and i == 0))
     if against_sim:
-        oracle = sim_oracle(task)
-        try:
-            sim = plan(task, oracle)
-        finally:
-            oracle.close()
+        sim, runs = simulator_search(task)
         opt = None if sim.state is None else task.goal.objective.measure(sim.state)
         # the simulator's optimum is one noise seed's: an optimum that does not hold under the
         # verification's seeds (a ball balanced on a pole's rod) is no yardstick for optimality
-        holds = None if sim.state is None else all(execute(task, sim.state, seed).goal_met for seed in task.verify_seeds)
+        holds = None if sim.state is None else all(v.goal_met for v in runs)
         measured = report.verifications[0].value if report.verifications else None
         g = gap(task, measured, opt)
         optimal = task.goal.objective.optimal(measured, opt) if holds is not False else None

@@ -37,6 +37,7 @@ def main() -> int:
     use_backend(a)
     from mogan_sym.backends import executor
     from mogan_sym.evaluation.bench_bilevel import TASKS, bilevel_row, judged, object_sets, simulator_best, spec
+    from mogan_sym.planning.spec import task_from_dict
 
     rows, jobs = [], []
     for size, k, objects in object_sets([int(x) for x in a.sizes.split(",")], a.sets, a.seed):
@@ -58,8 +59,8 @@ def main() -> int:
     if a.against_sim is not None:
         with executor(a.workers) as ex:
             futures = [ex.submit(simulator_best, raw, f"bench:{raw['task']}", a.against_sim) for raw in jobs]
-            for i, fut in enumerate(futures):
-                rows[i] = judged(rows[i], fut.result())
+            for i, (fut, raw) in enumerate(zip(futures, jobs)):
+                rows[i] = judged(rows[i], fut.result(), task_from_dict(raw, f"bench:{raw['task']}"))
                 if not a.json:
                     x, s = rows[i], rows[i]["sim"]
                     print(f"{x['task']:9s} {x['size']:3d} use_all={str(x['use_all']):5s} measured {x.get('measured')} "

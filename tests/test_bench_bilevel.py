@@ -1,9 +1,17 @@
 """The large-task benchmark's verdict against the simulator's best plan (mogan_sym/evaluation/bench_bilevel.py)."""
 
-from mogan_sym.evaluation.bench_bilevel import judged
+from mogan_sym.evaluation.bench_bilevel import judged as judge_with, object_sets, spec
+from mogan_sym.planning.spec import task_from_dict
 
-TALL = {"sense": "maximize", "tolerance": 0.01, "measured": 0.30, "verified": True}
-SHORT = {"sense": "minimize", "tolerance": 0.01, "measured": 0.20, "verified": True}
+_, _, OBJECTS = next(object_sets([10], 1, 1))
+TASK = {name: task_from_dict(spec(name, OBJECTS, True, 20.0), "bench") for name in ("tallest", "shortest")}
+TALL = {"task": "tallest", "measured": 0.30, "verified": True}
+SHORT = {"task": "shortest", "measured": 0.20, "verified": True}
+
+
+def judged(row, best):
+    """The verdict under the row's own task (its objective's tolerance: 1 cm for heights)."""
+    return judge_with(row, best, TASK[row.get("task", "tallest")])
 
 
 def best(value, holds=True):

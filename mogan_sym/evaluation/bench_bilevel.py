@@ -41,7 +41,7 @@ def bilevel_row(raw: dict, where: str) -> dict | None:
         return None
     v = execute(task, r.state, seed=task.verify_seeds[0])
     obj = task.goal.objective
-    return {"sense": obj.sense, "tolerance": obj.tolerance, "seconds": round(r.stats.seconds, 3),
+    return {"seconds": round(r.stats.seconds, 3),
             "status": r.status, "level": (r.planner or {}).get("level"),
             "proposals": (r.planner or {}).get("proposals"), "placed": r.state.size,
             "predicted": round(obj.measure(r.state), 4), "measured": None if v.value is None else round(v.value, 4),
@@ -49,33 +49,30 @@ def bilevel_row(raw: dict, where: str) -> dict | None:
 
 
 def simulator_best(raw: dict, where: str, seconds: float) -> dict:
-    """The simulator oracle's own search on ``raw`` with ``seconds`` of budget: its best plan's
-    value measured under the first verification seed, and whether that plan holds under all of them."""
+    """The simulator oracle's own search on ``raw`` with ``seconds`` of budget
+    (:func:`mogan_sym.solve.simulator_search`): its best plan's value measured under the first
+    verification seed (the draw our plan is measured under), and whether it holds under all of them."""
     from mogan_sym.planning.spec import task_from_dict
-    from mogan_sym.solve import plan, sim_oracle
-    from mogan_sym.verify import execute
+    from mogan_sym.solve import simulator_search
 
     task = task_from_dict(raw, where)
-    task = replace(task, budget=replace(task.budget, seconds=seconds))
-    oracle = sim_oracle(task)
-    try:
-        r = plan(task, oracle)
-    finally:
-        oracle.close()
+    r, runs = simulator_search(replace(task, budget=replace(task.budget, seconds=seconds)))
     if r.state is None:
         return {"status": r.status, "seconds": round(r.stats.seconds, 1), "value": None, "holds": None, "placed": 0}
-    runs = [execute(task, r.state, seed) for seed in task.verify_seeds]
     value = runs[0].value
     return {"status": r.status, "seconds": round(r.stats.seconds, 1), "placed": r.state.size,
             "value": None if value is None else round(value, 4), "holds": all(v.goal_met for v in runs),
             "expanded": r.stats.expanded}
 
 
-def judged(row: dict, best: dict) -> dict:
+def judged(row: dict, best: dict, task) -> dict:
     """``row`` with the yardstick and its verdict: ``meets_best`` when the plan verified and its
-    measured value is at most the objective's tolerance short of the simulator's best found. None:
-    no yardstick (that best does not hold under the verification seeds, or neither found a plan);
-    where the simulator found none, a verified plan of ours meets it; no plan of ours never does."""
+    measured value is within the objective's tolerance of the simulator's best found (the
+    objective's own ``optimal``, as ``solve.py --against-sim`` judges). None: no yardstick (that
+    best does not hold under the verification seeds, or neither found a plan); where the simulator
+    found none, a verified plan of ours meets it; no plan of ours never does."""
+    from mogan_sym.solve import gap
+
     out = {**row, "sim": best}
     if "measured" not in row:
         out["meets_best"] = False if best.get("value") is not None else None
@@ -87,7 +84,6 @@ def judged(row: dict, best: dict) -> dict:
     if m is None:  # nothing measurable: it collapsed
         out["meets_best"] = False
         return out
-    gap = (b - m) if row["sense"] == "maximize" else (m - b)
-    out["gap"] = round(gap, 4)
-    out["meets_best"] = bool(row["verified"]) and gap <= row["tolerance"] + 1e-9
+    out["gap"] = round(gap(task, m, b), 4)
+    out["meets_best"] = bool(row["verified"]) and bool(task.goal.objective.optimal(m, b))
     return out
