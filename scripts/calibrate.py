@@ -27,12 +27,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  epilog=__doc__.split("\n\n", 1)[1] + "\n\n" + EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", required=True, help="the ensemble's first member (its ensemble/ folder holds the rest)")
-    ap.add_argument("--data", default=None, help="dataset folder (default: the one in the model's card)")
+    ap.add_argument("--data", default=None, nargs="+", help="dataset folder(s) (default: the ones in the model's card)")
     ap.add_argument("--test-set", default="data/test", help="fixed test set to report on (scripts/collect_testset.py)")
     ap.add_argument("--level", type=float, default=0.9, help="E1 interval level the spread is widened to cover")
     a = ap.parse_args()
 
-    from mogan_sym.learning.fit import AE_PATH, dataset_splits
+    from mogan_sym.learning.fit import AE_PATH, card_folders, dataset_splits
     from mogan_sym.models import calibration as cal
     from mogan_sym.models.autoencoder import state_sha256
     from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder
@@ -47,12 +47,16 @@ def main() -> int:
     if not isinstance(ens, Ensemble):
         raise ModelError(str(model), f"no ensemble members in {model.parent / ENSEMBLE_DIR}/*/model.pt")
     ens.platt, ens.e1_scale = (1.0, 0.0), 1.0  # fit on the raw ensemble
-    data = a.data or card["data"]["folder"]
+    folders, hashes = card_folders(card)
+    data = a.data or folders
     split_seed = card["train"]["config"].get("split_seed", 42)
-    (_, val, _), ds, _ = dataset_splits(data, ae, meta["edges"], split_seed, card["data"]["points"])
-    if ds.sha256() != card["data"]["sha256"]:
-        raise ModelError(data, f"not the dataset {model} was trained on (hash {ds.sha256()[:12]}, "
-                               f"card {card['data']['sha256'][:12]})")
+    (_, val, _), sets, _ = dataset_splits(data, ae, meta["edges"], split_seed, card["data"]["points"])
+    for folder, ds, want in zip(data, sets, hashes):
+        if ds.sha256() != want:
+            raise ModelError(str(folder), f"not the dataset {model} was trained on (hash {ds.sha256()[:12]}, "
+                                          f"card {want[:12]})")
+    if len(sets) != len(hashes):
+        raise ModelError(str(model), f"trained on {len(hashes)} folders ({', '.join(folders)}), given {len(sets)}")
     err = node_errors(ens, val)
     platt = cal.fit_platt(err.p3, err.e3)
     scale = cal.fit_e1_scale(err.e1_ratio[~err.collapsed], a.level)
@@ -69,8 +73,8 @@ def main() -> int:
                         "val_loss": c["train"]["val_loss"]})
     out = {"members": members,
            "calibration": {"platt": list(platt), "e1_scale": scale, "e1_level": a.level,
-                           "fitted_on": {"data": data, "sha256": ds.sha256(), "split": "val", "split_seed": split_seed,
-                                         "placements": len(val)}},
+                           "fitted_on": {"data": [str(f) for f in data], "sha256": [d.sha256() for d in sets],
+                                         "split": "val", "split_seed": split_seed, "placements": len(val)}},
            "metrics": {"val": {"raw": val_raw, "calibrated": val_cal},
                        "testset": {"folder": str(a.test_set), "raw": test_raw, "calibrated": test_cal}},
            "parameters": ens.parameter_count(),

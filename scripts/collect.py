@@ -21,8 +21,11 @@ def main() -> int:
     ap.add_argument("--out", required=True, help="dataset folder (created; resumed if it exists)")
     ap.add_argument("--mode", default="linear", help="linear (one slot, upright) or nonlinear (3 slots x 2 "
                                                      "orientations, the bridge set)")
-    ap.add_argument("--policy", default="random", help="random (the paper's) or legs (nonlinear: every second "
-                                                       "episode starts with two even legs at the outer slots)")
+    ap.add_argument("--policy", default="random", help="random (the paper's); legs (nonlinear: every second "
+                    "episode starts with two even legs at the outer slots); undo (a collapse is undone and another "
+                    "object tried); steer (undo, with tries ordered by --steer-model's predicted collapse)")
+    ap.add_argument("--steer-model", default=None, help="policy steer: the frozen checkpoint that orders the tries "
+                                                        "(e.g. learned/linear/steer/model.pt; its hash goes in the manifest)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY), help='object inventory YAML')
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -30,7 +33,7 @@ def main() -> int:
     a = ap.parse_args()
     use_backend(a)
     r = collect(a.out, a.points, seed=a.seed, mode=a.mode, workers=a.workers, inventory_path=a.inventory,
-                progress=not a.quiet, policy=a.policy)
+                progress=not a.quiet, policy=a.policy, steer_model=a.steer_model)
     print(f"dataset {r.points} points sha256 {r.sha256}")
     return 0
 

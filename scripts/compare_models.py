@@ -19,7 +19,8 @@ from mogan_sym.cli import EXIT_CODES, run_main
 
 def main() -> int:
     ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--data", required=True, help='dataset folder (scripts/collect.py --out)')
+    ap.add_argument("--data", required=True, nargs="+", help='dataset folder(s) (scripts/collect.py --out; several '
+                    'are joined, each split by its own episodes)')
     ap.add_argument("--points", type=int, default=None, help='use the first N points only')
     ap.add_argument("--epochs", type=int, default=60, help='epochs per variant (the same for all)')
     ap.add_argument("--schedule", choices=["step", "cosine"], default="cosine", help='learning-rate schedule')
@@ -48,8 +49,9 @@ def main() -> int:
         raise MoganError("--variants", f"unknown {', '.join(unknown)} (known: {', '.join(VARIANTS)})")
     from mogan_sym.data import load_dataset
 
-    edges = "chain:prev" if load_dataset(a.data, a.points).mode == "linear" else "alg1_all:prev"
-    (train, val, test), ds, actions = dataset_splits(a.data, ae, edges, points=a.points)
+    edges = "chain:prev" if load_dataset(a.data[0], a.points).mode == "linear" else "alg1_all:prev"
+    (train, val, test), sets, actions = dataset_splits(a.data, ae, edges, points=a.points)
+    points = sum(len(d) for d in sets)
     out_path = Path(a.out)
     results = json.loads(out_path.read_text()) if out_path.exists() else {}
     for name in names:
@@ -58,12 +60,12 @@ def main() -> int:
                       batch_size=a.batch_size, max_epochs=a.epochs, patience=a.epochs, max_seconds=1e9)
         net, info = train_model(train, val, feature_dim(actions), cfg, progress=False, **v.options)
         regime = f"batch {a.batch_size}, lr {a.lr:g}, {a.epochs} epochs {a.schedule}"
-        row = {"variant": name, "note": v.note, "regime": regime, "parameters": net.parameter_count(), "points": len(ds),
+        row = {"variant": name, "note": v.note, "regime": regime, "parameters": net.parameter_count(), "points": points,
                "epochs": info["epochs"], "seconds": round(info["seconds"], 1), "best_epoch": info["best_epoch"],
                "val": {str(k): r for k, r in errors_by_size(net, val).items()},
                "test": {str(k): r for k, r in errors_by_size(net, test).items()},
                "train": {str(k): r for k, r in errors_by_size(net, train[:: max(1, len(train) // len(val))]).items()}}
-        results[f"{name}@{len(ds)}" + (f"/b{a.batch_size}e{a.epochs}" if a.batch_size != 32 else "")] = row
+        results[f"{name}@{points}" + (f"/b{a.batch_size}e{a.epochs}" if a.batch_size != 32 else "")] = row
         out_path.parent.mkdir(parents=True, exist_ok=True)
         out_path.write_text(json.dumps(results, indent=1))
         fmt = lambda t: " ".join(f"{k}:{r['e1_dm']:.3f}" for k, r in t.items() if r["e1_dm"] is not None and int(k) <= 8)

@@ -22,9 +22,11 @@ def main() -> int:
     if a.json:
         print(json.dumps(s))
         return 0
-    print(f"{s['points']} points ({s['mode']}), largest compound {s['largest_compound']}, "
-          f"collapse rate {s['collapse_rate']:.3f}")
+    steer = f", steered by {s['steer_sha256'][:12]}" if "steer_sha256" in s else ""
+    print(f"{s['points']} points ({s['mode']}, policy {s['policy']}{steer}), largest compound "
+          f"{s['largest_compound']}, collapse rate {s['collapse_rate']:.3f}")
     print("points per compound size: " + ", ".join(f"{k}: {v}" for k, v in s["points_per_size"].items()))
+    print("standing points per size: " + ", ".join(f"{k}: {v}" for k, v in s["standing_per_size"].items()))
     print("placed object kinds: " + ", ".join(f"{k} {v:.1%}" for k, v in s["placed_kind_share"].items()))
     print("below|placed pairs (points/standing): " + ", ".join(f"{k} {v['points']}/{v['standing']}"
                                                              for k, v in s["pairs"].items()))

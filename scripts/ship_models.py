@@ -52,7 +52,7 @@ def main() -> int:
                 record_testset(out, test)
             print(f"{s.mode}/{s.model}: fixture E1 {fx['e1_dm']:.3f}" + (" (+ test set)" if test else ""))
             continue
-        card = train_and_save(s.data, s.model, out, s.edges, cfg=s.config, command=s.command(), **s.options)
+        card = train_and_save(s.folders, s.model, out, s.edges, cfg=s.config, command=s.command(), **s.options)
         fx = record_fixture(out, FIXTURES[s.mode])
         if a.member is None:
             plot_training(Path(a.results) / f"training_{s.mode}_{s.model}.png", card["train"]["curve"])

@@ -19,8 +19,10 @@ from mogan_sym.models.config import MODEL_NAMES, TrainConfig
 def main() -> int:
     ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", choices=sorted(MODEL_NAMES), default="mogan", help='model kind')
-    ap.add_argument("--data", required=True, help="dataset folder (scripts/collect.py --out)")
-    ap.add_argument("--points", type=int, default=None, help="train on the first N points only (default all)")
+    ap.add_argument("--data", required=True, nargs="+", help="dataset folder(s) (scripts/collect.py --out); "
+                    "several are joined, each split by its own episodes")
+    ap.add_argument("--points", type=int, default=None, help="train on the first folder's first N points only "
+                                                             "(default all)")
     ap.add_argument("--out", help="checkpoint path (default learned/<mode>/<model>/model.pt)")
     ap.add_argument("--edges", default=None, help="edge rule <chain|alg1|alg1_all>:<prev|next|both> "
                                                    "(default chain:prev linear, alg1_all:prev nonlinear)")
@@ -52,7 +54,7 @@ def main() -> int:
     from mogan_sym.data import load_dataset
     from mogan_sym.learning.fit import train_and_save
 
-    mode = load_dataset(a.data, a.points).mode
+    mode = load_dataset(a.data[0], a.points).mode
     edges = a.edges or ("chain:prev" if mode == "linear" else "alg1_all:prev")
     out = a.out or f"learned/{mode}/{a.model}/model.pt"
     cfg = replace(TrainConfig(), batch_size=a.batch_size, lr=a.lr, max_epochs=a.max_epochs, patience=a.patience,

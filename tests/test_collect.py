@@ -115,6 +115,7 @@ def test_stats(reference, inventory):
     s = dataset_stats(load_dataset(folder), inventory)
     assert s["points"] == POINTS and sum(s["points_per_size"].values()) == POINTS
     assert 0 < s["collapse_rate"] < 1
+    assert sum(s["standing_per_size"].values()) == round(POINTS * (1 - s["collapse_rate"]))
     assert sum(s["placed_kind_share"].values()) == pytest.approx(1.0)
 
 
@@ -168,3 +169,90 @@ def test_the_floor_is_the_spread_between_repeats_of_the_same_placements():
     # a repeat that collapsed, or placed other objects, is not compared
     assert floor_by_size([same, [point([[0.5, 0.5]], e3=True)]]) == {}
     assert floor_by_size([same, [point([[0.5, 0.5]], names=("cube",))]]) == {}
+
+
+def test_two_step_risk_prefers_a_try_that_something_can_stand_on():
+    """Greedy retries walk into dead ends (a ball on top, nothing left that stands on it): the
+    steering risk counts the safest next placement too."""
+    from mogan_sym.actions import Action, Orientation, Slot
+    from mogan_sym.collection.steering import two_step_risk
+    from mogan_sym.planning.oracle import Outcome
+    from mogan_sym.planning.state import State
+
+    # p(collapse) of placing the second name on the first (None: the empty table)
+    p = {("cube", "ball"): 0.05, ("cube", "ring"): 0.2, ("ball", "ring"): 0.9, ("ball", "cup"): 0.9,
+         ("ring", "cup"): 0.1, ("ring", "ball"): 0.6}
+
+    class Table:
+        name = "table"
+
+        def predict(self, queries):
+            out = []
+            for q in queries:
+                below = q.state.names[-1] if q.state.names else None
+                k = q.state.size
+                out.append(Outcome(np.zeros((k, 2)), np.zeros((k, 4)), np.zeros((k, 4), bool),
+                                   p.get((below, q.name), 0.0) if below else 0.0, np.zeros(6)))
+            return out
+
+    kinds = {n: n for n in ("cube", "ball", "ring", "cup")}
+    act = [Action(Slot("center", 0.0), Orientation.UP)]
+    state = State.empty(list(kinds), kinds).child("cube", act[0], np.zeros(6), np.zeros((0, 2)), np.zeros((0, 4)),
+                                                   np.zeros((0, 4), bool), False, 0.0, kinds)
+    risk = two_step_risk(Table(), state, [("ball", 0), ("ring", 0)], act, kinds)
+    # the ball alone is safer (0.05 < 0.2), but only a ring on top leaves a safe next step (a cup, 0.1)
+    assert risk[1] < risk[0]
+    assert risk[0] == pytest.approx(1 - 0.95 * 0.1)
+    assert risk[1] == pytest.approx(1 - 0.8 * 0.9)
+
+
+def test_policy_steer_collapses_less_than_random_retries_and_is_deterministic(monkeypatch):
+    """With every step steered by the frozen model, tries collapse less often than undo's random
+    tries, with the same episodes; an episode is a pure function of (seed, episode, model)."""
+    import torch
+
+    import mogan_sym.collection.steering as steering
+    from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
+
+    inv = load_inventory(DEFAULT_INVENTORY)
+    model = ROOT / "learned/linear/steer/model.pt"
+
+    def collapse_share(share: float) -> float:
+        monkeypatch.setattr(steering, "STEER_SHARE", share)
+        e3 = np.concatenate([run_episode(inv, "linear", 3, e, "steer", steer_model=model).points["pt_e3"]
+                             for e in range(2)])
+        return float(e3.mean())
+
+    steered, random_tries = collapse_share(1.0), collapse_share(0.0)
+    assert steered < random_tries - 0.15, (steered, random_tries)
+    monkeypatch.setattr(steering, "STEER_SHARE", 0.5)
+    threads = torch.get_num_threads()
+    a = run_episode(inv, "linear", 3, 4, "steer", steer_model=model)
+    torch.set_num_threads(2)
+    try:
+        b = run_episode(inv, "linear", 3, 4, "steer", steer_model=model)
+    finally:
+        torch.set_num_threads(threads)
+    assert a.points["pt_new"].tolist() == b.points["pt_new"].tolist()
+    assert np.array_equal(a.points["pt_new_aabb"], b.points["pt_new_aabb"])
+
+
+def test_a_steered_folder_keeps_its_models_hash_and_refuses_another(tmp_path):
+    import shutil
+
+    model = ROOT / "learned/linear/steer/model.pt"
+    out = tmp_path / "ds"
+    collect(out, 10, seed=2, workers=1, chunk_episodes=1, progress=False, policy="steer", steer_model=model)
+    manifest = load_dataset(out).manifest
+    assert manifest["policy"] == "steer" and len(manifest["steer_sha256"]) == 64
+    other = tmp_path / "other" / "model.pt"
+    other.parent.mkdir()
+    shutil.copy(model, other)
+    with other.open("ab") as f:
+        f.write(b"\0")  # another file: another hash
+    with pytest.raises(DatasetError, match="steer_sha256"):
+        collect(out, 20, seed=2, workers=1, chunk_episodes=1, progress=False, policy="steer", steer_model=other)
+    with pytest.raises(DatasetError, match="--steer-model"):
+        collect(tmp_path / "none", 10, seed=2, workers=1, progress=False, policy="steer")
+    with pytest.raises(DatasetError, match="--steer-model"):
+        collect(tmp_path / "none", 10, seed=2, workers=1, progress=False, steer_model=model)

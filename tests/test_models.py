@@ -199,3 +199,32 @@ def test_the_stack_prior_puts_an_object_on_top_of_the_last_one_by_perceived_heig
     # boxes (m): [0, .10], [.10, .15], [.15, .17], new [.17, .20]; E1 in dm
     want = [[2.0 - 1.0, 0.0 - 1.7], [2.0 - 1.5, 1.0 - 1.7], [2.0 - 1.7, 1.5 - 1.7]]
     assert np.allclose(e1, want, atol=1e-4)
+
+
+def test_training_on_two_folders_keeps_each_folders_own_split(tmp_path):
+    """Several training folders are joined part by part: the first folder's validation split
+    is the same with or without another beside it, and the card names every folder."""
+    import shutil
+    from dataclasses import replace
+    from pathlib import Path
+
+    from mogan_sym.learning.fit import AE_PATH, card_folders, dataset_splits, train_and_save
+    from mogan_sym.models.checkpoint import load_autoencoder
+    from mogan_sym.models.train import TrainConfig
+
+    shard = Path(__file__).resolve().parent / "fixtures" / "linear_shard"
+    other = tmp_path / "other"
+    shutil.copytree(shard, other)
+    ae = load_autoencoder(AE_PATH)
+    (_, val1, _), sets1, _ = dataset_splits(shard, ae, "chain:prev")
+    (train2, val2, _), sets2, _ = dataset_splits([shard, other], ae, "chain:prev", points=60)
+    assert [len(d) for d in sets2] == [60, 100] and len(sets1) == 1
+    (_, val60, _), _, _ = dataset_splits(shard, ae, "chain:prev", points=60)
+    assert len(val2) == len(val60) + len(val1) > len(val60)
+    for a, b in zip(val2, val60 + val1):
+        assert torch.equal(a.e1, b.e1) and int(a.episode) == int(b.episode)
+    cfg = replace(TrainConfig(), max_epochs=1, patience=1, max_seconds=60)
+    card = train_and_save([shard, other], "mogan", tmp_path / "m" / "model.pt", cfg=cfg, progress=False, e1="rise")
+    folders, hashes = card_folders(card)
+    assert folders == [str(shard), str(other)] and hashes[0] == hashes[1] == sets1[0].sha256()
+    assert card["data"]["points"] == 100 and card["data"]["split"]["val"] == 2 * len(val1)

@@ -49,3 +49,13 @@ def test_a_model_paired_with_another_encoder_is_refused():
         load_model(LEARNED / "linear" / "mogan" / "model.pt", other)
     ae = load_autoencoder(AE_PATH)
     load_model(LEARNED / "linear" / "mogan" / "model.pt", state_sha256(ae))  # the shipped pair loads
+
+
+def test_the_steering_checkpoint_is_frozen():
+    """Datasets collected with policy steer name this checkpoint by hash: it must never be retrained."""
+    from mogan_sym.collection.steering import steering_sha256
+
+    path = LEARNED / "linear" / "steer" / "model.pt"
+    card = json.loads(card_path(path).read_text())
+    assert steering_sha256(path) == card["steer_sha256"]
+    assert "frozen" in card["role"]

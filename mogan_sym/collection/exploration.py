@@ -12,6 +12,9 @@ episodes take the whole set. Random exploration gives 46 of 5000 linear points a
 size 10 and none past 11; this policy reached 12 (the test set's ``tall`` part; a ball on top
 with no cup or ring left ends it).
 
+Policy ``steer`` (any mode) is ``undo`` with tries ordered, at about every second step, by a
+frozen model's predicted collapse over two placements (:mod:`mogan_sym.collection.steering`).
+
 Policy ``legs`` (nonlinear modes) is that cycle with a curiosity for bridges: every second
 episode first puts the two objects of the most similar height at the two outer slots, then goes
 on at random. Random exploration rarely builds even legs (30 of 3000 points in ``data/bridge``
@@ -30,6 +33,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mogan_sym.backends import executor
+from mogan_sym.collection.steering import steer_steps, steering_sha256
 from mogan_sym.data.format import (FORMAT_VERSION, EpisodeRecord, load_dataset, pack_chunk, read_manifest,
                                    write_chunk, write_manifest)
 from mogan_sym.errors import DatasetError
@@ -38,7 +42,8 @@ from mogan_sym.perception import crop_objects, segment_by_mask
 from mogan_sym.world import Scene
 
 CHUNK_EPISODES = 8
-POLICIES = ("random", "legs", "undo")
+POLICIES = ("random", "legs", "undo", "steer")
+RETRIES = ("undo", "steer")  # policies that undo a collapse and go on, over the whole set
 
 
 def _order(inventory: Inventory, mode: str, chosen: list[str], policy: str, episode: int,
@@ -85,18 +90,19 @@ def _undo_steps(scene: Scene, names: list[str], n_actions: int, rng: np.random.G
 
 
 def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy: str = "random",
-                repeat: int = 0) -> EpisodeRecord:
+                repeat: int = 0, steer_model: str | Path | None = None) -> EpisodeRecord:
     """Episode ``episode`` of the dataset seeded ``seed`` (a pure function of its arguments).
 
     ``repeat`` > 0 replays the same objects, spawn places, order and actions under placement
     noise of its own (seeded by (seed, episode, repeat)): the spread between repeats is the
-    data's floor, what no model of these features can predict.
+    data's floor, what no model of these features can predict. Policy ``steer`` orders its tries
+    with the frozen checkpoint ``steer_model`` (:mod:`mogan_sym.collection.steering`).
     """
     rng = np.random.default_rng(np.random.SeedSequence([seed, episode]))
     noise = np.random.default_rng(np.random.SeedSequence([seed, episode, repeat])) if repeat else None
     pool = inventory.instances(inventory.mode(mode).set)
-    # policy undo keeps compounds standing and takes the whole set, so that they can grow tall
-    n = len(pool) if policy == "undo" else int(rng.integers(2, len(pool) + 1))
+    # policies undo and steer keep compounds standing and take the whole set, so that they can grow tall
+    n = len(pool) if policy in RETRIES else int(rng.integers(2, len(pool) + 1))
     chosen = [pool[i].name for i in sorted(rng.choice(len(pool), size=n, replace=False))]
     actions = inventory.actions(mode)
     cam = inventory.camera
@@ -104,9 +110,10 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
                                                "pt_new_pos", "pt_new_quat", "pt_new_aabb")}
     rows: dict[str, list] = {k: [] for k in ("cp_obj", "cp_action", "cp_pos", "cp_quat", "cp_aabb",
                                              "cp_aabb_after", "e1", "e2", "e2_hit")}
-    with Scene(inventory, chosen, seed=int(rng.integers(2**31)), park=policy != "undo") as scene:
+    with Scene(inventory, chosen, seed=int(rng.integers(2**31)), park=policy not in RETRIES) as scene:
         frame = scene.render()
-        crops = crop_objects(frame, segment_by_mask(frame), cam.crop_window, cam.crop_size)
+        segments = segment_by_mask(frame)
+        crops = crop_objects(frame, segments, cam.crop_window, cam.crop_size)
         index = {name: i for i, name in enumerate(chosen)}
         objects = {
             "obj_name": np.array(chosen, dtype="<U32"),
@@ -116,8 +123,12 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
         }
         placed_actions: list[int] = []
         # both are generators: undo's is told each outcome, the fixed order ignores it
-        steps = (_undo_steps(scene, chosen, len(actions), rng) if policy == "undo"
-                 else (s for s in _order(inventory, mode, chosen, policy, episode, rng)))
+        if policy == "steer":
+            steps = steer_steps(scene, chosen, inventory, mode, frame, segments, steer_model, rng)
+        elif policy == "undo":
+            steps = _undo_steps(scene, chosen, len(actions), rng)
+        else:
+            steps = (s for s in _order(inventory, mode, chosen, policy, episode, rng))
         pl = None
         while True:
             try:
@@ -142,7 +153,7 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
                         rows[key].append(val)
             if not pl.e3:
                 placed_actions.append(a)
-            elif policy != "undo":  # undo restores the scene and goes on
+            elif policy not in RETRIES:  # undo and steer restore the scene and go on
                 break
     dtypes = {"pt_k": np.int64, "pt_new": np.int64, "pt_action": np.int64, "pt_e3": bool, "pt_fell": bool,
               "cp_obj": np.int64, "cp_action": np.int64, "e2_hit": bool}
@@ -162,11 +173,11 @@ _WORKER_INVENTORY: dict[str, Inventory] = {}
 
 
 def _chunk_job(inventory_path: str, mode: str, seed: int, chunk: int, chunk_episodes: int,
-               policy: str, repeat: int = 0) -> dict[str, np.ndarray]:
+               policy: str, repeat: int = 0, steer_model: str | None = None) -> dict[str, np.ndarray]:
     inv = _WORKER_INVENTORY.get(inventory_path)
     if inv is None:
         inv = _WORKER_INVENTORY[inventory_path] = load_inventory(inventory_path)
-    eps = [run_episode(inv, mode, seed, e, policy, repeat) for e in range(chunk * chunk_episodes, (chunk + 1) * chunk_episodes)]
+    eps = [run_episode(inv, mode, seed, e, policy, repeat, steer_model) for e in range(chunk * chunk_episodes, (chunk + 1) * chunk_episodes)]
     return pack_chunk(eps)
 
 
@@ -187,8 +198,10 @@ def _check_config(folder: Path, manifest: dict, config: dict) -> None:
 
 def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", workers: int | None = None,
             inventory_path: str | Path = DEFAULT_INVENTORY, chunk_episodes: int = CHUNK_EPISODES,
-            progress: bool = True, policy: str = "random", repeat: int = 0) -> CollectResult:
-    """Collect (or finish collecting) ``points`` data points into ``out``; resumable and deterministic."""
+            progress: bool = True, policy: str = "random", repeat: int = 0,
+            steer_model: str | Path | None = None) -> CollectResult:
+    """Collect (or finish collecting) ``points`` data points into ``out``; resumable and deterministic.
+    Policy ``steer`` needs ``steer_model``, a checkpoint for ``mode`` whose hash the manifest keeps."""
     if points < 1:
         raise DatasetError("--points", "must be at least 1")
     inventory = load_inventory(inventory_path)
@@ -203,11 +216,18 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
               "chunk_episodes": chunk_episodes}
     if policy != "random":  # folders collected before policies existed stay valid
         config["policy"] = policy
+    if policy == "steer":
+        if steer_model is None:
+            raise DatasetError("--steer-model", "policy steer needs a frozen checkpoint to steer by")
+        config["steer_sha256"] = steering_sha256(steer_model)
+    elif steer_model is not None:
+        raise DatasetError("--steer-model", f"only policy steer uses a model (this is policy {policy})")
     if repeat:
         config["repeat"] = repeat
     manifest = read_manifest(folder)
     if manifest is None:
         manifest = {**config, "points": points, "chunks": {}, "inventory": str(inventory_path),
+                    **({"steer_model": str(steer_model)} if steer_model is not None else {}),
                     "actions": [str(a) for a in inventory.actions(mode)]}
     else:
         _check_config(folder, manifest, config)
@@ -236,7 +256,7 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
                 while str(next_chunk) in done:
                     next_chunk += 1
                 pending[pool.submit(_chunk_job, str(inventory_path), mode, seed, next_chunk, chunk_episodes,
-                                      policy, repeat)] = next_chunk
+                                      policy, repeat, None if steer_model is None else str(steer_model))] = next_chunk
                 next_chunk += 1
             if not pending:
                 break

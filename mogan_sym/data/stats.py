@@ -1,4 +1,4 @@
-"""Dataset statistics: points per compound size, collapse rate, share of each object kind, and
+"""Dataset statistics: points (and standing points) per compound size, collapse rate, share of each object kind, and
 coverage: points per (object below, object placed) kind pair and per size."""
 
 from __future__ import annotations
@@ -12,12 +12,14 @@ from mogan_sym.inventory import Inventory
 def dataset_stats(ds: Dataset, inventory: Inventory) -> dict:
     """Counts of a dataset, as one JSON-able dict."""
     sizes: Counter[int] = Counter()
+    stood: Counter[int] = Counter()
     kinds: Counter[str] = Counter()
     pairs: Counter[str] = Counter()
     standing: Counter[str] = Counter()
     collapses = 0
     for p in ds:
         sizes[p.k] += 1
+        stood[p.k] += not p.e3
         kind = inventory.instance(p.new).kind
         kinds[kind] += 1
         pair = f"{inventory.instance(p.names[-1]).kind}|{kind}"
@@ -28,7 +30,11 @@ def dataset_stats(ds: Dataset, inventory: Inventory) -> dict:
     return {
         "points": n,
         "mode": ds.mode,
+        "policy": ds.manifest.get("policy", "random"),
+        **({"steer_sha256": ds.manifest["steer_sha256"]} if "steer_sha256" in ds.manifest else {}),
         "points_per_size": {str(k): sizes[k] for k in sorted(sizes)},
+        # E1 and E2 are learned from the placements that stood
+        "standing_per_size": {str(k): stood[k] for k in sorted(sizes)},
         "largest_compound": max(sizes) if sizes else 0,
         "collapse_rate": collapses / n if n else 0.0,
         "placed_kind_share": {k: kinds[k] / n for k in sorted(kinds)},

@@ -7,9 +7,11 @@ import shlex
 import sys
 from dataclasses import replace
 from pathlib import Path
+from typing import Sequence
 
 from mogan_sym.data import load_dataset
-from mogan_sym.data.format import dataset_inventory
+from mogan_sym.data.format import Dataset, dataset_inventory
+from mogan_sym.errors import DatasetError
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import card_path, load_autoencoder, load_model, save_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
@@ -19,26 +21,63 @@ from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_
 
 
 
-def dataset_splits(data: str | Path, ae: AutoEncoder, edges: str, seed: int = 42, points: int | None = None):
-    """(train, val, test) graphs of a dataset folder (its first ``points``), the dataset, its actions."""
-    ds = load_dataset(data, points)
-    inv = dataset_inventory(ds)
-    actions = inv.actions(ds.mode)
-    graphs = dataset_graphs(ds, ae, actions, edges)
-    return split_by_episode(graphs, seed), ds, actions
+Folders = str | Path | Sequence[str | Path]
 
 
-def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "chain:prev",
+def _folders(data: Folders) -> list[str | Path]:
+    return [data] if isinstance(data, (str, Path)) else list(data)
+
+
+def dataset_splits(data: Folders, ae: AutoEncoder, edges: str, seed: int = 42, points: int | None = None):
+    """(train, val, test) graphs of one dataset folder or several, the datasets, their actions.
+
+    Each folder is split by its own episodes (so a folder's validation split is the same with
+    or without others beside it) and the parts are joined; ``points`` takes the first folder's
+    first points only (the others whole). Every folder must be of one mode and action list.
+    """
+    parts: tuple[list, list, list] = ([], [], [])
+    sets: list[Dataset] = []
+    actions = None
+    for i, folder in enumerate(_folders(data)):
+        ds = load_dataset(folder, points if i == 0 else None)
+        acts = dataset_inventory(ds).actions(ds.mode)
+        if actions is not None and [str(a) for a in acts] != [str(a) for a in actions]:
+            raise DatasetError(str(folder), f"its actions are not those of {sets[0].folder} (mode {sets[0].mode})")
+        actions = acts
+        for whole, part in zip(parts, split_by_episode(dataset_graphs(ds, ae, acts, edges), seed)):
+            whole.extend(part)
+        sets.append(ds)
+    return parts, sets, actions
+
+
+def data_record(folder: str | Path, ds: Dataset) -> dict:
+    """What a card says of one training folder (its policy, and the model that steered it)."""
+    rec = {"folder": str(folder), "seed": ds.manifest["seed"], "mode": ds.mode, "points": len(ds),
+           "policy": ds.manifest.get("policy", "random"), "sha256": ds.sha256()}
+    if "steer_sha256" in ds.manifest:
+        rec.update(steer_model=ds.manifest.get("steer_model"), steer_sha256=ds.manifest["steer_sha256"])
+    return rec
+
+
+def card_folders(card: dict) -> tuple[list[str], list[str]]:
+    """The training folders a card names (the first, then ``data.more``) and their hashes."""
+    recs = [card["data"]] + list(card["data"].get("more", []))
+    return [r["folder"] for r in recs], [r["sha256"] for r in recs]
+
+
+def train_and_save(data: Folders, model: str, out: str | Path, edges: str = "chain:prev",
                    ae_path: str | Path = AE_PATH, cfg: TrainConfig = TrainConfig(), measure_batch1: bool = False,
                    progress: bool = True, command: str | None = None, points: int | None = None,
                    test_set: str | Path | None = None, **model_config) -> dict:
-    """Train ``model`` (with ``model_config``) on ``data`` (its first ``points``), write ``out``
+    """Train ``model`` (with ``model_config``) on ``data`` (one folder or several; the first
+    one's first ``points``), write ``out``
     (.pt) and its card; returns the card. With ``test_set`` the card also holds the errors on
     the fixed test set (:mod:`mogan_sym.collection.testset`)."""
     ae = load_autoencoder(ae_path)
-    (train, val, test), ds, actions = dataset_splits(data, ae, edges, cfg.split_seed, points)
+    (train, val, test), sets, actions = dataset_splits(data, ae, edges, cfg.split_seed, points)
+    folders = _folders(data)
     if model_config.get("stack_prior") is True:  # heights from depth_min need the camera's height
-        model_config = {**model_config, "stack_prior": float(dataset_inventory(ds).camera.height)}
+        model_config = {**model_config, "stack_prior": float(dataset_inventory(sets[0]).camera.height)}
     cfg = replace(cfg, model=model, edges=edges)
     net, info = train_model(train, val, feature_dim(actions), cfg, progress=progress, **model_config)
     table = errors_by_size(net, test)
@@ -47,9 +86,9 @@ def train_and_save(data: str | Path, model: str, out: str | Path, edges: str = "
         info["batch1_seconds_per_epoch"] = b1
         info["speedup_per_epoch_vs_batch1"] = b1 / info["seconds_per_epoch"]
     card = {
-        "data": {"folder": str(data), "seed": ds.manifest["seed"], "mode": ds.mode, "points": len(ds),
-                 "policy": ds.manifest.get("policy", "random"),
-                 "sha256": ds.sha256(), "split": {"train": len(train), "val": len(val), "test": len(test)}},
+        "data": {**data_record(folders[0], sets[0]),
+                 **({"more": [data_record(f, d) for f, d in zip(folders[1:], sets[1:])]} if len(sets) > 1 else {}),
+                 "split": {"train": len(train), "val": len(val), "test": len(test)}},
         "architecture": {k: v for k, v in net.config.items() if k != "feat_dim"},
         "train": info,
         "metrics": {"test": overall(table), "test_by_size": {str(k): v for k, v in table.items()}},

@@ -13,12 +13,16 @@ from mogan_sym.models.train import TrainConfig
 class Shipped:
     mode: str  # learned/<mode>/<model>/
     model: str
-    data: str
-    collect: str  # the command that makes ``data``
+    data: str  # the training folder, or several separated by spaces (scripts/train.py --data A B)
+    collect: str  # the command(s) that make ``data``
     edges: str
     options: dict = field(default_factory=dict)
     config: TrainConfig = TrainConfig()
     folder: str = ""  # under learned/<mode>/<model>/ (an ensemble member's ensemble/sSEED)
+
+    @property
+    def folders(self) -> list[str]:
+        return self.data.split()
 
     @property
     def out(self) -> str:
