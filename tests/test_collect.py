@@ -256,3 +256,6 @@ def test_a_steered_folder_keeps_its_models_hash_and_refuses_another(tmp_path):
         collect(tmp_path / "none", 10, seed=2, workers=1, progress=False, policy="steer")
     with pytest.raises(DatasetError, match="--steer-model"):
         collect(tmp_path / "none", 10, seed=2, workers=1, progress=False, steer_model=model)
+    with pytest.raises(DatasetError, match="not mode nonlinear"):
+        collect(tmp_path / "nl", 10, seed=2, workers=1, progress=False, policy="steer", steer_model=model,
+                mode="nonlinear")

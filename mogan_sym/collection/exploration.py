@@ -122,7 +122,7 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
             "obj_home": np.array([scene.state(nm).position for nm in chosen]),
         }
         placed_actions: list[int] = []
-        # both are generators: undo's is told each outcome, the fixed order ignores it
+        # all are generators: undo's and steer's are told each outcome, the fixed order ignores it
         if policy == "steer":
             steps = steer_steps(scene, chosen, inventory, mode, frame, segments, steer_model, rng)
         elif policy == "undo":
@@ -219,7 +219,7 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
     if policy == "steer":
         if steer_model is None:
             raise DatasetError("--steer-model", "policy steer needs a frozen checkpoint to steer by")
-        config["steer_sha256"] = steering_sha256(steer_model)
+        config["steer_sha256"] = steering_sha256(steer_model, inventory, mode)
     elif steer_model is not None:
         raise DatasetError("--steer-model", f"only policy steer uses a model (this is policy {policy})")
     if repeat:
@@ -242,6 +242,7 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
         return total
 
     workers = workers or os.cpu_count() or 1
+    steer_path = None if steer_model is None else str(Path(steer_model).resolve())  # workers may run elsewhere
     bar = tqdm(total=points, desc=f"collect {mode}", unit="pt", disable=not progress)
     bar.update(min(points, prefix_points()))
     runs = 0
@@ -256,7 +257,7 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
                 while str(next_chunk) in done:
                     next_chunk += 1
                 pending[pool.submit(_chunk_job, str(inventory_path), mode, seed, next_chunk, chunk_episodes,
-                                      policy, repeat, None if steer_model is None else str(steer_model))] = next_chunk
+                                      policy, repeat, steer_path)] = next_chunk
                 next_chunk += 1
             if not pending:
                 break

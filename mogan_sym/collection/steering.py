@@ -27,6 +27,7 @@ import torch
 
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import Inventory
+from mogan_sym.models.checkpoint import load_model
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, member_paths
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.perception.camera import DepthFrame
@@ -38,11 +39,18 @@ from mogan_sym.world import Scene
 STEER_SHARE = 0.5  # the share of steps whose tries the model orders
 
 
-def steering_sha256(model_path: str | Path) -> str:
-    """The hash of a steering checkpoint (and of its ensemble members and calibration, if any)."""
+def steering_sha256(model_path: str | Path, inventory: Inventory | None = None, mode: str | None = None) -> str:
+    """The hash of a steering checkpoint (and of its ensemble members and calibration, if any);
+    with ``inventory`` and ``mode``, the checkpoint must have been trained for that mode's actions."""
     path = Path(model_path)
     if not path.is_file():
         raise DatasetError("--steer-model", f"{path}: no such checkpoint")
+    if inventory is not None and mode is not None:
+        _, meta = load_model(path)
+        want = [str(a) for a in inventory.actions(mode)]
+        if list(meta["actions"]) != want:
+            raise DatasetError("--steer-model", f"{path}: trained for actions {', '.join(meta['actions'])}, not "
+                                                f"mode {mode}'s ({', '.join(want)})")
     h = hashlib.sha256()
     extra = path.parent / ENSEMBLE_DIR / "card.json"
     for p in member_paths(path) + ([extra] if extra.exists() else []):
