@@ -207,7 +207,6 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
     inventory = load_inventory(inventory_path)
     inventory.mode(mode)
     folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
     if policy not in POLICIES:
         raise DatasetError("--policy", f"unknown policy {policy!r} (known: {', '.join(POLICIES)})")
     if policy == "legs" and len(inventory.slots(mode)) < 3:
@@ -224,6 +223,7 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
         raise DatasetError("--steer-model", f"only policy steer uses a model (this is policy {policy})")
     if repeat:
         config["repeat"] = repeat
+    folder.mkdir(parents=True, exist_ok=True)  # after every check of the arguments
     manifest = read_manifest(folder)
     if manifest is None:
         manifest = {**config, "points": points, "chunks": {}, "inventory": str(inventory_path),
