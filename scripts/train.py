@@ -16,6 +16,17 @@ from mogan_sym.learning.paths import AE_PATH
 from mogan_sym.models.config import MODEL_NAMES, TrainConfig
 
 
+def _widths(text: str) -> tuple[int, int]:
+    """``--decoder``: two positive layer widths, e.g. 192,96."""
+    try:
+        widths = tuple(int(w) for w in text.split(","))
+    except ValueError:
+        widths = ()
+    if len(widths) != 2 or min(widths) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: two positive widths, e.g. 192,96")
+    return widths  # type: ignore[return-value]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", choices=sorted(MODEL_NAMES), default="mogan", help='model kind')
@@ -47,6 +58,7 @@ def main() -> int:
                     help="MOGAN with --e1 rise: learn the rise as a residual over 'rests on top'")
     ap.add_argument("--layers", type=int, default=None, help="MOGAN: graph layers (default 2)")
     ap.add_argument("--hidden", type=int, default=None, help="graph layer width (MOGAN default 32)")
+    ap.add_argument("--decoder", type=_widths, default=None, help="MOGAN: decoder widths, e.g. 192,96 (default 96,48)")
     ap.add_argument("--no-embed", action="store_true", help="MOGAN: no residual per-node layer")
     ap.add_argument("--paper", action="store_true", help="the paper's MOGAN: --no-embed --regression mse, step decay")
     ap.add_argument("--measure-batch1", action="store_true", help="also time an epoch at batch size 1")
@@ -62,6 +74,8 @@ def main() -> int:
                   schedule="step" if a.paper else a.schedule, curve_every=a.curve_every)
     options = {"e1": a.e1, "readout": a.readout, "layers": a.layers, "hidden": a.hidden}
     model_config = {k: v for k, v in options.items() if v is not None}
+    if a.decoder:
+        model_config["decoder"] = a.decoder
     if a.position:
         model_config["position"] = True
     if a.stack_prior:

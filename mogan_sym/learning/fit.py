@@ -69,10 +69,10 @@ def train_and_save(data: Folders, model: str, out: str | Path, edges: str = "cha
                    ae_path: str | Path = AE_PATH, cfg: TrainConfig = TrainConfig(), measure_batch1: bool = False,
                    progress: bool = True, command: str | None = None, points: int | None = None,
                    test_set: str | Path | None = None, **model_config) -> dict:
-    """Train ``model`` (with ``model_config``) on ``data`` (one folder or several; the first
-    one's first ``points``), write ``out``
-    (.pt) and its card; returns the card. With ``test_set`` the card also holds the errors on
-    the fixed test set (:mod:`mogan_sym.collection.testset`)."""
+    """Train ``model`` (with ``model_config``) on ``data`` (one folder or several; of the first,
+    its first ``points``), write ``out`` (.pt) and its card; returns the card. The card's ``data``
+    describes the first folder, ``data.more`` the others. With ``test_set`` the card also holds
+    the errors on the fixed test set (:mod:`mogan_sym.collection.testset`)."""
     ae = load_autoencoder(ae_path)
     (train, val, test), sets, actions = dataset_splits(data, ae, edges, cfg.split_seed, points)
     folders = _folders(data)
