@@ -18,8 +18,9 @@ from mogan_sym.evaluation.prediction_report import plot_tables, table_text
 
 PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
 FOLDER = {"linear": "linear", "bridge": "nonlinear"}
-# the gate: MOGAN reached 48/54 = 88.9 % on this set (2026-12-14); 0.85 leaves it two tasks of margin
-QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "threshold": 0.85}
+# the gate: MOGAN reached 51/54 = 94.4 % on this set (2026-12-15, 48/54 before the steered data); 0.88 leaves
+# it three tasks of margin (47/54 = 87.0 % fails)
+QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "threshold": 0.88}
 
 
 def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:

@@ -54,14 +54,18 @@ def _flag(key: str, value) -> str:
     return f"--{key} {value}"
 
 
-LINEAR_DATA = "data/linear50k"
-LINEAR_COLLECT = "python scripts/collect.py --points 50000 --seed 0 --out data/linear50k"
+LINEAR_DATA = "data/linear50k data/linear_steer20k"
+LINEAR_COLLECT = ("python scripts/collect.py --points 50000 --seed 0 --out data/linear50k && python scripts/collect.py "
+                  "--points 20000 --seed 1 --out data/linear_steer20k --policy steer --steer-model "
+                  "learned/linear/steer/model.pt")
 BRIDGE_DATA = "data/bridge_legs"
 BRIDGE_COLLECT = "python scripts/collect.py --points 12000 --seed 0 --out data/bridge_legs --mode nonlinear --policy legs"
 
-# every shipped model trains for at most 25 minutes on 2 cores (the budget is 30); batches of
-# 256 for 150 epochs (lr 8e-3, 11 minutes) were tried 2026-12-15 and not shipped (README "Training")
-LINEAR_CONFIG = TrainConfig(schedule="cosine", max_epochs=60, patience=60, max_seconds=1500.0, curve_every=5)
+# every shipped model trains for at most 25 minutes on 2 cores (the budget is 30). The linear models
+# since 2026-12-15: the random 50,000 points and 20,000 steered ones, batches of 256 for 150 epochs (lr 8e-3,
+# ~17 minutes a model; the same regime on the random points alone was not better: README "Training")
+LINEAR_CONFIG = TrainConfig(batch_size=256, lr=8e-3, schedule="cosine", max_epochs=150, patience=150,
+                            max_seconds=1500.0, curve_every=5)
 BRIDGE_CONFIG = TrainConfig(schedule="cosine", max_epochs=80, patience=80, max_seconds=1500.0, curve_every=5)
 MOGAN_OPTIONS = {"e1": "rise"}
 
