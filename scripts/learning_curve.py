@@ -6,7 +6,7 @@
 
 Each size trains the shipped MOGAN configuration on the first N points (same epochs and schedule)
 into <out>/mogan_<N>/model.pt (kept: a finished size is not retrained), then scores it; the size
-the shipped MOGAN was trained on (same data folder, all of it) is the shipped checkpoint itself.
+the shipped MOGAN was trained on (that folder alone, all of it) is the shipped checkpoint itself.
 Writes <out>.json and <out>.png and prints the table.
 """
 
@@ -43,7 +43,7 @@ def main() -> int:
     card = json.loads(card_path(shipped).read_text()) if card_path(shipped).exists() else {"data": {}}
     for n in [int(p) for p in a.points.split(",") if p]:
         path = base / f"mogan_{n}" / "model.pt"
-        if (a.epochs is None and card["data"].get("points") == n
+        if (a.epochs is None and card["data"].get("points") == n and not card["data"].get("more")
                 and Path(card["data"].get("folder", "")).resolve() == Path(a.data).resolve()):
             path = shipped
         elif not (path.exists() and path.with_name("card.json").exists()):
