@@ -33,6 +33,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mogan_sym.backends import executor
+from mogan_sym.collection.retries import first_standing
 from mogan_sym.collection.steering import steer_steps, steering_sha256
 from mogan_sym.data.format import (FORMAT_VERSION, EpisodeRecord, load_dataset, pack_chunk, read_manifest,
                                    write_chunk, write_manifest)
@@ -75,18 +76,12 @@ def _undo_steps(scene: Scene, names: list[str], n_actions: int, rng: np.random.G
     """
     left = [str(n) for n in names]
     while left:
-        saved = scene.save()
-        stood = None
-        for name in [str(n) for n in rng.permutation(left)]:
-            pl = yield name, int(rng.integers(n_actions))
-            if not pl.e3:
-                stood = name
-                break
-            scene.restore(saved)
-        scene.forget(saved)
+        order = [str(n) for n in rng.permutation(left)]
+        # each try's action is drawn when it is tried, not before
+        stood = yield from first_standing(scene, ((n, int(rng.integers(n_actions))) for n in order))
         if stood is None:
             return
-        left.remove(stood)
+        left.remove(stood[0])
 
 
 def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy: str = "random",

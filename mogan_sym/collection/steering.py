@@ -25,6 +25,7 @@ from typing import Iterator, Sequence
 import numpy as np
 import torch
 
+from mogan_sym.collection.retries import first_standing
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import Inventory
 from mogan_sym.models.checkpoint import load_model
@@ -100,18 +101,11 @@ def steer_steps(scene: Scene, names: list[str], inventory: Inventory, mode: str,
                 if every[i][0] not in seen:
                     seen.add(every[i][0])
                     tries.append(every[i])
-        saved = scene.save()
-        stood = None
-        for name, a in tries:
-            pl = yield name, a
-            if not pl.e3:
-                stood = (name, a, pl)
-                break
-            scene.restore(saved)
-        scene.forget(saved)
+        stood = yield from first_standing(scene, tries)
         if stood is None:
             return
-        measured = measured_child(measured, stood[0], actions[stood[1]], stood[2], kinds)
+        name, a, pl = stood
+        measured = measured_child(measured, name, actions[a], pl, kinds)
 
 
 class _one_thread:
