@@ -80,8 +80,19 @@ class RiskyRuleOracle(RuleOracle):
 def brute_force(task, oracle) -> tuple[float | None, list[State]]:
     """The best score over every order and action sequence (exhaustive, for small tasks), with
     the goal's per-step and plan risk limits."""
-    goal = task.goal
     best, best_states = None, []
+    for s, sc in every_plan(task, oracle):
+        if best is None or sc > best + 1e-9:
+            best, best_states = sc, [s]
+        elif abs(sc - best) <= 1e-9:
+            best_states.append(s)
+    return best, best_states
+
+
+def every_plan(task, oracle) -> list[tuple[State, float]]:
+    """Every finished plan that meets the goal within its risk limits, with its score (exhaustive)."""
+    goal = task.goal
+    out = []
     kinds = task.info.identity
     n = len(task.objects)
     lengths = [n] if goal.use_all else range(1, n + 1)
@@ -96,9 +107,5 @@ def brute_force(task, oracle) -> tuple[float | None, list[State]]:
                         break
                 if s.collapsed or s.size != m or goal.violated(s) or s.risk > goal.max_plan_risk + 1e-9:
                     continue
-                sc = goal.objective.score(s)
-                if best is None or sc > best + 1e-9:
-                    best, best_states = sc, [s]
-                elif abs(sc - best) <= 1e-9:
-                    best_states.append(s)
-    return best, best_states
+                out.append((s, goal.objective.score(s)))
+    return out

@@ -11,7 +11,7 @@ from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.spec import task_from_dict
 from mogan_sym.solve import make_oracle, plan
 from mogan_sym.verify import execute
-from tests.planning_helpers import brute_force
+from tests.planning_helpers import brute_force, every_plan
 
 
 def sim_solve(spec: dict):
@@ -78,11 +78,14 @@ def test_learned_search_equals_brute_force(objects, objective):
     task = task_from_dict({"objects": objects, "objective": objective}, "case.yaml")
     oracle = make_oracle(task, "learned")
     r = plan(task, oracle)
-    best, _ = brute_force(task, oracle)
-    if best is None:
+    plans = every_plan(task, oracle)
+    if not plans:
         assert r.status == "no-plan"
-    else:
-        assert r.status == "optimal" and r.score == pytest.approx(best)
+    else:  # the least risky plan within the objective's slack of the best
+        best = max(sc for _, sc in plans)
+        window = [s.risk for s, sc in plans if sc >= best - task.goal.objective.slack - 1e-9]
+        assert r.status == "optimal" and r.state.risk == pytest.approx(min(window))
+        assert r.score >= best - task.goal.objective.slack - 1e-9
 
 
 def test_learned_oracle_caches_prefix_rises_per_state_without_changing_a_prediction():

@@ -9,7 +9,7 @@ import pytest
 
 from mogan_sym.planning.search import search
 from mogan_sym.planning.spec import task_from_dict
-from tests.planning_helpers import RiskyRuleOracle, brute_force
+from tests.planning_helpers import RiskyRuleOracle, brute_force, every_plan
 
 POOL = ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5", "ball_1", "cube"]
 KINDS = ("pole", "ring", "cup", "ball", "cube")
@@ -93,3 +93,57 @@ def test_improve_seconds_ends_the_search_soon_after_the_first_plan():
                    Budget(improve_seconds=1e-9, width=1))
     assert full.status == "optimal" and quick.status == "best-within-budget"
     assert quick.stats.expanded < full.stats.expanded and quick.score <= full.score
+
+
+def test_slack_returns_the_safest_plan_near_the_best_as_brute_force_does():
+    # 60 random tasks, narrow and wide rounds; in two of them (36, 59) a search that stops at the
+    # best score's bound instead of the window's misses the safer plan
+    telling = 0
+    for seed in range(60):
+        rng = random.Random(100 + seed)
+        objects = rng.sample(POOL, rng.randint(3, 6))
+        slack = rng.choice([0.01, 0.03, 0.1])
+        spec = {"objects": objects, "use_all": rng.random() < 0.3, "budget": {"width": rng.choice([1, 4, 64])},
+                "objective": {rng.choice(["maximize", "minimize"]): "height", "slack": slack}}
+        task, oracle, r = run(spec, lambda t: risky(t, rng))
+        plans = every_plan(task, oracle)
+        best = max(sc for _, sc in plans)
+        safest = min(s.risk for s, sc in plans if sc >= best - slack - 1e-9)
+        assert r.status == "optimal" and r.state.risk == pytest.approx(safest), seed
+        assert task.goal.objective.score(r.state) >= best - slack - 1e-9
+        telling += safest < min(s.risk for s, sc in plans if sc >= best - 1e-9) - 1e-9
+    assert telling >= 10  # tasks where the best plan is not the safest near it
+
+
+class NamedRisk(RiskyRuleOracle):
+    """Collapse risk by the names of the object below and the one placed."""
+
+    def _one(self, q):
+        o = super()._one(q)
+        p = self.risk.get((q.state.names[-1], q.name), 0.0) if q.state.size else 0.0
+        return type(o)(o.e1, o.e2, o.hit, max(o.p_collapse, p), o.box)
+
+
+def test_slack_trades_a_little_height_for_a_safer_plan():
+    # rings stacked under the pole make 22 cm at risk 0.4; the pole on ring_12 alone 20 cm at
+    # risk 0.3; on ring_9 alone 19 cm at no risk
+    spec = {"objects": ["pole", "ring_12", "ring_9"], "use_all": False, "budget": {"width": 1}}
+    risk = {("ring_12", "ring_9"): 0.4, ("ring_9", "ring_12"): 0.4, ("ring_12", "pole"): 0.3}
+
+    def oracle_of(t):
+        base = risky(t)
+        return NamedRisk(base.sizes, base.kinds, risk, {})
+
+    got = {}
+    for slack in (0.0, 0.02, 0.03):
+        _, _, r = run({**spec, "objective": {"maximize": "height", "slack": slack}}, oracle_of)
+        got[slack] = (round(r.state.height, 3), round(r.state.risk, 3))
+    assert got == {0.0: (0.22, 0.4), 0.02: (0.2, 0.3), 0.03: (0.19, 0.0)}
+
+
+def test_slack_defaults_to_the_tolerance_and_a_target_has_none():
+    objs = {"objects": ["ball_1", "cup_10_5"]}
+    of = lambda objective: task_from_dict({**objs, "objective": objective}, "t").goal.objective.slack  # noqa: E731
+    assert of({"maximize": "height"}) == 0.01 and of({"maximize": "height", "tolerance": 0.02}) == 0.02
+    assert of({"minimize": "occluded"}) == 0.0 and of({"maximize": "height", "slack": 0.0}) == 0.0
+    assert of({"target": "height", "value": 0.1}) == 0.0 and of({"closest": "height", "value": 0.1}) == 0.01

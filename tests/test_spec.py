@@ -51,6 +51,7 @@ def test_every_domain_loads():
     ({"constraints": [{"bridge": {"legs": ["left", "right"]}}]}, "constraints[0].bridge.legs[0]: unknown slot 'left'"),
     ({"constraints": [{"bridge": {"span": 2}}]}, "constraints[0].bridge.span: unknown key"),
     ({"budget": {"seconds": -1}}, "budget.seconds: Input should be greater than 0"),
+    ({"objective": {"maximize": "height", "slack": -0.01}}, "objective.slack: Input should be greater than or equal to 0"),
     ({"verify": {"seeds": [0]}}, "verify.seeds: 0 is the search's seed"),
     ({"define": [{"name": "pole", "kind": "cube", "height": 0.1, "width": 0.1, "depth": 0.1, "mass": 0.1}]},
      "define[0] (pole).name: 'pole' is already an inventory object"),

@@ -114,7 +114,11 @@ def test_bilevel_plans_as_well_as_the_search(name):
     oracle = make_oracle(task)
     direct, bilevel = plan(task, oracle), plan_bilevel(task, oracle)
     assert bilevel.planner["proposals"] >= 1 and bilevel.planner["level"] in ("symbolic", "refined")
-    assert bilevel.score == pytest.approx(direct.score, abs=1e-6)
+    # both choose the least risky plan within the objective's slack of the best; identical objects
+    # (ball_1, ball_2), which the search merges, differ in the oracle by perception noise only
+    slack = task.goal.objective.slack
+    assert bilevel.score == pytest.approx(direct.score, abs=slack + 1e-6)
+    assert bilevel.state.risk <= direct.state.risk + 1e-3
     assert bilevel.stats.seconds >= bilevel.planner["symbolic_seconds"] > 0
 
 

@@ -28,6 +28,7 @@ class Objective:
     value: float | None = None  # target
     tolerance: float = 0.0  # how far a target may be missed, and a measured value may differ from a promised one
     confidence: float | None = None  # optimise the one-sided bound of the value at this level, not its mean
+    slack: float = 0.0  # plans scored within this of the best count as equally good: the least risky is chosen
 
     @property
     def z(self) -> float:
@@ -98,6 +99,8 @@ class Objective:
         if self.quantity is None:
             return "any plan that meets the constraints"
         at = f" (its {self.confidence:g} confidence bound)" if self.confidence else ""
+        if self.slack > 0:
+            at += f", the least risky plan within {self.slack:g} {self.quantity.unit} of the best"
         if self.sense == "target":
             return f"{self.quantity.label()} = {self.value:g} +- {self.tolerance:g} {self.quantity.unit}{at}"
         if self.sense == "closest":

@@ -5,15 +5,17 @@ lower predicted collapse risk first; with no objective, whose score is the plan'
 first, safer first, then nearer to meeting the constraints, e.g. a bridge's legs more even) and asks the oracle once for all their children, so the oracle sees wide
 batches (a slow oracle asks for fewer, in chunks). A child predicted to collapse (or whose
 collapse probability reaches the goal's ``max_risk``, or whose plan risk 1 - prod(1 - p_i)
-passes ``max_plan_risk``) is cut; a child whose bound cannot beat the best plan found so far,
-or whose constraints can no longer hold, is not expanded; identical objects in swapped order
-give one merged state. The result says honestly what it
-is: ``optimal`` (under the oracle and the goal's bound), ``best-within-budget``, or ``no-plan``
-with the reason.
+passes ``max_plan_risk``) is cut; a child that can neither beat the best plan found so far nor
+give a safer plan within the objective's ``slack`` of it, or whose constraints can no longer
+hold, is not expanded; identical objects in swapped order give one merged state. The plan
+returned is the least risky of those predicted within ``slack`` of the best score (slack 0: the
+best, the safer of equal ones). The result says honestly what it is: ``optimal`` (under the
+oracle and the goal's bound), ``best-within-budget``, or ``no-plan`` with the reason.
 """
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import itertools
 import time
@@ -77,6 +79,44 @@ class SearchResult:
 Progress = Callable[[SearchStats, "float | None"], None]
 
 
+@dataclass
+class Choice:
+    """The plan a search returns: of the finished plans scored within ``slack`` of the best score
+    found, the least risky (then the higher score). Risk only grows along a branch, so a branch
+    can be dropped when its bound cannot reach the window, or when a plan already found scores
+    at least its bound at no more risk: whatever the window becomes, that plan is in it whenever
+    one of the branch's is, and is as safe."""
+
+    slack: float = 0.0
+    best_score: float = -float("inf")
+    chosen: State | None = None
+    score: float | None = None  # the chosen plan's
+    pool: list[tuple[float, State]] = field(default_factory=list)  # plans in the window, best score first
+    _safest: list[float] = field(default_factory=list)  # _safest[i]: the least risk among pool[:i + 1]
+
+    def offer(self, s: State, score: float) -> None:
+        if score > self.best_score:
+            self.best_score = score
+            self.pool = [p for p in self.pool if p[0] >= score - self.slack - EPS]
+        if score >= self.best_score - self.slack - EPS:
+            bisect.insort(self.pool, (score, s), key=lambda p: -p[0])
+            self.score, self.chosen = min(self.pool, key=lambda p: (p[1].risk, -p[0]))
+            self._safest = list(itertools.accumulate((p[1].risk for p in self.pool), min))
+
+    def out_of_reach(self, bound: float) -> bool:
+        """Whether no plan under this bound can enter the window (nor can any later in a heap ordered by bound)."""
+        return self.chosen is not None and bound < self.best_score - self.slack - EPS
+
+    def useless(self, bound: float, risk: float) -> bool:
+        """Whether a branch with this bound and risk can change the choice."""
+        if self.chosen is None:
+            return False
+        if self.out_of_reach(bound):
+            return True
+        n = bisect.bisect_right(self.pool, -(bound - EPS), key=lambda p: -p[0])  # the plans scoring >= bound
+        return n > 0 and self._safest[n - 1] <= risk + EPS
+
+
 def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], kinds: Mapping[str, str],
            budget: Budget = Budget(), progress: Progress | None = None,
            incumbent: State | None = None) -> SearchResult:
@@ -109,14 +149,13 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
         return (-b, -s.size, s.risk) if by_bound else (-s.size, s.risk, goal.distance(s), -b)
 
     heap = [(*priority(root, goal.objective.bound(root, reach)), next(tie), root)]
-    best: State | None = None
-    best_score = -float("inf")
+    choice = Choice(goal.objective.slack)
     if incumbent is not None and goal.finished(incumbent) and not goal.violated(incumbent):
-        best, best_score = incumbent, goal.objective.score(incumbent)
+        choice.offer(incumbent, goal.objective.score(incumbent))
     rejected: Counter[str] = Counter()
     blocked: Counter[str] = Counter()
     out_of_budget = False
-    found_at: float | None = t0 if best is not None else None  # when the first plan was found
+    found_at: float | None = t0 if choice.chosen is not None else None  # when the first plan was found
     while heap:
         now = time.perf_counter()
         if stats.expanded >= budget.expansions or now - t0 > budget.seconds or (
@@ -127,11 +166,12 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
         while heap and len(batch) < width:
             item = heapq.heappop(heap)
             s = item[-1]
-            if goal.objective.bound(s, reach) <= best_score + EPS:
-                if by_bound:
-                    stats.pruned_bound += 1 + len(heap)  # the heap is ordered: nothing left can do better
-                    heap.clear()
-                    break
+            b = goal.objective.bound(s, reach)
+            if by_bound and choice.out_of_reach(b):
+                stats.pruned_bound += 1 + len(heap)  # the heap is ordered: nothing left can do better
+                heap.clear()
+                break
+            if choice.useless(b, s.risk):
                 stats.pruned_bound += 1
                 continue
             batch.append(s)
@@ -187,9 +227,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                     sc = goal.objective.score(child)
                     graph.nodes[cid]["score"] = round(sc, 6)  # a plan: the drawing ranks branches by it
                     found_at = time.perf_counter() if found_at is None else found_at
-                    if sc > best_score + EPS or (best is not None and abs(sc - best_score) <= EPS
-                                                 and child.risk < best.risk):
-                        best, best_score = child, sc
+                    choice.offer(child, sc)
             if not child.left:
                 continue
             if not goal.possible(child, reach):
@@ -197,19 +235,20 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                 blocked.update(c.describe() for c in goal.constraints if not c.possible(child, reach))
                 continue
             b = goal.objective.bound(child, reach)
-            if b <= best_score + EPS:
+            if choice.useless(b, child.risk):
                 stats.pruned_bound += 1
                 continue
             heapq.heappush(heap, (*priority(child, b), next(tie), child))
         if progress is not None:
             stats.seconds = time.perf_counter() - t0
-            progress(stats, best_score if best is not None else None)
+            progress(stats, choice.score)
     stats.seconds = time.perf_counter() - t0
+    best = choice.chosen
     mark_chosen(graph, ids.get(best.key) if best is not None else None)
     if best is not None:
         status: Status = "best-within-budget" if out_of_budget else "optimal"
         reason = "budget reached before the search could prove optimality" if out_of_budget else ""
-        return SearchResult(status, best, best_score, reason, stats, graph)
+        return SearchResult(status, best, choice.score, reason, stats, graph)
     return SearchResult("no-plan", None, None, _no_plan_reason(stats, rejected, blocked, out_of_budget, budget),
                         stats, graph)
 

@@ -12,7 +12,9 @@ max_risk: 0.5                      # cut placements predicted to collapse with t
 max_plan_risk: 0.5                 # cut plans whose risk 1 - prod(1 - p_i) would pass this (MAX_PLAN_RISK)
 objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01};
                                    # tolerance: how far measured may differ from predicted (1 cm; counts exact);
-                                   # confidence: 0.9 optimises the value's 90 % one-sided bound, not its mean
+                                   # confidence: 0.9 optimises the value's 90 % one-sided bound, not its mean;
+                                   # slack: plans predicted within it of the best count as equally good and the
+                                   # least risky of them is chosen (default: the tolerance; a target's: 0)
 constraints:                       # any number
   - {quantity: occluded, min: 1}
   - {bridge: {legs: [left, right], top: center, tolerance: 0.01}}
@@ -45,6 +47,7 @@ from mogan_sym.yaml_io import read_yaml
 
 LEARNED = Path(__file__).resolve().parents[2] / "learned"
 MAX_PLAN_RISK = 0.5  # the default plan-risk limit: chosen on seed 0 (1.0: 203/240, 0.5: 205/240), README "Results"
+SLACK = 1.0  # the default objective.slack as a share of the tolerance: chosen on seed 0 (0: 209/240, 0.5 and 1: 217), README "Results"
 
 
 class SpecError(MoganError):
@@ -80,6 +83,7 @@ class ObjectiveSpec(BaseModel):
     value: float | None = None
     tolerance: float | None = Field(default=None, ge=0)  # default: 0.01 for lengths (m), 0 for counts
     confidence: float | None = Field(default=None, ge=0.5, lt=1)  # optimise this one-sided bound, not the mean
+    slack: float | None = Field(default=None, ge=0)  # plans predicted within it of the best: the least risky wins
 
 
 class SpecFile(_Strict):
@@ -173,19 +177,21 @@ def parse_objective(where: str, spec: ObjectiveSpec | None, info: TaskInfo) -> O
     params = dict(spec.model_extra or {})
     q = _quantity(where, f"objective.{sense}", getattr(spec, sense), params, info)
     tol = q.default_tolerance if spec.tolerance is None else spec.tolerance
+    # a target's tolerance already makes every plan within it equally good
+    slack = (0.0 if sense == "target" else SLACK * tol) if spec.slack is None else spec.slack
     if sense in ("maximize", "minimize"):
         if spec.value is not None:
             raise SpecError(where, f"objective.value: only a target or closest takes a value (this objective is {sense})")
-        return Objective(sense, q, tolerance=tol, confidence=spec.confidence)
+        return Objective(sense, q, tolerance=tol, confidence=spec.confidence, slack=slack)
     if spec.value is None:
         raise SpecError(where, f"objective.value: {'a target' if sense == 'target' else 'closest'} needs a value")
     if sense == "closest":  # any value can be approached; the tolerance is only the promise's
-        return Objective("closest", q, spec.value, tol, spec.confidence)
+        return Objective("closest", q, spec.value, tol, spec.confidence, slack)
     lo, hi = q.limits()
     if not lo - tol <= spec.value <= hi + tol:
         raise SpecError(where, f"objective.value: {spec.value:g} {q.unit} is outside what these objects allow "
                                f"for {q.label()} ({lo:.3f} to {hi:.3f}, e.g. all of them stacked)")
-    return Objective("target", q, spec.value, tol, spec.confidence)
+    return Objective("target", q, spec.value, tol, spec.confidence, slack)
 
 
 def parse_constraint(where: str, i: int, raw: dict, info: TaskInfo, slots: tuple[str, ...]) -> Constraint:
