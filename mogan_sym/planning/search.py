@@ -92,16 +92,19 @@ class Choice:
     chosen: State | None = None
     score: float | None = None  # the chosen plan's
     pool: list[tuple[float, State]] = field(default_factory=list)  # plans in the window, best score first
-    _safest: list[float] = field(default_factory=list)  # _safest[i]: the least risk among pool[:i + 1]
+    _safest: list[float] | None = None  # _safest[i]: the least risk among pool[:i + 1] (None: to recompute)
 
     def offer(self, s: State, score: float) -> None:
         if score > self.best_score:
             self.best_score = score
             self.pool = [p for p in self.pool if p[0] >= score - self.slack - EPS]
+            if self.chosen is not None and self.score < score - self.slack - EPS:  # out of the window now
+                self.score, self.chosen = min(self.pool, key=lambda p: (p[1].risk, -p[0]), default=(None, None))
         if score >= self.best_score - self.slack - EPS:
             bisect.insort(self.pool, (score, s), key=lambda p: -p[0])
-            self.score, self.chosen = min(self.pool, key=lambda p: (p[1].risk, -p[0]))
-            self._safest = list(itertools.accumulate((p[1].risk for p in self.pool), min))
+            self._safest = None
+            if self.chosen is None or (s.risk, -score) < (self.chosen.risk, -self.score):
+                self.score, self.chosen = score, s
 
     def out_of_reach(self, bound: float) -> bool:
         """Whether no plan under this bound can enter the window (nor can any later in a heap ordered by bound)."""
@@ -113,6 +116,8 @@ class Choice:
             return False
         if self.out_of_reach(bound):
             return True
+        if self._safest is None:
+            self._safest = list(itertools.accumulate((p[1].risk for p in self.pool), min))
         n = bisect.bisect_right(self.pool, -(bound - EPS), key=lambda p: -p[0])  # the plans scoring >= bound
         return n > 0 and self._safest[n - 1] <= risk + EPS
 
