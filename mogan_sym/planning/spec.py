@@ -46,7 +46,9 @@ from mogan_sym.planning.state import State
 from mogan_sym.yaml_io import read_yaml
 
 LEARNED = Path(__file__).resolve().parents[2] / "learned"
-MAX_PLAN_RISK = 0.5  # the default plan-risk limit: chosen on seed 0 (1.0: 203/240, 0.5: 205/240), README "Results"
+# the default plan-risk limit: chosen on seed 0 (1.0: 203/240, 0.5: 205/240); with the slack, 0.3 / 0.4 / 0.5 / 0.7 / 1.0:
+# 215 / 218 / 217 / 216 / 216, kept (README "Results")
+MAX_PLAN_RISK = 0.5
 SLACK = 1.0  # the default objective.slack as a share of the tolerance: chosen on seed 0 (0: 209/240, 0.5 and 1: 217), README "Results"
 
 
