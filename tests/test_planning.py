@@ -115,6 +115,8 @@ def test_bridge_constraint_finds_legs_and_a_top():
 def test_readme_example_goal_type_plugs_in():
     from mogan_sym.planning import QUANTITIES, Quantity, register_quantity
 
+    shipped = QUANTITIES.pop("resting", None)  # domains/resting.yaml's plugin, if a test loaded it before
+
     @register_quantity
     class RestingPairs(Quantity):
         name, unit = "resting", "objects"
@@ -131,6 +133,8 @@ def test_readme_example_goal_type_plugs_in():
         assert r.status == "optimal" and r.score == 2
     finally:
         QUANTITIES.pop("resting")
+        if shipped is not None:
+            QUANTITIES["resting"] = shipped
 
 
 def test_the_time_budget_holds_inside_a_round_for_a_slow_oracle():
