@@ -5,11 +5,11 @@ lower predicted collapse risk first; with no objective, whose score is the plan'
 first, safer first, then nearer to meeting the constraints, e.g. a bridge's legs more even) and asks the oracle once for all their children, so the oracle sees wide
 batches (a slow oracle asks for fewer, in chunks). A child predicted to collapse (or whose
 collapse probability reaches the goal's ``max_risk``, or whose plan risk 1 - prod(1 - p_i)
-passes ``max_plan_risk``) is cut; a child that can neither beat the best plan found so far nor
-give a safer plan within the objective's ``slack`` of it, or whose constraints can no longer
-hold, is not expanded; identical objects in swapped order give one merged state. The plan
-returned is the least risky of those predicted within ``slack`` of the best score (slack 0: the
-best, the safer of equal ones). The result says honestly what it is: ``optimal`` (under the
+passes ``max_plan_risk``) is cut; a child whose bound cannot reach within the objective's
+``slack`` of the best plan found so far, or that a found plan dominates (scoring at least the
+child's bound at no more risk), or whose constraints can no longer hold, is not expanded;
+identical objects in swapped order give one merged state. The plan returned is the least risky
+of those predicted within ``slack`` of the best score (slack 0: the best, the safer of equal ones). The result says honestly what it is: ``optimal`` (under the
 oracle and the goal's bound), ``best-within-budget``, or ``no-plan`` with the reason.
 """
 
@@ -91,8 +91,9 @@ class Choice:
     best_score: float = -float("inf")
     chosen: State | None = None
     score: float | None = None  # the chosen plan's
-    pool: list[tuple[float, State]] = field(default_factory=list)  # plans in the window, best score first
-    _safest: list[float] | None = None  # _safest[i]: the least risk among pool[:i + 1] (None: to recompute)
+    pool: list[tuple[float, State]] = field(default_factory=list, repr=False)  # plans in the window, best first
+    # _safest[i]: the least risk among pool[:i + 1] (None: to recompute)
+    _safest: list[float] | None = field(default=None, init=False, repr=False)
 
     def offer(self, s: State, score: float) -> None:
         if score > self.best_score:
