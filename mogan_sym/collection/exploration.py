@@ -12,6 +12,10 @@ episodes take the whole set. Random exploration gives 46 of 5000 linear points a
 size 10 and none past 11; this policy reached 12 (the test set's ``tall`` part; a ball on top
 with no cup or ring left ends it).
 
+Policy ``deep`` (any mode) is ``undo`` that also undoes a placement that stood when nothing left
+stands on it, and tries the next object in its place (a depth-first search over orders in the
+scene, at most ``DEEP_TRIES`` placements an episode): ``undo`` never passed size 12.
+
 Policy ``steer`` (any mode) is ``undo`` with tries ordered, at about every second step, by a
 frozen model's predicted collapse over two placements (:mod:`mogan_sym.collection.steering`).
 
@@ -33,7 +37,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mogan_sym.backends import executor
-from mogan_sym.collection.retries import first_standing
+from mogan_sym.collection.retries import backtracking, first_standing
 from mogan_sym.collection.steering import steer_steps, steering_sha256
 from mogan_sym.data.format import (FORMAT_VERSION, EpisodeRecord, load_dataset, pack_chunk, read_manifest,
                                    write_chunk, write_manifest)
@@ -43,8 +47,8 @@ from mogan_sym.perception import crop_objects, segment_by_mask
 from mogan_sym.world import Scene
 
 CHUNK_EPISODES = 8
-POLICIES = ("random", "legs", "undo", "steer")
-RETRIES = ("undo", "steer")  # policies that undo a collapse and go on, over the whole set
+POLICIES = ("random", "legs", "undo", "steer", "deep")
+RETRIES = ("undo", "steer", "deep")  # policies that undo a collapse and go on, over the whole set
 
 
 def _order(inventory: Inventory, mode: str, chosen: list[str], policy: str, episode: int,
@@ -116,12 +120,14 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
             "obj_depth": np.array([[crops[nm].depth_min, crops[nm].depth_max] for nm in chosen], dtype=np.float32),
             "obj_home": np.array([scene.state(nm).position for nm in chosen]),
         }
-        placed_actions: list[int] = []
+        placed_actions: dict[str, int] = {}  # by name: policy deep undoes placements that stood
         # all are generators: undo's and steer's are told each outcome, the fixed order ignores it
         if policy == "steer":
             steps = steer_steps(scene, chosen, inventory, mode, frame, segments, steer_model, rng)
         elif policy == "undo":
             steps = _undo_steps(scene, chosen, len(actions), rng)
+        elif policy == "deep":
+            steps = backtracking(scene, chosen, len(actions), rng)
         else:
             steps = (s for s in _order(inventory, mode, chosen, policy, episode, rng))
         pl = None
@@ -141,13 +147,13 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
                     points[key].append(val)
                 for i, nm in enumerate(pl.before.names):
                     b = pl.before.states[i]
-                    for key, val in (("cp_obj", index[nm]), ("cp_action", placed_actions[i]), ("cp_pos", b.position),
+                    for key, val in (("cp_obj", index[nm]), ("cp_action", placed_actions[nm]), ("cp_pos", b.position),
                                      ("cp_quat", b.orientation), ("cp_aabb", b.aabb),
                                      ("cp_aabb_after", pl.after.states[i].aabb), ("e1", pl.e1[i]),
                                      ("e2", pl.e2[i]), ("e2_hit", pl.e2_hit[i])):
                         rows[key].append(val)
             if not pl.e3:
-                placed_actions.append(a)
+                placed_actions[name] = a
             elif policy not in RETRIES:  # undo and steer restore the scene and go on
                 break
     dtypes = {"pt_k": np.int64, "pt_new": np.int64, "pt_action": np.int64, "pt_e3": bool, "pt_fell": bool,

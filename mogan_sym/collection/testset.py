@@ -3,7 +3,9 @@
 ``python scripts/collect_testset.py`` collects, per mode, with seeds no training set uses:
 
 * linear ``random`` -- random exploration, the paper's distribution (sizes 1-8 are scored here);
-* linear ``tall`` -- policy ``undo`` (compounds that keep standing; sizes 9-14 are scored here);
+* linear ``tall`` -- policy ``undo`` (compounds that keep standing) and ``deep`` -- policy ``deep``
+  (undo that also backs up over placements that stood: it reaches 13-14); sizes 9-14 are scored
+  on both together;
 * nonlinear ``random`` and ``legs`` -- random and bridge-curious exploration (both scored);
 * ``repeat1``, ``repeat2`` (and ``tall_repeat1``) -- the first episodes of ``random`` (``tall``)
   replayed with the same objects, spawn places, order and actions under placement noise of
@@ -42,13 +44,13 @@ class Part:
 
 
 PARTS: dict[str, tuple[Part, ...]] = {
-    "linear": (Part("random", 900001, 3000), Part("tall", 900002, 2000, "undo"),
+    "linear": (Part("random", 900001, 3000), Part("tall", 900002, 2000, "undo"), Part("deep", 900003, 1500, "deep"),
                Part("repeat1", 900001, 1000, repeat=1), Part("repeat2", 900001, 1000, repeat=2),
                Part("tall_repeat1", 900002, 1000, "undo", repeat=1)),
     "nonlinear": (Part("random", 900011, 1500), Part("legs", 900012, 1000, "legs"),
                   Part("repeat1", 900011, 500, repeat=1), Part("repeat2", 900011, 500, repeat=2)),
 }
-SCORED = {"linear": ("random", "tall"), "nonlinear": ("random", "legs")}
+SCORED = {"linear": ("random", "tall", "deep"), "nonlinear": ("random", "legs")}
 FLOORS = {"linear": (("random", "repeat1", "repeat2"), ("tall", "tall_repeat1")),
           "nonlinear": (("random", "repeat1", "repeat2"),)}
 
@@ -77,11 +79,11 @@ def scored_parts(folder: str | Path, mode: str) -> dict[str, Dataset]:
 
 
 def size_rule(mode: str, part: str, k: int) -> bool:
-    """Which part a size is scored on: linear sizes 1-8 on ``random``, 9-14 on ``tall``; every
-    size of both nonlinear parts."""
+    """Which part a size is scored on: linear sizes 1-8 on ``random``, 9-14 on ``tall`` and
+    ``deep``; every size of both nonlinear parts."""
     if mode != "linear":
         return True
-    return k >= TALL if part == "tall" else k < TALL
+    return k >= TALL if part in ("tall", "deep") else k < TALL
 
 
 def _points_by_key(ds: Dataset) -> dict[tuple, object]:
