@@ -95,12 +95,14 @@ def test_deep_stops_after_its_tries_and_backs_up_after_width_objects():
     assert len(tries) == 2 and not scene.saves  # one on the table, one on it (collapsed), then back up to the root
 
 
-def test_deep_episode_backs_up_over_placements_that_stood(inventory):
-    """A real episode: some placement that stood is later undone, and the next try starts from the
-    same compound (objects, actions, boxes) as the earlier point at that size."""
-    from mogan_sym.collection.exploration import run_episode
+def test_deep_episode_backs_up_over_placements_that_stood(inventory, monkeypatch):
+    """A real episode (cut to 40 tries): some placement that stood is later undone, and the next try
+    starts from the same compound (objects, actions, boxes) as the earlier point at that size."""
+    from mogan_sym.collection import exploration
 
-    ep = run_episode(inventory, "linear", 5, 0, "deep")
+    monkeypatch.setattr(exploration, "DEEP_TRIES", 40)
+    ep = exploration.run_episode(inventory, "linear", 5, 0, "deep")
+    assert len(ep.points["pt_k"]) == 39  # the first placement (on the table) is no data point
     k, e3 = ep.points["pt_k"], ep.points["pt_e3"]
     assert int(k.max()) >= 9
     rows = np.concatenate([[0], np.cumsum(k)])

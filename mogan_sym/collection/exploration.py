@@ -37,7 +37,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mogan_sym.backends import executor
-from mogan_sym.collection.retries import backtracking, first_standing
+from mogan_sym.collection.retries import DEEP_TRIES, backtracking, first_standing
 from mogan_sym.collection.steering import steer_steps, steering_sha256
 from mogan_sym.data.format import (FORMAT_VERSION, EpisodeRecord, load_dataset, pack_chunk, read_manifest,
                                    write_chunk, write_manifest)
@@ -127,7 +127,7 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
         elif policy == "undo":
             steps = _undo_steps(scene, chosen, len(actions), rng)
         elif policy == "deep":
-            steps = backtracking(scene, chosen, len(actions), rng)
+            steps = backtracking(scene, chosen, len(actions), rng, max_tries=DEEP_TRIES)
         else:
             steps = (s for s in _order(inventory, mode, chosen, policy, episode, rng))
         pl = None

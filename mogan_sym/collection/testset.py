@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mogan_sym.collection.exploration import collect
+from mogan_sym.collection.exploration import CHUNK_EPISODES, collect
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import Dataset
 from mogan_sym.errors import DatasetError
@@ -41,10 +41,11 @@ class Part:
     points: int
     policy: str = "random"
     repeat: int = 0
+    chunk_episodes: int = CHUNK_EPISODES  # deep episodes give ~95 points each: small chunks, so that no chunk is surplus
 
 
 PARTS: dict[str, tuple[Part, ...]] = {
-    "linear": (Part("random", 900001, 3000), Part("tall", 900002, 2000, "undo"), Part("deep", 900003, 1500, "deep"),
+    "linear": (Part("random", 900001, 3000), Part("tall", 900002, 2000, "undo"), Part("deep", 900003, 1500, "deep", chunk_episodes=2),
                Part("repeat1", 900001, 1000, repeat=1), Part("repeat2", 900001, 1000, repeat=2),
                Part("tall_repeat1", 900002, 1000, "undo", repeat=1)),
     "nonlinear": (Part("random", 900011, 1500), Part("legs", 900012, 1000, "legs"),
@@ -61,7 +62,7 @@ def collect_testset(out: str | Path = DEFAULT_TEST, workers: int | None = None, 
     for mode, parts in PARTS.items():
         for p in parts:
             r = collect(Path(out) / mode / p.name, p.points, seed=p.seed, mode=mode, workers=workers,
-                        progress=progress, policy=p.policy, repeat=p.repeat)
+                        progress=progress, policy=p.policy, repeat=p.repeat, chunk_episodes=p.chunk_episodes)
             result.setdefault(mode, {})[p.name] = (r.points, r.sha256)
     return result
 
