@@ -114,3 +114,12 @@ def test_deep_episode_backs_up_over_placements_that_stood(inventory, monkeypatch
         assert ep.rows["cp_obj"][here].tolist() == ep.rows["cp_obj"][nxt].tolist()
         assert ep.rows["cp_action"][here].tolist() == ep.rows["cp_action"][nxt].tolist()
         assert np.allclose(ep.rows["cp_aabb"][here], ep.rows["cp_aabb"][nxt], atol=2e-3)
+
+
+def test_the_test_sets_deep_part_is_scored_with_tall_at_sizes_9_and_up():
+    from mogan_sym.collection.testset import PARTS, SCORED, size_rule
+
+    deep = next(p for p in PARTS["linear"] if p.name == "deep")
+    assert deep.policy == "deep" and deep.seed not in {p.seed for p in PARTS["linear"] if p.name != "deep"}
+    assert "deep" in SCORED["linear"]
+    assert [size_rule("linear", "deep", k) for k in (8, 9, 13)] == [False, True, True]
