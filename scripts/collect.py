@@ -23,8 +23,9 @@ def main() -> int:
                                                      "orientations, the bridge set)")
     ap.add_argument("--policy", default="random", help="random (the paper's); legs (nonlinear: every second "
                     "episode starts with two even legs at the outer slots); undo (a collapse is undone and another "
-                    "object tried); steer (undo, with tries ordered by --steer-model's predicted collapse); deep (undo that also "
-                    "undoes a placement that stood when nothing left stands on it: a depth-first search, to sizes 13-14)")
+                    "object tried); steer (undo, with tries ordered by --steer-model's predicted collapse); deep (undo "
+                    "that also undoes a placement that stood when nothing left stands on it: a depth-first search, "
+                    "to size 13)")
     ap.add_argument("--steer-model", default=None, help="policy steer: the frozen checkpoint that orders the tries "
                                                         "(e.g. learned/linear/steer/model.pt; its hash goes in the manifest)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")

@@ -121,7 +121,7 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
             "obj_home": np.array([scene.state(nm).position for nm in chosen]),
         }
         placed_actions: dict[str, int] = {}  # by name: policy deep undoes placements that stood
-        # all are generators: undo's and steer's are told each outcome, the fixed order ignores it
+        # all are generators: undo's, steer's and deep's are told each outcome, the fixed order ignores it
         if policy == "steer":
             steps = steer_steps(scene, chosen, inventory, mode, frame, segments, steer_model, rng)
         elif policy == "undo":
@@ -154,7 +154,7 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
                         rows[key].append(val)
             if not pl.e3:
                 placed_actions[name] = a
-            elif policy not in RETRIES:  # undo and steer restore the scene and go on
+            elif policy not in RETRIES:  # undo, steer and deep restore the scene and go on
                 break
     dtypes = {"pt_k": np.int64, "pt_new": np.int64, "pt_action": np.int64, "pt_e3": bool, "pt_fell": bool,
               "cp_obj": np.int64, "cp_action": np.int64, "e2_hit": bool}

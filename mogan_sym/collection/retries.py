@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Generator, Iterable
 
+import numpy as np
+
 from mogan_sym.world import Scene
 
 
@@ -29,7 +31,7 @@ DEEP_TRIES = 96  # placements per episode of policy ``deep`` (collapses and undo
 DEEP_WIDTH = 4  # objects tried at one level of policy ``deep`` before it backs up a level
 
 
-def backtracking(scene: Scene, names: Iterable[str], n_actions: int, rng,
+def backtracking(scene: Scene, names: Iterable[str], n_actions: int, rng: np.random.Generator,
                  max_tries: int = DEEP_TRIES, width: int = DEEP_WIDTH) -> Generator[tuple[str, int], object, None]:
     """Policy ``deep``: a depth-first search over placements in the scene, told each outcome by ``send``.
 
@@ -42,7 +44,8 @@ def backtracking(scene: Scene, names: Iterable[str], n_actions: int, rng,
     """
     left = [str(n) for n in names]
     placed: list[str] = []
-    stack = [(scene.save(), [str(n) for n in rng.permutation(left)][:width])]  # per level: the scene before it, its untried objects
+    # per level: the scene before its placement, and its untried objects
+    stack = [(scene.save(), [str(n) for n in rng.permutation(left)][:width])]
     tries = 0
     try:
         while tries < max_tries:

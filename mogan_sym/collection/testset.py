@@ -4,7 +4,7 @@
 
 * linear ``random`` -- random exploration, the paper's distribution (sizes 1-8 are scored here);
 * linear ``tall`` -- policy ``undo`` (compounds that keep standing) and ``deep`` -- policy ``deep``
-  (undo that also backs up over placements that stood: it reaches 13-14); sizes 9-14 are scored
+  (undo that also backs up over placements that stood: it reaches 13); sizes 9-14 are scored
   on both together;
 * nonlinear ``random`` and ``legs`` -- random and bridge-curious exploration (both scored);
 * ``repeat1``, ``repeat2`` (and ``tall_repeat1``) -- the first episodes of ``random`` (``tall``)
@@ -41,11 +41,13 @@ class Part:
     points: int
     policy: str = "random"
     repeat: int = 0
-    chunk_episodes: int = CHUNK_EPISODES  # deep episodes give ~95 points each: small chunks, so that no chunk is surplus
+    # deep episodes give ~95 points each: small chunks, so that little is simulated past the points asked
+    chunk_episodes: int = CHUNK_EPISODES
 
 
 PARTS: dict[str, tuple[Part, ...]] = {
-    "linear": (Part("random", 900001, 3000), Part("tall", 900002, 2000, "undo"), Part("deep", 900003, 1500, "deep", chunk_episodes=2),
+    "linear": (Part("random", 900001, 3000), Part("tall", 900002, 2000, "undo"),
+               Part("deep", 900003, 1500, "deep", chunk_episodes=2),
                Part("repeat1", 900001, 1000, repeat=1), Part("repeat2", 900001, 1000, repeat=2),
                Part("tall_repeat1", 900002, 1000, "undo", repeat=1)),
     "nonlinear": (Part("random", 900011, 1500), Part("legs", 900012, 1000, "legs"),
