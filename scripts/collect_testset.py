@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Collect the fixed held-out test sets (both modes, every part): python scripts/collect_testset.py
 
-Seeds no training set uses; random exploration, a tall slice from policy undo, and repeats of
+Seeds no training set uses; random exploration, a tall slice from policies undo and deep, and repeats of
 the same ordered objects under other placement noise (the data's floor). Resumes when re-run.
 Ends with one line per part: ``<mode>/<part> <N> points sha256 <hex>``.
 """
