@@ -31,7 +31,8 @@ from mogan_sym.data.format import Dataset
 from mogan_sym.errors import DatasetError
 
 DEFAULT_TEST = Path("data/test")
-TALL = 9  # sizes from here on are scored on the tall part
+TALL = 9  # sizes from here on are scored on the tall parts
+TALL_PARTS = ("tall", "deep")  # the linear parts of compounds that keep standing
 
 
 @dataclass(frozen=True)
@@ -86,7 +87,7 @@ def size_rule(mode: str, part: str, k: int) -> bool:
     ``deep``; every size of both nonlinear parts."""
     if mode != "linear":
         return True
-    return k >= TALL if part in ("tall", "deep") else k < TALL
+    return k >= TALL if part in TALL_PARTS else k < TALL
 
 
 def _points_by_key(ds: Dataset) -> dict[tuple, object]:
