@@ -66,24 +66,49 @@ def _tail(s: State, k: int) -> list[tuple[str, str]]:
     return [(n, str(a)) for n, a in zip(s.names[k:], s.actions[k:])]
 
 
-def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None = None,
+SIM = "sim"  # run_closed_loop's oracle for the ceiling: the simulator itself, at the scene's present state
+
+
+def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | None = None,
                     pictures: bool = False) -> ClosedLoopRun:
     """Execute ``task`` closed loop in a scene seeded ``seed``, re-planning with ``oracle`` after
     every placement (``first``: the plan to start from, else one is searched; ``pictures``: keep
-    the frames, as :func:`~mogan_sym.verify.execute` does)."""
+    the frames, as :func:`~mogan_sym.verify.execute` does).
+
+    ``oracle="sim"`` is the ceiling: every plan is searched by the simulator oracle over the
+    executed scene's own present state (:class:`~mogan_sym.oracles.sim.SceneSimOracle`; it knows
+    the real compound and the physics, not the noise to come). That scene keeps waiting objects in
+    the simulation (``park=False``) so that it can come back to the present after each search.
+    """
+    from mogan_sym.oracles.sim import SceneSimOracle
     from mogan_sym.reporting.pictures import Pictures, view_box
 
     t0 = time.perf_counter()
     kinds = task.info.identity
-    plan = first if first is not None else search(task.root(), task.goal, oracle, task.actions, kinds,
-                                                  task.budget).state
+    ceiling = oracle == SIM
     belief = task.root()
     measured = task.root()
     steps, vsteps = [], []
     sides = []
-    framing = None if plan is None else view_box(plan)  # the first plan's compound frames every side view
     replans = changes = 0
-    with Scene(task.inventory, list(task.objects), seed=seed) as scene:
+    with Scene(task.inventory, list(task.objects), seed=seed, park=not ceiling) as scene:
+        planner = SceneSimOracle(scene, task.seed) if ceiling else oracle
+
+        def replan(root: State) -> State | None:
+            if isinstance(planner, SceneSimOracle):
+                planner.rebase(root.names, root.actions)
+            else:
+                forget = getattr(planner, "forget", None)
+                if forget is not None and root.size:
+                    forget()  # the believed boxes changed: nothing cached for them holds
+            try:
+                return search(root, task.goal, planner, task.actions, kinds, task.budget).state
+            finally:
+                if isinstance(planner, SceneSimOracle):
+                    planner.resume()
+
+        plan = first if first is not None else replan(belief)
+        framing = None if plan is None else view_box(plan)  # the first plan's compound frames every side view
         while plan is not None and belief.size < plan.size:
             j = belief.size
             name, action = plan.names[j], plan.actions[j]
@@ -103,18 +128,17 @@ def run_closed_loop(task: Task, oracle: Oracle, seed: int, first: State | None =
             if pl.e3 or not belief.left:
                 plan = _rebased(plan, belief) if not pl.e3 else plan
                 break
-            forget = getattr(oracle, "forget", None)
-            if forget is not None:
-                forget()  # the believed boxes changed: nothing cached for them holds
-            r = search(belief, task.goal, oracle, task.actions, kinds, task.budget)
+            new = replan(belief)
             replans += 1
-            if r.state is None:  # nothing better known: keep to the old plan from what was seen
+            if new is None:  # nothing better known: keep to the old plan from what was seen
                 plan = _rebased(plan, belief)
                 continue
-            step.plan_changed = _tail(r.state, belief.size) != _tail(plan, belief.size)
+            step.plan_changed = _tail(new, belief.size) != _tail(plan, belief.size)
             changes += step.plan_changed
-            plan = r.state
+            plan = new
         frame = scene.render()
+        if isinstance(planner, SceneSimOracle):
+            planner.close()
     final = plan if plan is not None else belief
     v = judge_measured(task, final, measured, vsteps, frame, seed)
     v.pictures = Pictures(frame, sides) if pictures else None

@@ -13,7 +13,9 @@ placed) kind pairs and the error by depth below the top. ``plans``: plan success
 size (paper Table III) with a random-plan row. ``bridge``: the ablation (paper Table V).
 ``--closed-loop`` executes each learned model's plan one placement at a time, observing the
 compound with the depth camera and re-planning the rest (same tables, cell by cell comparable).
-A model name ``NAME-single`` is the first member of NAME's ensemble alone.
+A model name ``NAME-single`` is the first member of NAME's ensemble alone; ``sim`` plans with the
+simulator oracle (seeded by the protocol, not by the verification seeds; closed loop: the
+ceiling, re-planning over the executed scene itself).
 ``all`` runs everything into results/REPORT.md; ``--quick`` (fixed seed, 54 tasks at sizes
 2-4, 3 bridges) exits 1 if MOGAN's plan success is below the gate (evaluation.QUICK) or not
 ahead of random orders.
@@ -42,7 +44,7 @@ def main() -> int:
     ap.add_argument("what", choices=["prediction", "plans", "bridge", "all"], help='prediction error, plan success, the bridge ablation, or all of them with REPORT.md')
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--plot", default=None, help="where to write the plot (default results/<what>.png)")
-    ap.add_argument("--models", default="mogan,mds", help='comma-separated models to plan with (plans)')
+    ap.add_argument("--models", default="mogan,mds", help='comma-separated models to plan with (plans; sim: the simulator oracle)')
     ap.add_argument("--sizes", type=size_range, default=[2, 3, 4, 5], help='compound sizes, e.g. 2-5')
     ap.add_argument("--configs", type=int, default=10, help="object sets per size")
     ap.add_argument("--seed", type=int, default=0, help="the protocol's seed (object sets, spawn places, noise)")

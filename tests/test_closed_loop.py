@@ -11,7 +11,9 @@ import pytest
 
 from mogan_sym.closed_loop import observed, run_closed_loop
 from mogan_sym.inventory import load_inventory
-from mogan_sym.oracles.sim import SimOracle
+from mogan_sym.oracles.sim import SceneSimOracle, SimOracle, _path, noise_rng
+from mogan_sym.planning.oracle import Query
+from mogan_sym.world.scene import Scene
 from mogan_sym.perception.camera import CameraModel, load_depth
 from mogan_sym.perception.compound import observe_tops, with_observed_tops
 from mogan_sym.planning.spec import load_spec, task_from_dict
@@ -90,3 +92,50 @@ def test_observed_keeps_a_hidden_objects_belief():
                     np.zeros((j, 4), bool), False, 0.0, task.info.identity, 0.002)
     belief, tops = observed(s, frame)
     assert tops[-1] is None and np.array_equal(belief.boxes, s.boxes) and belief.sigma == s.sigma
+
+
+def _placed(task, scene, j: int):
+    """``task.root()`` grown by the scene's first ``j`` placed objects, with their measured boxes."""
+    s = task.root()
+    snap = scene.snapshot()
+    for k in range(j):
+        s = s.child(snap.names[k], snap.actions[k], snap.states[k].aabb, np.zeros((k, 2)), np.zeros((k, 4)),
+                    np.zeros((k, 4), bool), False, 0.0, task.info.identity)
+    return s
+
+
+def test_the_ceilings_oracle_answers_from_the_executed_scene_not_from_a_replay():
+    """Rebased on a scene where the cup was placed with the execution's own noise, the oracle's
+    cube lands where the scene's would (a replay of the cup under the oracle's noise: 1 mm off),
+    and resume() gives the scene back as it was."""
+    task = task_from_dict({"objects": ["cup_10_5", "cube", "ring_12"], "objective": {"maximize": "height"}}, "t")
+    a = task.actions[0]
+    with Scene(task.inventory, list(task.objects), seed=5, park=False) as scene:
+        scene.place("cup_10_5", a)
+        here = _placed(task, scene, 1)
+        oracle = SceneSimOracle(scene, seed=9)
+        oracle.rebase(here.names, here.actions)
+        cube, ring = oracle.predict([Query(here, "cube", a), Query(here, "ring_12", a)])
+        oracle.resume()
+        assert scene.placed == ("cup_10_5",)
+        real = scene.place("cube", a, rng=noise_rng(9, _path(("cup_10_5", "cube"), (a, a))))
+        assert np.abs(cube.box - real.after.states[-1].aabb).max() < 1e-4
+        oracle.close()
+    replay = SimOracle(task.inventory, task.objects, seed=9).predict([Query(here, "cube", a)])[0]
+    assert np.abs(replay.box - cube.box).max() > 3e-4  # the test tells the two apart
+
+
+def test_the_simulator_closed_loop_ceiling_predicts_each_step_and_keeps_the_executions_noise():
+    """The ceiling (oracle "sim") re-plans after every placement over the executed scene: its
+    plan's prediction of each step is what then happens, to 2 mm (a cup, a cube and a ring have
+    one way to land), and the execution's result is the open loop's of the same plan under the
+    same seed (the searches between placements do not draw from the execution's noise)."""
+    from mogan_sym.verify import execute
+
+    task = task_from_dict({"objects": ["cup_10_5", "cube", "ring_12"], "objective": {"maximize": "height"}}, "t")
+    run = run_closed_loop(task, "sim", seed=1003)
+    assert run.verification.success and run.replans == 2
+    for step in run.steps:
+        assert step.predicted_top == pytest.approx(step.measured_top, abs=0.002)
+    opened = execute(task, run.final_plan, 1003)
+    assert run.verification.value == pytest.approx(opened.value, abs=0.001)

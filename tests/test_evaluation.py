@@ -59,3 +59,15 @@ def test_closed_loop_rows_have_the_open_loop_layout():
             assert set(cells) == set(opened["results"][model][task])
             assert set(cells["2"]) == set(opened["results"][model][task]["2"])
     assert closed["results"]["random"] == opened["results"]["random"]  # random orders stay open loop
+
+
+def test_the_simulator_row_open_and_closed_loop():
+    """``sim`` plans with the simulator oracle (the protocol's seed, apart from the verification
+    seeds); closed loop it is the ceiling, re-planning over the executed scene."""
+    opened = run_plans(["sim"], [2], 1, seed=3, workers=1)
+    closed = run_plans(["sim"], [2], 1, seed=3, workers=1, closed_loop=True)
+    for r in (opened, closed):
+        cells = [c["2"] for c in r["results"]["sim"].values()]
+        assert len(cells) == 6 and sum(c["success"] for c in cells) >= 5
+        assert sum(c.get("within_budget", 0) for c in cells) == 0  # every search proved its plan
+    assert closed["execution"]["runs"] == 6 * len(VERIFY_SEEDS) and closed["execution"]["replans"] >= 6 * len(VERIFY_SEEDS)

@@ -23,8 +23,8 @@ from mogan_sym.oracles.observe import photograph
 from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, judged, optimum, random_plan,
                                  sample_sets, sim_optimum, task_specs, verify_many)
 from mogan_sym.planning.spec import model_path, task_from_dict
-from mogan_sym.closed_loop import run_closed_loop
-from mogan_sym.solve import plan
+from mogan_sym.closed_loop import SIM, run_closed_loop
+from mogan_sym.solve import plan, sim_oracle
 from mogan_sym.verify import execute
 
 
@@ -57,13 +57,13 @@ def _closed_loop_job(job: tuple[dict, str, tuple[int, ...], float]) -> list[tupl
     task = task_from_dict(spec, f"eval:{spec.get('task', '')}")
     task = replace(task, budget=replace(task.budget, seconds=seconds))
     key = (m, task.objects, task.actions, task.seed)
-    if key not in _WORKER_ORACLES:
+    if key not in _WORKER_ORACLES and m != SIM:
         if len(_WORKER_ORACLES) >= 8:
             _WORKER_ORACLES.clear()
         _WORKER_ORACLES[key] = learned_oracle(m, task, photograph(task.inventory, task.objects, task.seed))
     out = []
     for sd in seeds:
-        run = run_closed_loop(task, _WORKER_ORACLES[key], sd)
+        run = run_closed_loop(task, SIM if m == SIM else _WORKER_ORACLES[key], sd)
         out.append((run.verification.goal_met, run.verification.value, run.replans, run.plan_changes))
     return out
 
@@ -94,8 +94,10 @@ def execute_many(jobs: list, closed: list, workers: int, progress=None) -> tuple
 def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, workers: int = 2,
               exhaustive: bool = True, sim_seconds: float = 12.0, budget_seconds: float = 30.0,
               closed_loop: bool = False, max_plan_risk: float | None = None, planner: str = "search") -> dict:
-    """The plan-success table for ``models`` (names under learned/linear/, plus ``random``); with
-    ``closed_loop`` every learned model's plan is executed closed loop (random orders stay open);
+    """The plan-success table for ``models`` (names under learned/linear/, plus ``random``, and
+    ``sim``: the simulator oracle's own plans, searched with the protocol's seed, which the
+    verification seeds are apart from); with ``closed_loop`` every model's plan is executed closed
+    loop (random orders stay open; ``sim`` re-plans over the executed scene: the ceiling);
     ``max_plan_risk`` sets the planner's plan-risk limit in every task (default: the spec default);
     ``planner="bilevel"`` plans through the learned symbols (cells then count ``symbolic``: plans
     whose proposal held unchanged, and ``proposal_held``: tasks with a proposal that passed the check)."""
@@ -143,6 +145,12 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                     cell["unproven"] += 1
                 if m == "random":
                     state, secs = random_plan(task, rng), 0.0
+                elif m == SIM:
+                    if m not in oracles:
+                        oracles[m] = sim_oracle(task)  # one per set: its answers hold for every task of it
+                    r = plan(task, oracles[m])
+                    state, secs = r.state, r.stats.seconds
+                    cell["within_budget"] = cell.get("within_budget", 0) + (r.status == "best-within-budget")
                 else:
                     if m not in oracles:
                         frame = frame if frame is not None else photograph(task.inventory, task.objects, task.seed)
@@ -161,6 +169,8 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                 jobs.append((spec, _steps(state), seeds))
                 closed.append((m, budget_seconds) if closed_loop and m != "random" else None)
                 meta.append((m, tname, obj_set.size, opt, proven, task))
+        if SIM in oracles:
+            oracles[SIM].close()
     plan_bar.close()
     t_plan = time.perf_counter() - t0 - t_enum
     vbar = tqdm(total=len(jobs), desc="execute in PyBullet" + (" (closed loop)" if closed_loop else ""), unit="plan")

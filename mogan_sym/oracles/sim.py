@@ -74,6 +74,41 @@ class SimOracle:
         self.scene.close()
 
 
+class SceneSimOracle(SimOracle):
+    """The simulator oracle over the scene being acted on: the closed loop's ceiling. Rooted with
+    :meth:`rebase` at what the scene holds now (the real compound after the placements executed so
+    far, not a replay of them), it answers queries there as :class:`SimOracle` does (each query's
+    noise from this oracle's seed and its path, never the scene's own generator, so the execution's
+    noise stays its own); :meth:`resume` puts the scene back where the execution stands. The scene
+    needs ``park=False`` and is not closed with the oracle."""
+
+    def __init__(self, scene: Scene, seed: int = 0) -> None:
+        self.seed = seed
+        self.scene = scene
+        self._saved = {}
+        self._known = {}
+        self.placements = 0
+        self._root: SavedScene | None = None
+
+    def rebase(self, names: tuple[str, ...], actions: tuple[Action, ...]) -> None:
+        """Search from the scene's present state, which holds ``names`` placed with ``actions``."""
+        self.close()
+        self._root = self.scene.save()
+        self._saved = {_path(names, actions): self._root}
+        self._known = {}
+
+    def resume(self) -> None:
+        """Put the scene back at the state of the last :meth:`rebase` (the execution goes on from it)."""
+        if self._root is not None:
+            self.scene.restore(self._root)
+
+    def close(self) -> None:
+        for saved in self._saved.values():
+            self.scene.forget(saved)
+        self._saved = {}
+        self._root = None
+
+
 _WORKER: SimOracle | None = None
 
 
