@@ -11,7 +11,7 @@ from pathlib import Path
 import networkx as nx
 from tqdm import tqdm
 
-from mogan_sym.closed_loop import run_closed_loop
+from mogan_sym.closed_loop import SIM, run_closed_loop
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.oracles.sim import ParallelSimOracle, SimOracle
@@ -176,8 +176,9 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     if graph is not None:
         nx.write_graphml(result.graph, str(graph))
         report.files.append(Path(graph))
+    # closed loop with the simulator: the ceiling, its re-plans over the executed scene itself
     judge(report, verify, render is not None or report_dir is not None, against_sim,
-          oracle if closed_loop else None)
+          (SIM if oracle_kind == SIM else oracle) if closed_loop else None)
     close = getattr(oracle, "close", None)
     if close is not None:
         close()
@@ -212,7 +213,7 @@ def simulator_search(task: Task) -> tuple[SearchResult, list[Verification]]:
 
 
 def judge(report: Report, verify: bool = True, pictures: bool = False, against_sim: bool = False,
-          closed_loop: Oracle | None = None) -> Report:
+          closed_loop: Oracle | str | None = None) -> Report:
     """Verify ``report``'s plan under every verification seed and, with ``against_sim``, compare
     it with the simulator oracle's own optimum (the verdicts ``goal_met``, ``promise_kept``,
     ``optimal``). With a ``closed_loop`` oracle each seed's execution re-plans with it after every
