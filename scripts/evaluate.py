@@ -60,6 +60,8 @@ def main() -> int:
     ap.add_argument("--bridge-models", default="mogan,mogaan,moffan", help="bridge: the models compared")
     ap.add_argument("--budget", type=float, default=10.0,
                     help="bridge: seconds each search goes on improving a plan once it has one (default 10)")
+    ap.add_argument("--improve-expansions", type=int, default=None,
+                    help="bridge: instead of --budget, how many more states each search expands once it has a plan")
     ap.add_argument("--max-plan-risk", type=float, default=None,
                     help="plans: the planner's plan-risk limit in every task (default: the spec default)")
     add_backend_args(ap)
@@ -97,7 +99,7 @@ def main() -> int:
         return 0
     if a.what == "bridge":
         r = run_bridges([m for m in a.bridge_models.split(",") if m], 10, a.seed, closed_loop=a.closed_loop,
-                        budget_seconds=a.budget)
+                        budget_seconds=a.budget, improve_expansions=a.improve_expansions)
         loop_line(r, a)
         if a.json:
             print(json.dumps({m: {k: v for k, v in c.items() if k != "seconds"} for m, c in r["results"].items()}))

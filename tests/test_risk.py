@@ -4,6 +4,7 @@ equal to exhaustive enumeration (the bound and pruning stay admissible)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 import random
 import pytest
 
@@ -93,6 +94,21 @@ def test_improve_seconds_ends_the_search_soon_after_the_first_plan():
                    Budget(improve_seconds=1e-9, width=1))
     assert full.status == "optimal" and quick.status == "best-within-budget"
     assert quick.stats.expanded < full.stats.expanded and quick.score <= full.score
+
+
+def test_improve_expansions_ends_the_search_a_fixed_number_of_states_after_the_first_plan():
+    from mogan_sym.planning.search import Budget
+
+    rng = random.Random(5)
+    task = task_from_dict({"objects": ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5"]}, "risk.yaml")
+    oracle = risky(task, rng)
+    runs = [search(task.root(), task.goal, oracle, task.actions, task.info.identity,
+                   Budget(improve_expansions=n, width=1)) for n in (1, 5, 5)]
+    assert all(r.status == "best-within-budget" for r in runs)
+    assert runs[1].stats.expanded - runs[0].stats.expanded == 4  # counted from the first plan, not the start
+    assert runs[0].stats.expanded == runs[0].stats.first_plan_expanded + 1
+    untimed = [replace(r.stats, seconds=0, oracle_seconds=0) for r in runs[1:]]
+    assert untimed[0] == untimed[1]  # the machine's speed plays no part
 
 
 def test_slack_returns_the_safest_plan_near_the_best_as_brute_force_does():

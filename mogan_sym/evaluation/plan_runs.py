@@ -228,10 +228,11 @@ BRIDGE_IMPROVE_SECONDS = 10.0  # as domains/bridge.yaml: a bridge search rarely 
 
 
 def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2, closed_loop: bool = False,
-                budget_seconds: float | None = BRIDGE_IMPROVE_SECONDS) -> dict:
+                budget_seconds: float | None = BRIDGE_IMPROVE_SECONDS, improve_expansions: int | None = None) -> dict:
     """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations
     (``closed_loop``: executed closed loop; ``budget_seconds``: how long each search goes on looking
-    for a safer plan once it has one; None: to the end of the spec's budget)."""
+    for a safer plan once it has one; None: to the end of the spec's budget; ``improve_expansions``:
+    instead, how many more states it expands)."""
     from mogan_sym.inventory import load_inventory
 
     inv = load_inventory()
@@ -240,7 +241,10 @@ def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2,
     specs = [{"task": f"bridge_{i}", "mode": "nonlinear", "objects": sorted(rng.sample(pool, 6)), "seed": seed,
               "constraints": [{"bridge": {"legs": ["left", "right"], "top": "center", "tolerance": 0.01}}]}
              for i in range(n)]
-    if budget_seconds is not None:
+    if improve_expansions is not None:
+        for spec in specs:
+            spec["budget"] = {"improve_expansions": improve_expansions}
+    elif budget_seconds is not None:
         for spec in specs:
             spec["budget"] = {"improve_seconds": budget_seconds}
     results = {m: {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "seconds": 0.0} for m in models}
@@ -257,11 +261,12 @@ def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2,
                 continue
             jobs.append((spec, _steps(r.state), VERIFY_SEEDS[:1]))
             closed.append((m, task.budget.seconds) if closed_loop else None)
-            meta.append((m, spec["task"], _steps(r.state)))
+            meta.append((m, spec["task"], _steps(r.state), r.stats))
     outcomes, loops = execute_many(jobs, closed, workers)
     plans = []
-    for (m, name, steps), runs in zip(meta, outcomes):
+    for (m, name, steps, stats), runs in zip(meta, outcomes):
         ok = runs[0][0]
         results[m]["success" if ok else "failure"] += 1
-        plans.append({"model": m, "task": name, "plan": steps, "success": ok})
+        plans.append({"model": m, "task": name, "plan": steps, "success": ok, "expanded": stats.expanded,
+                      "first_plan_expanded": stats.first_plan_expanded})
     return {"results": results, "tasks": specs, "plans": plans, "execution": {"closed_loop": closed_loop, **loops}}

@@ -40,6 +40,8 @@ class Budget:
     seconds: float = 60.0
     width: int = 64  # states expanded per oracle call
     improve_seconds: float | None = None  # once a plan is found, search this long for a better one (None: to the end)
+    improve_expansions: int | None = None  # ... or expand this many more states (a budget that does not depend
+                                          # on the machine's speed or load: the evaluation's)
 
 
 @dataclass
@@ -53,6 +55,7 @@ class SearchStats:
     pruned_bound: int = 0
     pruned_constraint: int = 0
     finished_rejected: int = 0
+    first_plan_expanded: int | None = None  # states expanded when the first plan was found
     seconds: float = 0.0
     oracle_seconds: float = 0.0
 
@@ -162,10 +165,13 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     blocked: Counter[str] = Counter()
     out_of_budget = False
     found_at: float | None = t0 if choice.chosen is not None else None  # when the first plan was found
+    stats.first_plan_expanded = 0 if found_at is not None else None
     while heap:
         now = time.perf_counter()
-        if stats.expanded >= budget.expansions or now - t0 > budget.seconds or (
-                found_at is not None and budget.improve_seconds is not None and now - found_at > budget.improve_seconds):
+        if stats.expanded >= budget.expansions or now - t0 > budget.seconds or (found_at is not None and (
+                (budget.improve_seconds is not None and now - found_at > budget.improve_seconds)
+                or (budget.improve_expansions is not None
+                    and stats.expanded - stats.first_plan_expanded >= budget.improve_expansions))):
             out_of_budget = True
             break
         batch: list[State] = []
@@ -232,7 +238,8 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                 else:
                     sc = goal.objective.score(child)
                     graph.nodes[cid]["score"] = round(sc, 6)  # a plan: the drawing ranks branches by it
-                    found_at = time.perf_counter() if found_at is None else found_at
+                    if found_at is None:
+                        found_at, stats.first_plan_expanded = time.perf_counter(), stats.expanded
                     choice.offer(child, sc)
             if not child.left:
                 continue
