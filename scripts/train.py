@@ -61,6 +61,8 @@ def main() -> int:
     ap.add_argument("--decoder", type=_widths, default=None, help="MOGAN: decoder widths, e.g. 192,96 (default 96,48)")
     ap.add_argument("--no-embed", action="store_true", help="MOGAN: no residual per-node layer")
     ap.add_argument("--paper", action="store_true", help="the paper's MOGAN: --no-embed --regression mse, step decay")
+    ap.add_argument("--split", action="store_true", help="MDS: three networks, one per effect, each early-stopped "
+                                                        "on its own effect (as MOGAN's); default: the paper's one")
     ap.add_argument("--measure-batch1", action="store_true", help="also time an epoch at batch size 1")
     a = ap.parse_args()
     from mogan_sym.data import load_dataset
@@ -80,6 +82,8 @@ def main() -> int:
         model_config["position"] = True
     if a.stack_prior:
         model_config["stack_prior"] = True
+    if a.split:
+        model_config["split"] = True
     if a.no_embed or a.paper:
         model_config["embed"] = False
     card = train_and_save(a.data, a.model, out, edges, a.ae, cfg, measure_batch1=a.measure_batch1, points=a.points,

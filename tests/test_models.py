@@ -43,10 +43,10 @@ def test_graph_models_take_any_size_from_1_to_20(name):
     assert torch.isfinite(p.e1).all() and torch.isfinite(p.e3).all()
 
 
-@pytest.mark.parametrize("name", ["mds", "moffan"])
-def test_padded_models_take_up_to_14_and_say_so_beyond(name):
+@pytest.mark.parametrize("name,config", [("mds", {}), ("mds", {"split": True}), ("moffan", {})])
+def test_padded_models_take_up_to_14_and_say_so_beyond(name, config):
     rng = np.random.default_rng(0)
-    model = make_model(name, F)
+    model = make_model(name, F, **config)
     with torch.no_grad():
         p = model(Batch.from_data_list([graph(k, rng) for k in range(1, 15)]))
         assert p.e1.shape == (105, 2)
@@ -228,3 +228,31 @@ def test_training_on_two_folders_keeps_each_folders_own_split(tmp_path):
     folders, hashes = card_folders(card)
     assert folders == [str(shard), str(other)] and hashes[0] == hashes[1] == sets1[0].sha256()
     assert card["data"]["points"] == 100 and card["data"]["split"]["val"] == 2 * len(val1)
+
+
+def test_the_split_mds_is_three_networks_each_stopped_on_its_own_effect():
+    """As MOGAN's: every weight belongs to one effect's group, so that each group keeps its own
+    best epoch; the paper's single network has one group judged on the summed loss."""
+    torch.manual_seed(0)
+    split, single = make_model("mds", F, split=True), make_model("mds", F)
+    assert 44_000 <= split.parameter_count() <= 52_000
+    groups = split.stopping_groups()
+    assert sorted(groups.values()) == [("e1",), ("e2", "hit"), ("e3",)]
+    weights = [n for n, _ in split.named_parameters()]
+    assert all(sum(n.startswith(g) for g in groups) == 1 for n in weights)
+    assert single.stopping_groups() == {"": ("e1", "e2", "hit", "e3")}
+    rng = np.random.default_rng(4)
+    data = [graph(int(k), rng) for k in rng.integers(1, 8, size=16)]
+    split.set_stats(torch.zeros(F), torch.ones(F))
+    opt = torch.optim.Adam(split.parameters(), lr=3e-3)
+    batch = Batch.from_data_list(data)
+    for _ in range(300):  # only E1's network moves under an E1 loss: the three share nothing
+        loss = (split(batch).e1 - batch.e1).abs().mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    torch.manual_seed(0)
+    fresh = make_model("mds", F, split=True)
+    moved = {g: any(not torch.equal(a, b) for (n, a), (_, b) in zip(split.named_parameters(), fresh.named_parameters())
+                    if n.startswith(g)) for g in groups}
+    assert moved == {"net_e1.": True, "net_e2.": False, "net_e3.": False}

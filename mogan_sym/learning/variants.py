@@ -32,6 +32,8 @@ VARIANTS: dict[str, Variant] = {
     "rise-gru-stack": Variant("mogan", {"e1": "rise", "stack_prior": 1.0, "position": True, "readout": "gru"},
                               note="rise-stack + depth/index features + GRU readout"),
     "mds": Variant("mds", note="the paper's baseline (padded MLP)"),
+    "mds-split": Variant("mds", {"split": True},
+                         note="the paper's baseline as three padded MLPs, one per effect, each early-stopped on its own"),
     "mogaan": Variant("mogaan", {"e1": "rise"}, note="the paper's MOGAAN (GATConv) with the shipped rise"),
     "moffan": Variant("moffan", note="the paper's MOFFAN (linear layer over the padded features)"),
 }
