@@ -67,6 +67,8 @@ BRIDGE_COLLECT = "python scripts/collect.py --points 12000 --seed 0 --out data/b
 LINEAR_CONFIG = TrainConfig(batch_size=256, lr=8e-3, schedule="cosine", max_epochs=150, patience=150,
                             max_seconds=1500.0, curve_every=5)
 BRIDGE_CONFIG = TrainConfig(schedule="cosine", max_epochs=80, patience=80, max_seconds=1500.0, curve_every=5)
+# MOGAAN since 2026-12-15: the regime grid on validation (README "Baselines on the same grid") chose batches of 128
+MOGAAN_CONFIG = replace(BRIDGE_CONFIG, batch_size=128, lr=6e-3, max_epochs=175, patience=175)
 MOGAN_OPTIONS = {"e1": "rise"}
 
 SHIPPED_LINEAR_MOGAN = Shipped("linear", "mogan", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", MOGAN_OPTIONS,
@@ -75,6 +77,6 @@ SHIPPED: tuple[Shipped, ...] = (
     SHIPPED_LINEAR_MOGAN,
     Shipped("linear", "mds", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", {}, LINEAR_CONFIG),
     Shipped("nonlinear", "mogan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, BRIDGE_CONFIG),
-    Shipped("nonlinear", "mogaan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, BRIDGE_CONFIG),
+    Shipped("nonlinear", "mogaan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, MOGAAN_CONFIG),
     Shipped("nonlinear", "moffan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", {}, BRIDGE_CONFIG),
 )
