@@ -75,7 +75,8 @@ SHIPPED_LINEAR_MOGAN = Shipped("linear", "mogan", LINEAR_DATA, LINEAR_COLLECT, "
                                LINEAR_CONFIG)
 SHIPPED: tuple[Shipped, ...] = (
     SHIPPED_LINEAR_MOGAN,
-    Shipped("linear", "mds", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", {}, LINEAR_CONFIG),
+    # MDS since 2026-12-15: three networks, one per effect, each early-stopped on its own, as MOGAN's are
+    Shipped("linear", "mds", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", {"split": True}, LINEAR_CONFIG),
     Shipped("nonlinear", "mogan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, BRIDGE_CONFIG),
     Shipped("nonlinear", "mogaan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, MOGAAN_CONFIG),
     Shipped("nonlinear", "moffan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", {}, BRIDGE_CONFIG),
