@@ -58,10 +58,12 @@ def main() -> int:
     ap.add_argument("--planner", choices=("search", "bilevel"), default="search",
                     help="plans: the planner (bilevel: Fast Downward over the learned symbols, checked and refined)")
     ap.add_argument("--bridge-models", default="mogan,mogaan,moffan", help="bridge: the models compared")
-    ap.add_argument("--budget", type=float, default=10.0,
-                    help="bridge: seconds each search goes on improving a plan once it has one (default 10)")
     ap.add_argument("--improve-expansions", type=int, default=None,
-                    help="bridge: instead of --budget, how many more states each search expands once it has a plan")
+                    help="bridge: how many more states each search expands once it has a plan (default 13000; "
+                         "the protocol's budget does not depend on the machine)")
+    ap.add_argument("--budget", type=float, default=None,
+                    help="bridge: instead, seconds each search goes on improving a plan once it has one (the "
+                         "protocol until 2026-12-15: 10)")
     ap.add_argument("--max-plan-risk", type=float, default=None,
                     help="plans: the planner's plan-risk limit in every task (default: the spec default)")
     add_backend_args(ap)

@@ -71,3 +71,14 @@ def test_the_simulator_row_open_and_closed_loop():
         assert len(cells) == 6 and sum(c["success"] for c in cells) >= 5
         assert sum(c.get("within_budget", 0) for c in cells) == 0  # every search proved its plan
     assert closed["execution"]["runs"] == 6 * len(VERIFY_SEEDS) and closed["execution"]["replans"] >= 6 * len(VERIFY_SEEDS)
+
+
+def test_the_bridge_protocol_budget_counts_states_not_seconds():
+    from mogan_sym.evaluation.plan_runs import bridge_specs
+
+    new, old = bridge_specs(3, 0), bridge_specs(3, 0, budget_seconds=10.0)
+    assert [s["objects"] for s in new] == [s["objects"] for s in old]  # the same ten tasks as before
+    b = task_from_dict(new[0], "bridge_0").budget
+    assert (b.improve_expansions, b.expansions, b.improve_seconds) == (13_000, 150_000, None)
+    assert task_from_dict(old[0], "bridge_0").budget.improve_seconds == 10.0
+    assert task_from_dict(bridge_specs(1, 0, improve_expansions=50)[0], "b").budget.improve_expansions == 50

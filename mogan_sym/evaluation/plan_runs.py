@@ -224,29 +224,36 @@ def _sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: 
     return out
 
 
-BRIDGE_IMPROVE_SECONDS = 10.0  # as domains/bridge.yaml: a bridge search rarely proves its safest plan
+# A bridge search rarely proves its safest plan, so it goes on for a while after its first. Until 2026-12-15
+# that was 10 s (as domains/bridge.yaml), which made the result depend on the machine's speed and load (and
+# gave the ensemble half the expansions of a single model). Since then the protocol counts expanded states:
+# 13,000 after the first plan (the median the three models reached in those 10 s on this machine) and at
+# most 150,000 in all (every first plan of that run came within 85,000); the seconds are only a safety net.
+BRIDGE_BUDGET = {"improve_expansions": 13_000, "expansions": 150_000, "seconds": 600.0}
 
 
-def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2, closed_loop: bool = False,
-                budget_seconds: float | None = BRIDGE_IMPROVE_SECONDS, improve_expansions: int | None = None) -> dict:
-    """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations
-    (``closed_loop``: executed closed loop; ``budget_seconds``: how long each search goes on looking
-    for a safer plan once it has one; None: to the end of the spec's budget; ``improve_expansions``:
-    instead, how many more states it expands)."""
+def bridge_specs(n: int, seed: int, budget_seconds: float | None = None,
+                 improve_expansions: int | None = None) -> list[dict]:
+    """The ablation's ``n`` bridge specs for ``seed`` with their search budget (see :func:`run_bridges`)."""
     from mogan_sym.inventory import load_inventory
 
     inv = load_inventory()
     pool = [i.name for i in inv.instances(inv.mode("nonlinear").set)]
     rng = random.Random(f"bridges-{seed}")
-    specs = [{"task": f"bridge_{i}", "mode": "nonlinear", "objects": sorted(rng.sample(pool, 6)), "seed": seed,
-              "constraints": [{"bridge": {"legs": ["left", "right"], "top": "center", "tolerance": 0.01}}]}
-             for i in range(n)]
-    if improve_expansions is not None:
-        for spec in specs:
-            spec["budget"] = {"improve_expansions": improve_expansions}
-    elif budget_seconds is not None:
-        for spec in specs:
-            spec["budget"] = {"improve_seconds": budget_seconds}
+    budget = ({"improve_seconds": budget_seconds} if budget_seconds is not None
+              else {**BRIDGE_BUDGET, **({} if improve_expansions is None else {"improve_expansions": improve_expansions})})
+    return [{"task": f"bridge_{i}", "mode": "nonlinear", "objects": sorted(rng.sample(pool, 6)), "seed": seed,
+             "constraints": [{"bridge": {"legs": ["left", "right"], "top": "center", "tolerance": 0.01}}],
+             "budget": budget} for i in range(n)]
+
+
+def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2, closed_loop: bool = False,
+                budget_seconds: float | None = None, improve_expansions: int | None = None) -> dict:
+    """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations
+    (``closed_loop``: executed closed loop). Each search's budget is :data:`BRIDGE_BUDGET`, or
+    ``improve_expansions`` more states after its first plan, or (``budget_seconds``, the protocol
+    until 2026-12-15) that many seconds after it within the spec's default budget."""
+    specs = bridge_specs(n, seed, budget_seconds, improve_expansions)
     results = {m: {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "seconds": 0.0} for m in models}
     jobs, meta, closed = [], [], []
     for spec in tqdm(specs, desc="plan bridges", unit="task"):
