@@ -92,20 +92,19 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
     sides = []
     replans = changes = 0
     with Scene(task.inventory, list(task.objects), seed=seed, park=not ceiling) as scene:
-        planner = SceneSimOracle(scene, task.seed) if ceiling else oracle
+        sim = SceneSimOracle(scene, task.seed) if ceiling else None
+        planner = sim if sim is not None else oracle
 
         def replan(root: State) -> State | None:
-            if isinstance(planner, SceneSimOracle):
-                planner.rebase(root.names, root.actions)
-            else:
-                forget = getattr(planner, "forget", None)
-                if forget is not None and root.size:
-                    forget()  # the believed boxes changed: nothing cached for them holds
+            if sim is not None:
+                sim.rebase(root.names, root.actions)
+            elif root.size and hasattr(planner, "forget"):
+                planner.forget()  # the believed boxes changed: nothing cached for them holds
             try:
                 return search(root, task.goal, planner, task.actions, kinds, task.budget).state
             finally:
-                if isinstance(planner, SceneSimOracle):
-                    planner.resume()
+                if sim is not None:
+                    sim.resume()
 
         plan = first if first is not None else replan(belief)
         framing = None if plan is None else view_box(plan)  # the first plan's compound frames every side view
@@ -137,8 +136,8 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
             changes += step.plan_changed
             plan = new
         frame = scene.render()
-        if isinstance(planner, SceneSimOracle):
-            planner.close()
+        if sim is not None:
+            sim.close()
     final = plan if plan is not None else belief
     v = judge_measured(task, final, measured, vsteps, frame, seed)
     v.pictures = Pictures(frame, sides) if pictures else None
