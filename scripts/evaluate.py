@@ -14,8 +14,11 @@ size (paper Table III) with a random-plan row. ``bridge``: the ablation (paper T
 ``--closed-loop`` executes each learned model's plan one placement at a time, observing the
 compound with the depth camera and re-planning the rest (same tables, cell by cell comparable).
 A model name ``NAME-single`` is the first member of NAME's ensemble alone; ``sim`` plans with the
-simulator oracle (seeded by the protocol, not by the verification seeds; closed loop: the
-ceiling, re-planning over the executed scene itself).
+simulator oracle (seeded by the protocol, not by the verification seeds; closed loop:
+re-planning over the executed scene itself); ``optimum`` is no planner but the enumeration's own
+best robust order, executed like every plan: what the protocol lets an open-loop plan reach.
+Cells split failures into ``goal_not_met`` and ``short_of_optimum``; ``plans`` also writes every
+plan's outcome to <out>/plan_tasks.json (model, task, size, set, success, goal met, value, optimum).
 ``all`` runs everything into results/REPORT.md; ``--quick`` (fixed seed, 54 tasks at sizes
 2-4, 3 bridges) exits 1 if MOGAN's plan success is below the gate (evaluation.QUICK) or not
 ahead of random orders.
@@ -44,7 +47,8 @@ def main() -> int:
     ap.add_argument("what", choices=["prediction", "plans", "bridge", "all"], help='prediction error, plan success, the bridge ablation, or all of them with REPORT.md')
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--plot", default=None, help="where to write the plot (default results/<what>.png)")
-    ap.add_argument("--models", default="mogan,mds", help='comma-separated models to plan with (plans; sim: the simulator oracle)')
+    ap.add_argument("--models", default="mogan,mds", help='comma-separated models to plan with (plans; sim: the simulator oracle; optimum: the '
+                         "enumerated best order itself)")
     ap.add_argument("--sizes", type=size_range, default=[2, 3, 4, 5], help='compound sizes, e.g. 2-5')
     ap.add_argument("--configs", type=int, default=10, help="object sets per size")
     ap.add_argument("--seed", type=int, default=0, help="the protocol's seed (object sets, spawn places, noise)")
@@ -57,7 +61,8 @@ def main() -> int:
                          "every placement); same layout as open loop")
     ap.add_argument("--planner", choices=("search", "bilevel"), default="search",
                     help="plans: the planner (bilevel: Fast Downward over the learned symbols, checked and refined)")
-    ap.add_argument("--bridge-models", default="mogan,mogaan,moffan", help="bridge: the models compared")
+    ap.add_argument("--bridge-models", default="mogan,mogaan,moffan",
+                    help="bridge: the models compared (sim: the simulator oracle's own plans, 300 s a search)")
     ap.add_argument("--improve-expansions", type=int, default=None,
                     help="bridge: how many more states each search expands once it has a plan (default 13000; "
                          "the protocol's budget does not depend on the machine)")
@@ -91,6 +96,8 @@ def main() -> int:
         r = run_plans(models, a.sizes, a.configs, a.seed, closed_loop=a.closed_loop, max_plan_risk=a.max_plan_risk,
                       planner=a.planner)
         plot_plans(a.plot or out / "plans.png", r["results"])
+        out.mkdir(parents=True, exist_ok=True)  # every plan's outcome, for comparing models task by task
+        (out / "plan_tasks.json").write_text(json.dumps(r["plans"]))
         loop_line(r, a)
         if a.json:
             print(json.dumps(r["results"]))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from mogan_sym.inventory import load_inventory
-from mogan_sym.evaluation.plan_protocol import (VERIFY_SEEDS, ObjectSet, _enumerate_job, enumerate_set, judged, optimum,
-                                 plan_state, task_specs, tolerance)
+from mogan_sym.evaluation.plan_protocol import (VERIFY_SEEDS, ObjectSet, _enumerate_job, best_order, enumerate_set, judged,
+                                 optimum, plan_state, task_specs, tolerance)
 from mogan_sym.evaluation.plan_report import plan_rows
 from mogan_sym.evaluation.plan_runs import run_plans
 from mogan_sym.planning.spec import task_from_dict
@@ -47,6 +47,11 @@ def test_run_plans_counts_every_task_once():
         assert all(c["success"] + c["no_plan"] + c["failure"] == 1 for c in cells)
     rows = plan_rows(r["results"])
     assert rows[0][:2] == ["mogan", "2"] and rows[-1][1] == "all"
+    # every plan's outcome is listed, and agrees with the cells
+    for model in ("mogan", "random"):
+        mine = [p for p in r["plans"] if p["model"] == model]
+        assert sorted(p["task"] for p in mine) == sorted(r["results"][model])
+        assert sum(p["success"] for p in mine) == sum(c["2"]["success"] for c in r["results"][model].values())
 
 
 def test_closed_loop_rows_have_the_open_loop_layout():
@@ -73,6 +78,25 @@ def test_the_simulator_row_open_and_closed_loop():
     assert closed["execution"]["runs"] == 6 * len(VERIFY_SEEDS) and closed["execution"]["replans"] >= 6 * len(VERIFY_SEEDS)
 
 
+def test_the_optimum_row_executes_the_enumerated_best_order():
+    """``optimum`` is the enumeration's best robust order itself (what an open-loop plan can reach
+    under this protocol); failures split into a goal not met and a value short of the optimum."""
+    orders, _ = _enumerate_job(("pole", "ring_9"), 0)
+    specs = task_specs(ObjectSet(2, 0, ("pole", "ring_9"), orders), 0)
+    tall, short = task_from_dict(specs["tallest"], "t"), task_from_dict(specs["shortest"], "s")
+    assert best_order(tall, orders)[0][0].names == ("ring_9", "pole")  # the pole stands on the ring
+    assert best_order(short, orders)[0][0].names == ("pole", "ring_9")  # the ring slides over the pole
+    assert best_order(tall, []) is None
+    r = run_plans(["optimum", "random"], [2], 2, seed=3, workers=1)
+    cells = [c["2"] for c in r["results"]["optimum"].values()]
+    assert sum(c["success"] for c in cells) >= 11 and sum(c["no_plan"] for c in cells) == 0
+    for per in r["results"].values():
+        for c in per.values():
+            assert c["2"]["failure"] == c["2"]["goal_not_met"] + c["2"]["short_of_optimum"]
+    with pytest.raises(ValueError, match="optimum"):
+        run_plans(["optimum"], [2], 1, seed=3, workers=1, exhaustive=False)
+
+
 def test_the_bridge_protocol_budget_counts_states_not_seconds():
     from mogan_sym.evaluation.plan_runs import bridge_specs
 
@@ -82,3 +106,15 @@ def test_the_bridge_protocol_budget_counts_states_not_seconds():
     assert (b.improve_expansions, b.expansions, b.improve_seconds) == (13_000, 150_000, None)
     assert task_from_dict(old[0], "bridge_0").budget.improve_seconds == 10.0
     assert task_from_dict(bridge_specs(1, 0, improve_expansions=50)[0], "b").budget.improve_expansions == 50
+
+
+def test_the_simulator_row_of_the_bridge_ablation():
+    """``sim`` in the bridge ablation plans with the simulator oracle (its first plan is as safe as
+    any: risks are 0 or 1) and is judged like every model; seed 1's first bridge it finds at once."""
+    from mogan_sym.evaluation.plan_runs import run_bridges
+
+    r = run_bridges(["sim"], 1, seed=1, workers=1)
+    assert r["results"]["sim"]["success"] == 1 and r["results"]["sim"]["total"] == 1
+    (p,) = r["plans"]
+    assert len(p["plan"]) == 6 and p["expanded"] < 100
+    assert {a.split("/")[0] for _, a in p["plan"]} == {"left", "right", "center"}

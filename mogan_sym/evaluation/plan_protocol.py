@@ -157,15 +157,24 @@ def tolerance(task: Task) -> float:
     return METRE_TOL if q is not None and q.unit == "m" else 0.0
 
 
-def optimum(task: Task, orders: list[list[State]]) -> float | None:
-    """The best median value over the robust orders that meet the goal under every draw
-    (None: no order does)."""
+def best_order(task: Task, orders: list[list[State]]) -> tuple[list[State], float] | None:
+    """The robust order (its state under each draw) with the best median score among those that
+    meet the goal under every draw, and its median value (None: no order does)."""
     best = None
     for draws in orders:
         if all(task.goal.accepts(s) for s in draws):
             sc = float(np.median([task.goal.objective.score(s) for s in draws]))
             if best is None or sc > best[0]:
-                best = (sc, float(np.median([task.goal.objective.measure(s) for s in draws])))
+                best = (sc, draws)
+    if best is None:
+        return None
+    return best[1], float(np.median([task.goal.objective.measure(s) for s in best[1]]))
+
+
+def optimum(task: Task, orders: list[list[State]]) -> float | None:
+    """The best median value over the robust orders that meet the goal under every draw
+    (None: no order does)."""
+    best = best_order(task, orders)
     return None if best is None else best[1]
 
 

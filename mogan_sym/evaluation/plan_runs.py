@@ -5,7 +5,7 @@ worker processes. Results: ``{model: {task: {size: {"success", "no_plan", "failu
 "robust", "unproven", "meets_best_found", "seconds"}}}}`` with ``robust`` = plans that succeeded
 under all five verification seeds (the first model), ``unproven`` = tasks whose simulator optimum
 was not proven (never counted as successes), ``meets_best_found`` = plans at least as good as
-the best the simulator found, proven or not.
+the best the simulator found, proven or not; ``plans`` lists every task's outcome per model.
 """
 
 from __future__ import annotations
@@ -20,17 +20,20 @@ from tqdm import tqdm
 from mogan_sym.backends import executor
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
-from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, judged, optimum, random_plan,
-                                 sample_sets, sim_optimum, task_specs, verify_many)
+from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, best_order, judged, optimum,
+                                 random_plan, sample_sets, sim_optimum, task_specs, verify_many)
 from mogan_sym.planning.spec import model_path, task_from_dict
 from mogan_sym.closed_loop import SIM, run_closed_loop
 from mogan_sym.solve import plan, sim_oracle
 from mogan_sym.verify import execute
 
+OPTIMUM = "optimum"  # not a planner: the enumeration's own best robust order, executed like every plan
+FIXED_ORDERS = ("random", OPTIMUM)  # rows whose order is fixed before execution (never closed loop)
+
 
 def _cell() -> dict:
     return {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "robust": 0, "unproven": 0, "meets_best_found": 0,
-            "seconds": 0.0}
+            "goal_not_met": 0, "short_of_optimum": 0, "seconds": 0.0}
 
 
 def _steps(state) -> list[tuple[str, str]]:
@@ -96,11 +99,17 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
               closed_loop: bool = False, max_plan_risk: float | None = None, planner: str = "search") -> dict:
     """The plan-success table for ``models`` (names under learned/linear/, plus ``random``, and
     ``sim``: the simulator oracle's own plans, searched with the protocol's seed, which the
-    verification seeds are apart from); with ``closed_loop`` every model's plan is executed closed
-    loop (random orders stay open; ``sim`` re-plans over the executed scene: the ceiling);
+    verification seeds are apart from; ``optimum``: the enumeration's best robust order itself,
+    what the protocol lets an open-loop plan reach); with ``closed_loop`` every model's plan is
+    executed closed loop (random and optimum orders stay open; ``sim`` re-plans over the executed
+    scene); failures are split into ``goal_not_met`` (a collapse or a broken constraint under the
+    first verification seed) and ``short_of_optimum`` (the goal met, the value not as good as
+    the optimum allows);
     ``max_plan_risk`` sets the planner's plan-risk limit in every task (default: the spec default);
     ``planner="bilevel"`` plans through the learned symbols (cells then count ``symbolic``: plans
     whose proposal held unchanged, and ``proposal_held``: tasks with a proposal that passed the check)."""
+    if OPTIMUM in models and not exhaustive:
+        raise ValueError(f"model {OPTIMUM!r} needs exhaustive enumeration (sizes that are enumerated)")
     t0 = time.perf_counter()
     bar = tqdm(total=len(sizes) * configs, desc="enumerate sets in simulation", unit="set")
     if exhaustive:
@@ -110,7 +119,7 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
         bar.update(len(sets))
     bar.close()
     t_enum = time.perf_counter() - t0
-    jobs, meta, closed = [], [], []
+    jobs, meta, closed, no_plans = [], [], [], []
     results: dict = {m: {t: defaultdict(_cell) for t in TASKS} for m in models}
     optima: dict[tuple[int, int, str], tuple[float | None, bool]] = {}
     if not exhaustive:  # the simulator's budgeted branch-and-bound, on the worker processes
@@ -145,6 +154,9 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                     cell["unproven"] += 1
                 if m == "random":
                     state, secs = random_plan(task, rng), 0.0
+                elif m == OPTIMUM:
+                    best = best_order(task, obj_set.orders)
+                    state, secs = (None if best is None else best[0][0]), 0.0
                 elif m == SIM:
                     if m not in oracles:
                         oracles[m] = sim_oracle(task)  # one per set: its answers hold for every task of it
@@ -164,11 +176,13 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                 plan_bar.update(1)
                 if state is None:
                     cell["no_plan"] += 1
+                    no_plans.append({"model": m, "task": tname, "size": obj_set.size, "set": obj_set.index,
+                                     "success": False, "goal_met": None, "value": None, "optimum": opt})
                     continue
                 seeds = VERIFY_SEEDS if m == models[0] else VERIFY_SEEDS[:1]
                 jobs.append((spec, _steps(state), seeds))
-                closed.append((m, budget_seconds) if closed_loop and m != "random" else None)
-                meta.append((m, tname, obj_set.size, opt, proven, task))
+                closed.append((m, budget_seconds) if closed_loop and m not in FIXED_ORDERS else None)
+                meta.append((m, tname, obj_set.size, opt, proven, task, obj_set.index))
         if SIM in oracles:
             oracles[SIM].close()
     plan_bar.close()
@@ -176,21 +190,29 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
     vbar = tqdm(total=len(jobs), desc="execute in PyBullet" + (" (closed loop)" if closed_loop else ""), unit="plan")
     outcomes, loops = execute_many(jobs, closed, workers, vbar)
     vbar.close()
-    for (m, tname, size, opt, proven, task), runs in zip(meta, outcomes):
+    plans = list(no_plans)
+    for (m, tname, size, opt, proven, task, index), runs in zip(meta, outcomes):
         cell = results[m][tname][size]
         meets = [judged(task, value, success, opt) for success, value in runs]
         ok = [proven and m_ for m_ in meets]
+        plans.append({"model": m, "task": tname, "size": size, "set": index, "success": ok[0],
+                      "goal_met": runs[0][0], "value": runs[0][1], "optimum": opt})
         cell["meets_best_found"] += int(meets[0])
         if ok[0]:
             cell["success"] += 1
         else:
             cell["failure"] += 1
+            if not runs[0][0]:
+                cell["goal_not_met"] += 1
+            elif proven:
+                cell["short_of_optimum"] += 1
         if len(runs) > 1 and all(ok):
             cell["robust"] += 1
     out = {m: {t: {str(k): v for k, v in sorted(cells.items())} for t, cells in per.items()}
            for m, per in results.items()}
     return {"results": out, "sets": [{"size": s.size, "objects": list(s.objects), "orders": len(s.orders),
                                       "placements": s.placements} for s in sets],
+            "plans": plans,
             "seconds": {"enumerate": round(t_enum, 1), "plan": round(t_plan, 1),
                         "verify": round(time.perf_counter() - t0 - t_enum - t_plan, 1)},
             "execution": {"closed_loop": closed_loop, **loops}}
@@ -230,6 +252,7 @@ def _sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: 
 # 13,000 after the first plan (the median the three models reached in those 10 s on this machine) and at
 # most 150,000 in all (every first plan of that run came within 85,000); the seconds are only a safety net.
 BRIDGE_BUDGET = {"improve_expansions": 13_000, "expansions": 150_000, "seconds": 600.0}
+SIM_BRIDGE_SECONDS = 300.0  # the simulator oracle's search (~30 states/s) would take hours to expand as many
 
 
 def bridge_specs(n: int, seed: int, budget_seconds: float | None = None,
@@ -250,7 +273,8 @@ def bridge_specs(n: int, seed: int, budget_seconds: float | None = None,
 def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2, closed_loop: bool = False,
                 budget_seconds: float | None = None, improve_expansions: int | None = None) -> dict:
     """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations
-    (``closed_loop``: executed closed loop). Each search's budget is :data:`BRIDGE_BUDGET`, or
+    (``closed_loop``: executed closed loop; model ``sim``: the simulator oracle's own plans, searched
+    with the protocol's seed, apart from the verification seed, within ``SIM_BRIDGE_SECONDS``). Each search's budget is :data:`BRIDGE_BUDGET`, or
     ``improve_expansions`` more states after its first plan, or (``budget_seconds``, the protocol
     until 2026-12-15) that many seconds after it within the spec's default budget."""
     specs = bridge_specs(n, seed, budget_seconds, improve_expansions)
@@ -260,7 +284,14 @@ def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2,
         task = task_from_dict(spec, spec["task"])
         frame = photograph(task.inventory, task.objects, task.seed)
         for m in models:
-            r = plan(task, learned_oracle(m, task, frame))
+            if m == SIM:  # risks are 0 or 1 under it: its first plan is as safe as any, and it stops there
+                oracle = sim_oracle(task)
+                try:
+                    r = plan(replace(task, budget=replace(task.budget, seconds=SIM_BRIDGE_SECONDS)), oracle)
+                finally:
+                    oracle.close()
+            else:
+                r = plan(task, learned_oracle(m, task, frame))
             results[m]["total"] += 1
             results[m]["seconds"] += r.stats.seconds
             if r.state is None:
