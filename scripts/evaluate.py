@@ -69,6 +69,9 @@ def main() -> int:
     ap.add_argument("--budget", type=float, default=None,
                     help="bridge: instead, seconds each search goes on improving a plan once it has one (the "
                          "protocol until 2026-12-15: 10)")
+    ap.add_argument("--constraint-doubt", action="store_true",
+                    help="bridge: the specs' constraint_doubt (a plan's risk counts the chance that its legs "
+                         "come out uneven under the model's spread)")
     ap.add_argument("--max-plan-risk", type=float, default=None,
                     help="plans: the planner's plan-risk limit in every task (default: the spec default)")
     add_backend_args(ap)
@@ -108,7 +111,8 @@ def main() -> int:
         return 0
     if a.what == "bridge":
         r = run_bridges([m for m in a.bridge_models.split(",") if m], 10, a.seed, closed_loop=a.closed_loop,
-                        budget_seconds=a.budget, improve_expansions=a.improve_expansions)
+                        budget_seconds=a.budget, improve_expansions=a.improve_expansions,
+                        constraint_doubt=a.constraint_doubt)
         loop_line(r, a)
         if a.json:
             print(json.dumps({m: {k: v for k, v in c.items() if k != "seconds"} for m, c in r["results"].items()}))

@@ -106,6 +106,8 @@ def test_the_bridge_protocol_budget_counts_states_not_seconds():
     assert (b.improve_expansions, b.expansions, b.improve_seconds) == (13_000, 150_000, None)
     assert task_from_dict(old[0], "bridge_0").budget.improve_seconds == 10.0
     assert task_from_dict(bridge_specs(1, 0, improve_expansions=50)[0], "b").budget.improve_expansions == 50
+    assert task_from_dict(bridge_specs(1, 0, constraint_doubt=True)[0], "b").goal.constraint_doubt
+    assert not task_from_dict(new[0], "bridge_0").goal.constraint_doubt  # the protocol counts collapses only
 
 
 def test_the_simulator_row_of_the_bridge_ablation():

@@ -6,8 +6,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 import random
+from statistics import NormalDist
+
 import pytest
 
+from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.search import search
 from mogan_sym.planning.spec import task_from_dict
 from tests.planning_helpers import RiskyRuleOracle, brute_force, every_plan
@@ -163,3 +166,43 @@ def test_slack_defaults_to_the_tolerance_and_a_target_has_none():
     assert of({"maximize": "height"}) == 0.01 and of({"maximize": "height", "tolerance": 0.02}) == 0.02
     assert of({"minimize": "occluded"}) == 0.0 and of({"maximize": "height", "slack": 0.0}) == 0.0
     assert of({"target": "height", "value": 0.1}) == 0.0 and of({"closest": "height", "value": 0.1}) == 0.01
+
+
+def _replay(task, oracle, steps):
+    acts = {str(a): a for a in task.actions}
+    s = task.root()
+    for name, a in steps:
+        s = s.then(name, acts[a], oracle.predict([Query(s, name, acts[a])])[0], task.info.identity)
+    return s
+
+
+def test_a_bridge_whose_legs_may_be_uneven_is_not_the_safest():
+    """With ``constraint_doubt`` and no objective the search returns the plan least likely to fail:
+    a collapse, or legs that the prediction's spread may leave further apart than the tolerance. Legs of a cup (spread 1 cm)
+    and an 8 cm cube 0.5 cm apart risk no collapse but miss the tolerance 38 % of the time; two 6 cm
+    cubes risk a 5 % collapse and nothing else."""
+    spec = {"mode": "nonlinear", "objects": ["cube_6_1", "cube_6_2", "cup_6_5", "cube_8_1", "cube"], "use_all": False,
+            "constraints": [{"bridge": {"legs": ["left", "right"], "top": "center"}}], "constraint_doubt": True}
+
+    def oracle_of(t):
+        return risky(t, risk={("cube", "cube"): 0.05}, spread={"cup": 0.01})
+
+    task, oracle, r = run(spec, oracle_of)
+    goal = task.goal
+    bold = _replay(task, oracle, [("cube_8_1", "left/up"), ("cup_6_5", "right/up"), ("cube_6_1", "center/up")])
+    assert goal.accepts(bold) and bold.risk == 0.0
+    (bridge,) = goal.constraints
+    assert bridge.doubt(bold) == pytest.approx(1 - (NormalDist().cdf(0.5) - NormalDist().cdf(-1.5)), abs=1e-6)
+    assert goal.failure_risk(bold) == pytest.approx(bridge.doubt(bold))
+    assert r.status == "optimal" and r.state.risk == pytest.approx(0.05)
+    assert goal.failure_risk(r.state) == pytest.approx(0.05) and r.score == pytest.approx(-0.05)
+    # a certain oracle (no spread) has no doubt: the bold plan is as safe as it looks; nor has a
+    # search that does not count it (the default)
+    _, _, certain = run(spec, lambda t: risky(t, risk={("cube", "cube"): 0.05}))
+    assert certain.state.risk == 0.0
+    task, _, default = run({**spec, "constraint_doubt": False}, oracle_of)
+    assert default.state.risk == 0.0 and task.goal.failure_risk(bold) == 0.0
+    # with an objective, the least likely to fail within the slack (here every plan is within it)
+    _, _, wide = run({**spec, "objective": {"maximize": "height", "slack": 0.5}}, oracle_of)
+    assert wide.state.risk == pytest.approx(0.05) and task.goal.failure_risk(wide.state) == pytest.approx(0.05)
+

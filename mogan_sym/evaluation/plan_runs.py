@@ -256,7 +256,7 @@ SIM_BRIDGE_SECONDS = 300.0  # the simulator oracle's search (~30 states/s) would
 
 
 def bridge_specs(n: int, seed: int, budget_seconds: float | None = None,
-                 improve_expansions: int | None = None) -> list[dict]:
+                 improve_expansions: int | None = None, constraint_doubt: bool = False) -> list[dict]:
     """The ablation's ``n`` bridge specs for ``seed`` with their search budget (see :func:`run_bridges`)."""
     from mogan_sym.inventory import load_inventory
 
@@ -267,17 +267,19 @@ def bridge_specs(n: int, seed: int, budget_seconds: float | None = None,
               else {**BRIDGE_BUDGET, **({} if improve_expansions is None else {"improve_expansions": improve_expansions})})
     return [{"task": f"bridge_{i}", "mode": "nonlinear", "objects": sorted(rng.sample(pool, 6)), "seed": seed,
              "constraints": [{"bridge": {"legs": ["left", "right"], "top": "center", "tolerance": 0.01}}],
-             "budget": budget} for i in range(n)]
+             "budget": budget, **({"constraint_doubt": True} if constraint_doubt else {})} for i in range(n)]
 
 
 def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2, closed_loop: bool = False,
-                budget_seconds: float | None = None, improve_expansions: int | None = None) -> dict:
+                budget_seconds: float | None = None, improve_expansions: int | None = None,
+                constraint_doubt: bool = False) -> dict:
     """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations
     (``closed_loop``: executed closed loop; model ``sim``: the simulator oracle's own plans, searched
     with the protocol's seed, apart from the verification seed, within ``SIM_BRIDGE_SECONDS``). Each search's budget is :data:`BRIDGE_BUDGET`, or
     ``improve_expansions`` more states after its first plan, or (``budget_seconds``, the protocol
-    until 2026-12-15) that many seconds after it within the spec's default budget."""
-    specs = bridge_specs(n, seed, budget_seconds, improve_expansions)
+    until 2026-12-15) that many seconds after it within the spec's default budget;
+    ``constraint_doubt``: the specs' key of that name (count the legs' doubt in a plan's risk)."""
+    specs = bridge_specs(n, seed, budget_seconds, improve_expansions, constraint_doubt)
     results = {m: {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "seconds": 0.0} for m in models}
     jobs, meta, closed = [], [], []
     for spec in tqdm(specs, desc="plan bridges", unit="task"):

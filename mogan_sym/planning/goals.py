@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from statistics import NormalDist
 from typing import ClassVar, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, model_validator
 
 from mogan_sym.planning import predicates as pr
@@ -19,6 +20,14 @@ from mogan_sym.planning.quantities import Quantity, Reach, TaskInfo, register_cl
 from mogan_sym.planning.state import State
 
 Sense = Literal["maximize", "minimize", "target", "closest", "satisfy"]
+_NORMAL = NormalDist()
+
+
+def within(mean: float, sd: float, tol: float) -> float:
+    """P(|x| <= tol) for x ~ N(mean, sd^2) (sd 0: whether |mean| <= tol)."""
+    if sd <= 1e-12:
+        return float(abs(mean) <= tol + 1e-9)
+    return _NORMAL.cdf((tol - mean) / sd) - _NORMAL.cdf((-tol - mean) / sd)
 
 
 @dataclass
@@ -141,6 +150,11 @@ class Constraint:
         heuristic that orders equally safe branches of a search without objective, never a bound."""
         return 0.0
 
+    def doubt(self, s: State) -> float:
+        """The chance that the constraint, holding on the predicted ``s``, fails under the
+        prediction's spread (``State.sigma``); 0: no doubt (the default, and certain oracles)."""
+        return 0.0
+
     def describe(self) -> str:
         return self.name
 
@@ -230,6 +244,19 @@ class Bridge(Constraint):
         if not s.left and self.task.use_all:
             return self.holds(s)
         return True
+
+    def doubt(self, s: State) -> float:
+        """1 - P(the legs within the tolerance) for the likeliest top, with each leg's height a
+        normal of its spread (the two legs' errors taken as independent)."""
+        if not s.sigma:
+            return 0.0
+        p = self.params
+        best = 0.0
+        for t in pr.bridge_tops(s, p.legs, p.top, p.tolerance):
+            legs = [max((j for j in pr.leg(s, slot) if j < t), key=lambda q: s.boxes[q, 5]) for slot in p.legs]
+            d = s.boxes[legs[0], 5] - s.boxes[legs[1], 5]
+            best = max(best, within(d, float(np.hypot(s.sigma[legs[0]], s.sigma[legs[1]])), p.tolerance))
+        return 1.0 - best
 
     def distance(self, s: State) -> float:
         """The legs' height difference (m) while no top rests across them: even legs first."""
@@ -383,6 +410,7 @@ class Goal:
     info: TaskInfo
     max_risk: float = 0.5  # a placement predicted to collapse with this probability is cut
     max_plan_risk: float = 1.0  # ... and a plan whose risk (1 - prod(1 - p_i)) would exceed this
+    constraint_doubt: bool = False  # a plan's failure risk counts its constraints' doubt under the spread
 
     def finished(self, s: State) -> bool:
         """Whether ``s`` may end a plan (everything placed, or anything when not ``use_all``)."""
@@ -401,6 +429,21 @@ class Goal:
 
     def accepts(self, s: State) -> bool:
         return not self.violated(s)
+
+    def failure_risk(self, s: State) -> float:
+        """The chance that a finished plan fails: some placement collapses (``State.risk``), and,
+        with ``constraint_doubt``, that a constraint does not hold after all under the
+        prediction's spread. Never below ``s.risk``, so the collapse risk of a branch bounds it
+        from below."""
+        holds = 1.0
+        if self.constraint_doubt:
+            for c in self.constraints:
+                holds *= 1.0 - c.doubt(s)
+        return s.risk if holds == 1.0 else 1.0 - (1.0 - s.risk) * holds
+
+    def score(self, s: State) -> float:
+        """The objective's score of a finished plan; with no objective, its safety (-failure risk)."""
+        return -self.failure_risk(s) if self.objective.quantity is None else self.objective.score(s)
 
     def distance(self, s: State) -> float:
         """The constraints' :meth:`Constraint.distance`, summed (a search heuristic)."""

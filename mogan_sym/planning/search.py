@@ -8,8 +8,10 @@ collapse probability reaches the goal's ``max_risk``, or whose plan risk 1 - pro
 passes ``max_plan_risk``) is cut; a child whose bound cannot reach within the objective's
 ``slack`` of the best plan found so far, or that a found plan dominates (scoring at least the
 child's bound at no more risk), or whose constraints can no longer hold, is not expanded;
-identical objects in swapped order give one merged state. The plan returned is the least risky
-of those predicted within ``slack`` of the best score (slack 0: the best, the safer of equal ones). The result says honestly what it is: ``optimal`` (under the
+identical objects in swapped order give one merged state. The plan returned is the least likely
+to fail (a collapse, or, under the prediction's spread, a constraint or target that does not hold
+after all: ``Goal.failure_risk``) of those predicted within ``slack`` of the best score (slack 0:
+the best, the safer of equal ones). The result says honestly what it is: ``optimal`` (under the
 oracle and the goal's bound), ``best-within-budget``, or ``no-plan`` with the reason.
 """
 
@@ -85,43 +87,47 @@ Progress = Callable[[SearchStats, "float | None"], None]
 @dataclass
 class Choice:
     """The plan a search returns: of the finished plans scored within ``slack`` of the best score
-    found, the least risky (then the higher score). Risk only grows along a branch, so a branch
-    can be dropped when its bound cannot reach the window, or when a plan already found scores
-    at least its bound at no more risk: whatever the window becomes, that plan is in it whenever
-    one of the branch's is, and is as safe."""
+    found, the least likely to fail (``Goal.failure_risk``: a collapse, or a constraint or target
+    undone by the prediction's spread), then the higher score. A branch's collapse risk only grows
+    and bounds its plans' failure risk from below, so a branch can be dropped when its bound cannot
+    reach the window, or when a plan already found scores at least its bound at no more risk than
+    the branch has already: whatever the window becomes, that plan is in it whenever one of the
+    branch's is, and is as safe."""
 
     slack: float = 0.0
     best_score: float = -float("inf")
     chosen: State | None = None
     score: float | None = None  # the chosen plan's
-    pool: list[tuple[float, State]] = field(default_factory=list, repr=False)  # plans in the window, best first
+    risk: float | None = None  # the chosen plan's failure risk
+    pool: list[tuple[float, float, State]] = field(default_factory=list, repr=False)  # (score, risk, plan) in the window, best first
     # _safest[i]: the least risk among pool[:i + 1] (None: to recompute)
     _safest: list[float] | None = field(default=None, init=False, repr=False)
 
-    def offer(self, s: State, score: float) -> None:
+    def offer(self, s: State, score: float, risk: float) -> None:
         if score > self.best_score:
             self.best_score = score
             self.pool = [p for p in self.pool if p[0] >= score - self.slack - EPS]
             if self.chosen is not None and self.score < score - self.slack - EPS:  # out of the window now
-                self.score, self.chosen = min(self.pool, key=lambda p: (p[1].risk, -p[0]), default=(None, None))
+                self.score, self.risk, self.chosen = min(self.pool, key=lambda p: (p[1], -p[0]),
+                                                         default=(None, None, None))
         if score >= self.best_score - self.slack - EPS:
-            bisect.insort(self.pool, (score, s), key=lambda p: -p[0])
+            bisect.insort(self.pool, (score, risk, s), key=lambda p: -p[0])
             self._safest = None
-            if self.chosen is None or (s.risk, -score) < (self.chosen.risk, -self.score):
-                self.score, self.chosen = score, s
+            if self.chosen is None or (risk, -score) < (self.risk, -self.score):
+                self.score, self.risk, self.chosen = score, risk, s
 
     def out_of_reach(self, bound: float) -> bool:
         """Whether no plan under this bound can enter the window (nor can any later in a heap ordered by bound)."""
         return self.chosen is not None and bound < self.best_score - self.slack - EPS
 
     def useless(self, bound: float, risk: float) -> bool:
-        """Whether a branch with this bound and risk can change the choice."""
+        """Whether a branch with this bound and (collapse) risk can change the choice."""
         if self.chosen is None:
             return False
         if self.out_of_reach(bound):
             return True
         if self._safest is None:
-            self._safest = list(itertools.accumulate((p[1].risk for p in self.pool), min))
+            self._safest = list(itertools.accumulate((p[1] for p in self.pool), min))
         n = bisect.bisect_right(self.pool, -(bound - EPS), key=lambda p: -p[0])  # the plans scoring >= bound
         return n > 0 and self._safest[n - 1] <= risk + EPS
 
@@ -160,7 +166,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     heap = [(*priority(root, goal.objective.bound(root, reach)), next(tie), root)]
     choice = Choice(goal.objective.slack)
     if incumbent is not None and goal.finished(incumbent) and not goal.violated(incumbent):
-        choice.offer(incumbent, goal.objective.score(incumbent))
+        choice.offer(incumbent, goal.score(incumbent), goal.failure_risk(incumbent))
     rejected: Counter[str] = Counter()
     blocked: Counter[str] = Counter()
     out_of_budget = False
@@ -236,11 +242,11 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                     stats.finished_rejected += 1
                     rejected.update(why)
                 else:
-                    sc = goal.objective.score(child)
+                    sc = goal.score(child)
                     graph.nodes[cid]["score"] = round(sc, 6)  # a plan: the drawing ranks branches by it
                     if found_at is None:
                         found_at, stats.first_plan_expanded = time.perf_counter(), stats.expanded
-                    choice.offer(child, sc)
+                    choice.offer(child, sc, goal.failure_risk(child))
             if not child.left:
                 continue
             if not goal.possible(child, reach):

@@ -10,6 +10,8 @@ actions: {slots: [center], orientations: [up]}   # default: the mode's
 use_all: true                      # every object must be placed (default)
 max_risk: 0.5                      # cut placements predicted to collapse with this probability
 max_plan_risk: 0.5                 # cut plans whose risk 1 - prod(1 - p_i) would pass this (MAX_PLAN_RISK)
+constraint_doubt: false            # true: a plan's risk also counts the chance, under the model's spread, that a
+                                   # constraint (a bridge's even legs) does not hold after all
 objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01};
                                    # tolerance: how far measured may differ from predicted (1 cm; counts exact);
                                    # confidence: 0.9 optimises the value's 90 % one-sided bound, not its mean;
@@ -24,7 +26,7 @@ budget: {expansions: 500000, seconds: 60, width: 64}   # improve_seconds / impro
 seed: 0                            # the search's (simulator oracle) placement-noise seed
 verify: {seeds: [1000]}            # placement-noise seeds of the verification (never the search's)
 ```
-Without ``objective`` the plan least likely to collapse among those meeting the constraints. Everything is checked before
+Without ``objective`` the plan least likely to collapse (with ``constraint_doubt``: to fail) among those meeting the constraints. Everything is checked before
 a search starts; a mistake is one :class:`SpecError` line naming the file and key.
 """
 
@@ -102,6 +104,7 @@ class SpecFile(_Strict):
     use_all: bool = True
     max_risk: float = Field(default=0.5, gt=0, le=1)
     max_plan_risk: float = Field(default=MAX_PLAN_RISK, gt=0, le=1)
+    constraint_doubt: bool = False
     objective: ObjectiveSpec | None = None
     constraints: list[dict[str, Any]] = []
     model: str = "mogan"
@@ -307,5 +310,5 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
         raise SpecError(where, f"verify.seeds: {spec.seed} is the search's seed; verification needs seeds the search never saw")
     return Task(where, spec.task or Path(where).stem, inventory, spec.mode, tuple(spec.objects),
                 action_grid(slots, orientations), Goal(objective, constraints, spec.use_all, info, spec.max_risk,
-                                                   spec.max_plan_risk), info, model,
+                                                   spec.max_plan_risk, spec.constraint_doubt), info, model,
                 budget, spec.seed, tuple(spec.verify.seeds), raw)
