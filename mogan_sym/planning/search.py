@@ -9,8 +9,8 @@ passes ``max_plan_risk``) is cut; a child whose bound cannot reach within the ob
 ``slack`` of the best plan found so far, or that a found plan dominates (scoring at least the
 child's bound at no more risk), or whose constraints can no longer hold, is not expanded;
 identical objects in swapped order give one merged state. The plan returned is the least likely
-to fail (a collapse, or, under the prediction's spread, a constraint or target that does not hold
-after all: ``Goal.failure_risk``) of those predicted within ``slack`` of the best score (slack 0:
+to fail (a collapse, or, with the goal's ``constraint_doubt``, a constraint that the prediction's
+spread may undo: ``Goal.failure_risk``) of those predicted within ``slack`` of the best score (slack 0:
 the best, the safer of equal ones). The result says honestly what it is: ``optimal`` (under the
 oracle and the goal's bound), ``best-within-budget``, or ``no-plan`` with the reason.
 """
@@ -87,8 +87,8 @@ Progress = Callable[[SearchStats, "float | None"], None]
 @dataclass
 class Choice:
     """The plan a search returns: of the finished plans scored within ``slack`` of the best score
-    found, the least likely to fail (``Goal.failure_risk``: a collapse, or a constraint or target
-    undone by the prediction's spread), then the higher score. A branch's collapse risk only grows
+    found, the least likely to fail (``Goal.failure_risk``: a collapse, or a constraint undone by
+    the prediction's spread), then the higher score. A branch's collapse risk only grows
     and bounds its plans' failure risk from below, so a branch can be dropped when its bound cannot
     reach the window, or when a plan already found scores at least its bound at no more risk than
     the branch has already: whatever the window becomes, that plan is in it whenever one of the
