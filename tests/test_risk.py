@@ -181,7 +181,7 @@ def test_a_bridge_whose_legs_may_be_uneven_is_not_the_safest():
     a collapse, or legs that the prediction's spread may leave further apart than the tolerance. Legs of a cup (spread 1 cm)
     and an 8 cm cube 0.5 cm apart risk no collapse but miss the tolerance 38 % of the time; two 6 cm
     cubes risk a 5 % collapse and nothing else."""
-    spec = {"mode": "nonlinear", "objects": ["cube_6_1", "cube_6_2", "cup_6_5", "cube_8_1", "cube"], "use_all": False,
+    spec = {"mode": "nonlinear", "objects": ["cube_6_1", "cube_6_2", "cup_6_5", "cube_8_1"], "use_all": False,
             "constraints": [{"bridge": {"legs": ["left", "right"], "top": "center"}}], "constraint_doubt": True}
 
     def oracle_of(t):
