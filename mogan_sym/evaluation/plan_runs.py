@@ -102,8 +102,8 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
     verification seeds are apart from; ``optimum``: the enumeration's best robust order itself,
     what the protocol lets an open-loop plan reach); with ``closed_loop`` every model's plan is
     executed closed loop (random and optimum orders stay open; ``sim`` re-plans over the executed
-    scene); failures are split into ``goal_not_met`` (a collapse or a broken constraint under the
-    first verification seed) and ``short_of_optimum`` (the goal met, the value not as good as
+    scene); failures are split into ``goal_not_met`` (a collapse, a broken constraint or a missed
+    target under the first verification seed) and ``short_of_optimum`` (the goal met, the value not as good as
     the optimum allows);
     ``max_plan_risk`` sets the planner's plan-risk limit in every task (default: the spec default);
     ``planner="bilevel"`` plans through the learned symbols (cells then count ``symbolic``: plans
