@@ -10,9 +10,9 @@ from statistics import NormalDist
 
 import pytest
 
-from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.search import search
 from mogan_sym.planning.spec import task_from_dict
+from mogan_sym.symbols.bilevel import replay
 from tests.planning_helpers import RiskyRuleOracle, brute_force, every_plan
 
 POOL = ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5", "ball_1", "cube"]
@@ -168,14 +168,6 @@ def test_slack_defaults_to_the_tolerance_and_a_target_has_none():
     assert of({"target": "height", "value": 0.1}) == 0.0 and of({"closest": "height", "value": 0.1}) == 0.01
 
 
-def _replay(task, oracle, steps):
-    acts = {str(a): a for a in task.actions}
-    s = task.root()
-    for name, a in steps:
-        s = s.then(name, acts[a], oracle.predict([Query(s, name, acts[a])])[0], task.info.identity)
-    return s
-
-
 def test_a_bridge_whose_legs_may_be_uneven_is_not_the_safest():
     """With ``constraint_doubt`` and no objective the search returns the plan least likely to fail:
     a collapse, or legs that the prediction's spread may leave further apart than the tolerance. Legs of a cup (spread 1 cm)
@@ -189,7 +181,9 @@ def test_a_bridge_whose_legs_may_be_uneven_is_not_the_safest():
 
     task, oracle, r = run(spec, oracle_of)
     goal = task.goal
-    bold = _replay(task, oracle, [("cube_8_1", "left/up"), ("cup_6_5", "right/up"), ("cube_6_1", "center/up")])
+    acts = {str(a): a for a in task.actions}
+    bold = replay(task, oracle, [(n, acts[a]) for n, a in
+                                 [("cube_8_1", "left/up"), ("cup_6_5", "right/up"), ("cube_6_1", "center/up")]])[-1]
     assert goal.accepts(bold) and bold.risk == 0.0
     (bridge,) = goal.constraints
     assert bridge.doubt(bold) == pytest.approx(1 - (NormalDist().cdf(0.5) - NormalDist().cdf(-1.5)), abs=1e-6)

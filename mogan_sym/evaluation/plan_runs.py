@@ -20,7 +20,7 @@ from tqdm import tqdm
 from mogan_sym.backends import executor
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
-from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, best_order, judged, optimum,
+from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, best_order, judged,
                                  random_plan, sample_sets, sim_optimum, task_specs, verify_many)
 from mogan_sym.planning.spec import model_path, task_from_dict
 from mogan_sym.closed_loop import SIM, run_closed_loop
@@ -143,8 +143,9 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
         for tname, spec in specs.items():
             task = task_from_dict(spec, f"eval:{tname}")
             task = replace(task, budget=replace(task.budget, seconds=budget_seconds))
+            best = best_order(task, obj_set.orders) if exhaustive else None
             if exhaustive:
-                opt, proven = optimum(task, obj_set.orders), True
+                opt, proven = (None if best is None else best[1]), True
             else:
                 opt, proven = optima[(obj_set.size, obj_set.index, tname)]
             for m in models:
@@ -155,7 +156,6 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
                 if m == "random":
                     state, secs = random_plan(task, rng), 0.0
                 elif m == OPTIMUM:
-                    best = best_order(task, obj_set.orders)
                     state, secs = (None if best is None else best[0][0]), 0.0
                 elif m == SIM:
                     if m not in oracles:

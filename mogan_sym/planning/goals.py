@@ -252,10 +252,9 @@ class Bridge(Constraint):
             return 0.0
         p = self.params
         best = 0.0
-        for t in pr.bridge_tops(s, p.legs, p.top, p.tolerance):
-            legs = [max((j for j in pr.leg(s, slot) if j < t), key=lambda q: s.boxes[q, 5]) for slot in p.legs]
-            d = s.boxes[legs[0], 5] - s.boxes[legs[1], 5]
-            best = max(best, within(d, float(np.hypot(s.sigma[legs[0]], s.sigma[legs[1]])), p.tolerance))
+        for _, jl, jr in pr.bridge_spans(s, p.legs, p.top, p.tolerance):
+            d = s.boxes[jl, 5] - s.boxes[jr, 5]
+            best = max(best, within(d, float(np.hypot(s.sigma[jl], s.sigma[jr])), p.tolerance))
         return 1.0 - best
 
     def distance(self, s: State) -> float:

@@ -93,9 +93,10 @@ def leg(s: State, slot: str) -> list[int]:
     return [j for j, a in enumerate(s.actions) if a.slot.name == slot]
 
 
-def bridge_tops(s: State, legs: tuple[str, str], top: str, tol: float) -> list[int]:
-    """Objects placed at ``top`` that rest across both legs (each on the highest object of one
-    leg placed before it), with the two legs' heights within ``tol`` of each other."""
+def bridge_spans(s: State, legs: tuple[str, str], top: str, tol: float) -> list[tuple[int, int, int]]:
+    """(top, left support, right support) for each object placed at ``top`` that rests across both
+    legs (each on the highest object of one leg placed before it), with the two legs' heights within
+    ``tol`` of each other."""
     out = []
     for t in leg(s, top):
         supports = []
@@ -109,5 +110,10 @@ def bridge_tops(s: State, legs: tuple[str, str], top: str, tol: float) -> list[i
             continue
         hl, hr = s.boxes[supports[0], 5], s.boxes[supports[1], 5]
         if abs(hl - hr) <= tol and all(resting_on(s, t, j, tol) for j in supports):
-            out.append(t)
+            out.append((t, supports[0], supports[1]))
     return out
+
+
+def bridge_tops(s: State, legs: tuple[str, str], top: str, tol: float) -> list[int]:
+    """Objects placed at ``top`` that rest across both legs (see :func:`bridge_spans`)."""
+    return [t for t, _, _ in bridge_spans(s, legs, top, tol)]
