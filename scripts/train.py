@@ -51,7 +51,8 @@ def main() -> int:
     ap.add_argument("--regression", choices=["l1", "mse"], default=TrainConfig.regression,
                     help="E1/E2 loss beside the sign loss (default l1; the paper used mse)")
     ap.add_argument("--curve-every", type=int, default=0, help="record train/val E1 by size every N epochs")
-    ap.add_argument("--e1", choices=["node", "rise"], default=None, help="MOGAN: E1 per node, or telescoped rises")
+    ap.add_argument("--e1", choices=["node", "rise", "geo"], default=None,
+                    help="MOGAN: E1 per node, telescoped rises, or geo (each node's place below the top as input)")
     ap.add_argument("--readout", choices=["pool", "gru"], default=None, help="MOGAN: pooling, or + a GRU")
     ap.add_argument("--position", action="store_true", help="MOGAN: nodes carry their depth and index")
     ap.add_argument("--stack-prior", action="store_true",

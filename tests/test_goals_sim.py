@@ -115,6 +115,48 @@ def test_learned_oracle_caches_prefix_rises_per_state_without_changing_a_predict
     assert np.allclose(got.e1, want, atol=1e-6)
 
 
+def test_a_geo_model_reads_where_the_planners_state_puts_each_object(tmp_path):
+    import dataclasses
+
+    import numpy as np
+    import torch
+
+    from mogan_sym.learning.fit import AE_PATH
+    from mogan_sym.models.autoencoder import state_sha256
+    from mogan_sym.models.checkpoint import load_autoencoder, load_model, save_model
+    from mogan_sym.models.features import DM, compound_offsets_from_boxes
+    from mogan_sym.models.prefix import GraphBatch
+    from mogan_sym.models.registry import make_model
+    from mogan_sym.oracles.learned import LearnedOracle
+    from mogan_sym.oracles.observe import photograph
+
+    task = task_from_dict({"objects": ["pole", "ring_12", "cup_6_5", "ball_1"], "objective": {"maximize": "height"}},
+                          "case.yaml")
+    _, meta = load_model(task.model)
+    torch.manual_seed(0)
+    net = make_model("mogan", 6, e1="geo").eval()  # untrained: what it predicts is beside the point
+    save_model(tmp_path / "geo.pt", net, edges=meta["edges"], actions=meta["actions"],
+               ae_sha256=state_sha256(load_autoencoder(AE_PATH)), card={})
+    frame = photograph(task.inventory, task.objects, seed=task.seed)
+    oracle = LearnedOracle(tmp_path / "geo.pt", task.inventory, task.objects, task.actions, frame, ensemble=False)
+    a = task.actions[0]
+    s = task.root()
+    for name in ("cup_6_5", "ring_12", "pole"):
+        s = s.then(name, a, oracle.predict([Query(s, name, a)])[0], task.info.identity)
+    q = Query(s, "ball_1", a)
+    got = oracle.predict([q])[0]
+    x = oracle.table[[oracle.obj[n] for n in s.names], [oracle.act[b] for b in s.actions]]
+    g = GraphBatch(torch.from_numpy(x), torch.from_numpy(oracle.table[[oracle.obj["ball_1"]], [oracle.act[a]]]),
+                   torch.from_numpy(oracle._state_edges(q)), torch.zeros(3, dtype=torch.long), 1)
+    with torch.no_grad():
+        want = oracle.model(g, offsets=torch.from_numpy(compound_offsets_from_boxes(s.boxes)).float()).e1.numpy() / DM
+    assert np.allclose(got.e1, want, atol=1e-6)
+    moved = s.boxes.copy()
+    moved[1, [2, 5]] += 0.03  # an observation: the ring sits 3 cm higher than predicted
+    seen = oracle.predict([Query(dataclasses.replace(s, boxes=moved), "ball_1", a)])[0]
+    assert np.abs(seen.e1 - got.e1).max() > 1e-4  # the model reads the compound it is given
+
+
 def test_the_simulator_oracle_reaches_an_unseen_state_by_replaying_its_path():
     task = task_from_dict({"objects": ["pole", "ring_9", "cup_10_5"], "objective": {"maximize": "height"}}, "t.yaml")
     a = task.actions[0]

@@ -184,6 +184,57 @@ def test_a_rise_model_answers_deep_nodes_with_its_own_prefix_predictions():
         assert torch.allclose(full[i], sum(rises[i:]), atol=1e-5)
 
 
+def test_the_geo_rollout_rebuilds_each_compound_from_its_own_placements():
+    from mogan_sym.models.features import compound_offsets_from_boxes
+    from mogan_sym.models.prefix import rollout
+
+    rng = np.random.default_rng(5)
+    sizes = (1, 4, 2, 5)
+    gs, boxes = [], []
+    for k in sizes:  # true boxes of a compound (dm): bottoms and tops that nest, slide and stack
+        bottom = np.concatenate([[0.0], rng.uniform(0.0, 2.0, size=k - 1)])
+        top = bottom + rng.uniform(0.2, 1.0, size=k)
+        boxes.append(np.stack([bottom, top], 1))
+        gs.append(graph(k, rng))
+    b = Batch.from_data_list(gs)
+    ids = torch.arange(b.num_nodes, dtype=torch.float32)
+    x = torch.cat([ids[:, None], b.x[:, 1:]], 1)  # column 0 names the node
+    flat = torch.tensor(np.concatenate(boxes), dtype=torch.float32)
+    seen = []
+
+    def step(prefix, off):  # the truth: where the new node j sits below its prefix's top T
+        nodes, new = prefix.x[:, 0].long(), prefix.new[:, 0].long()
+        t = torch.zeros(prefix.num_graphs).scatter_reduce(0, prefix.batch, flat[nodes, 1], "amax", include_self=False)
+        want = torch.stack([t[prefix.batch] - flat[nodes, 1], flat[nodes, 0] - t[prefix.batch]], 1)
+        seen.append(torch.allclose(off, want, atol=1e-5))  # it was fed the places it built itself
+        return torch.stack([flat[new, 1] - t, t - flat[new, 0]], 1)
+
+    _, first = torch.unique_consecutive(b.batch, return_counts=True)
+    height0 = flat[torch.cumsum(first, 0) - first, 1]
+    got = rollout(step, x, b.edge_index, b.batch, b.num_graphs, height0)
+    want = np.concatenate([compound_offsets_from_boxes(np.c_[np.zeros((len(bx), 2)), bx[:, :1] / 10, np.zeros((len(bx), 2)),
+                                                             bx[:, 1:] / 10]) for bx in boxes])
+    assert len(seen) == max(sizes) - 1 and all(seen)
+    assert np.allclose(got.numpy(), want, atol=1e-5)
+
+
+def test_a_geo_model_answers_every_node_from_one_place_below_the_top():
+    rng = np.random.default_rng(6)
+    model = make_model("mogan", F, e1="geo").eval()
+    g = graph(4, rng)
+    off = torch.tensor([[0.5, -1.5], [0.0, -1.0], [0.3, -0.6], [0.1, -0.3]])
+    with torch.no_grad():
+        p = model(Batch.from_data_list([g]), offsets=off)
+        other = model(Batch.from_data_list([g]), offsets=off + torch.tensor([[0.2, 0.0]]))
+    u = p.e1 - off  # the new object's place below the top, the same for every node
+    assert torch.allclose(u, u[:1].expand_as(u), atol=1e-5)
+    assert not torch.allclose(p.e1, other.e1)  # the places are read, not only added
+    model.train()
+    g.geo = off
+    t = model(Batch.from_data_list([g]))
+    assert t.e1.shape == (1, 2) and t.e1_index.tolist() == [3]  # trained on the last node, measured places
+
+
 def test_the_stack_prior_puts_an_object_on_top_of_the_last_one_by_perceived_heights():
     model = make_model("mogan", F, e1="rise", stack_prior=1.0).eval()
     last = model.net_e1.decoder[-1]

@@ -78,6 +78,8 @@ def train_and_save(data: Folders, model: str, out: str | Path, edges: str = "cha
     folders = _folders(data)
     if model_config.get("stack_prior") is True:  # heights from depth_min need the camera's height
         model_config = {**model_config, "stack_prior": float(dataset_inventory(sets[0]).camera.height)}
+    if model_config.get("e1") == "geo":  # the first object's height from depth_min needs it too
+        model_config = {**model_config, "camera": float(dataset_inventory(sets[0]).camera.height)}
     cfg = replace(cfg, model=model, edges=edges)
     net, info = train_model(train, val, feature_dim(actions), cfg, progress=progress, **model_config)
     table = errors_by_size(net, test)

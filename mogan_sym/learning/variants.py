@@ -31,6 +31,9 @@ VARIANTS: dict[str, Variant] = {
                           note="telescoped rises as residuals over 'rests on top' (heights from depth_min)"),
     "rise-gru-stack": Variant("mogan", {"e1": "rise", "stack_prior": 1.0, "position": True, "readout": "gru"},
                               note="rise-stack + depth/index features + GRU readout"),
+    "geo": Variant("mogan", {"e1": "geo"},
+                   note="every network reads where each node sits below the compound's top (rolled out by the model "
+                        "itself when predicting); E1 = the new object's place below the top + the node's"),
     "mds": Variant("mds", note="the paper's baseline (padded MLP)"),
     "mds-split": Variant("mds", {"split": True},
                          note="the paper's baseline as three padded MLPs, one per effect, each early-stopped on its own"),

@@ -42,6 +42,8 @@ class Ensemble(nn.Module):
     def raw(self, batch, offsets: torch.Tensor | None = None) -> list[Prediction]:
         if self.e1_mode == "rise" and offsets is not None:
             return [m(batch, offsets=offsets[:, i]) for i, m in enumerate(self.members)]
+        if self.e1_mode == "geo" and offsets is not None:  # one compound, as the planner holds it
+            return [m(batch, offsets=offsets) for m in self.members]
         return [m(batch) for m in self.members]
 
     def forward(self, batch, offsets: torch.Tensor | None = None) -> Prediction:

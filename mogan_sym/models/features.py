@@ -56,6 +56,14 @@ def with_actions(obj: np.ndarray, action_idx: Sequence[int], actions: Sequence[A
     return np.concatenate([obj, extra], axis=1)
 
 
+def compound_offsets_from_boxes(boxes: np.ndarray) -> np.ndarray:
+    """(k, 2) dm: each object's (T - top_i, bottom_i - T), T the compound's top -- where every
+    object of a compound sits below its top (boxes (k, 6): xmin, ymin, zmin, xmax, ymax, zmax in m)."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 6)
+    top = boxes[:, 5].max() if len(boxes) else 0.0
+    return np.stack([top - boxes[:, 5], boxes[:, 2] - top], axis=1) * DM
+
+
 def make_graph(nodes: np.ndarray, new: np.ndarray, rule: str, boxes: np.ndarray | None = None,
                **targets: np.ndarray) -> Data:
     """One compound sample: node features (k, F), the new object's (F,), edges by ``rule``."""
@@ -83,6 +91,7 @@ def dataset_graphs(ds: Dataset, ae: AutoEncoder, actions: Sequence[Action], rule
         g = make_graph(nodes, new, rule, p.aabb,
                        e1=(p.e1 * DM).astype(np.float32), e2=(p.e2 * DM).astype(np.float32),
                        hit=p.e2_hit.astype(np.float32), e3=np.array([float(p.e3)], dtype=np.float32),
-                       tower=torch.tensor([p.k]), episode=torch.tensor([p.episode]))
+                       tower=torch.tensor([p.k]), episode=torch.tensor([p.episode]),
+                       geo=compound_offsets_from_boxes(p.aabb).astype(np.float32))
         out.append(g)
     return out

@@ -31,10 +31,10 @@ from torch_geometric.utils import to_dense_batch
 
 from mogan_sym.models.base import Prediction, ThreeNetModel, mlp
 from mogan_sym.models.features import DM
-from mogan_sym.models.prefix import graph_layout, prefixes, telescope
+from mogan_sym.models.prefix import graph_layout, prefixes, rollout, telescope
 
 READOUTS = ("pool", "gru")
-E1_MODES = ("node", "rise")
+E1_MODES = ("node", "rise", "geo")
 
 
 def node_positions(batch_vec: torch.Tensor, num_graphs: int) -> torch.Tensor:
@@ -52,10 +52,10 @@ class GraphEffectNet(nn.Module):
 
     def __init__(self, feat_dim: int, out_dim: int, hidden: int, decoder: tuple[int, int], conv=GCNConv,
                  layers: int = 2, embed: bool = True, position: bool = False, readout: str = "pool",
-                 per_graph: bool = False) -> None:
+                 per_graph: bool = False, extra: int = 0) -> None:
         super().__init__()
         self.position, self.readout, self.per_graph = position, readout, per_graph
-        f = feat_dim + (2 if position else 0)
+        f = feat_dim + extra + (2 if position else 0)
         self.embed = mlp([f, hidden, f]) if embed else None
         self.conv1 = conv(f, hidden)  # named as in the first shipped checkpoints
         self.conv2 = conv(hidden, hidden)
@@ -97,28 +97,30 @@ class Mogan(ThreeNetModel):
 
     def __init__(self, feat_dim: int, hidden: int = 32, decoder: tuple[int, int] = (96, 48), layers: int = 2,
                  embed: bool = True, position: bool = False, readout: str = "pool", e1: str = "node",
-                 stack_prior: float | None = None, depth_col: int = 4) -> None:
+                 stack_prior: float | None = None, depth_col: int = 4, camera: float = 1.0) -> None:
         if readout not in READOUTS or e1 not in E1_MODES or layers < 2:
             raise ValueError(f"readout {readout!r} / e1 {e1!r}: expected one of {READOUTS} / {E1_MODES}, "
                              f"and at least 2 layers")
         super().__init__(feat_dim, hidden=hidden, decoder=list(decoder), layers=layers, embed=embed,
-                         position=position, readout=readout, e1=e1, stack_prior=stack_prior, depth_col=depth_col)
+                         position=position, readout=readout, e1=e1, stack_prior=stack_prior, depth_col=depth_col,
+                         **({"camera": camera} if e1 == "geo" else {}))
         if stack_prior is not None and e1 != "rise":
             raise ValueError("stack_prior needs e1='rise'")
-        self.stack_prior, self.depth_col = stack_prior, depth_col
+        self.stack_prior, self.depth_col, self.camera = stack_prior, depth_col, camera
         self.hidden, self.decoder = hidden, tuple(decoder)
         self.opts = {"layers": layers, "embed": embed, "position": position, "readout": readout}
         self.e1_mode = e1
         self.build()
 
     def make_net(self, out_dim: int) -> nn.Module:
-        return GraphEffectNet(self.feat_dim, out_dim, self.hidden, self.decoder, type(self).conv, **self.opts)
+        return GraphEffectNet(self.feat_dim, out_dim, self.hidden, self.decoder, type(self).conv,
+                              extra=2 if self.e1_mode == "geo" else 0, **self.opts)
 
     def build(self) -> None:
         super().build()
-        if self.e1_mode == "rise":
+        if self.e1_mode in ("rise", "geo"):
             self.net_e1 = GraphEffectNet(self.feat_dim, 2, self.hidden, self.decoder, type(self).conv,
-                                         per_graph=True, **self.opts)
+                                         per_graph=True, extra=2 if self.e1_mode == "geo" else 0, **self.opts)
 
     def rise(self, x: torch.Tensor, new: torch.Tensor, batch) -> torch.Tensor:
         """(B, 2) rise of each graph's new object over its last node, in dm (normed inputs)."""
@@ -132,9 +134,17 @@ class Mogan(ThreeNetModel):
 
     def compound_offsets(self, batch) -> torch.Tensor:
         """(N, 2): for each node i of each compound, the sum of its prefixes' rises above i --
-        what a new object's rise is added to (rise mode). Compounds shared by many queries (a
+        what a new object's rise is added to (rise mode); in geo mode where each node sits below
+        the compound's top, (T - top_i, bottom_i - T) dm, as the model built the compound itself
+        (:func:`~mogan_sym.models.prefix.rollout`). Compounds shared by many queries (a
         planner's children of one state) need it once; pass it to :meth:`forward`."""
         x, _ = self.normed(batch)
+        if self.e1_mode == "geo":
+            _, first = graph_layout(batch.batch, batch.num_graphs)
+            c = self.depth_col  # the first object stands on the table: its height is perceived
+            height0 = (self.camera - (x[first, c] * self.x_std[c] + self.x_mean[c])) * DM
+            return rollout(lambda g, off: self.net_e1(torch.cat([g.x, off], 1), g.new, g), x, batch.edge_index,
+                           batch.batch, batch.num_graphs, height0)
         pref, g_of, j_of = prefixes(x, batch.edge_index, batch.batch, batch.num_graphs)
         rise_pref = self.rise(pref.x, pref.new, pref) if pref.num_graphs else x.new_zeros((0, 2))
         return telescope(x.new_zeros((batch.num_graphs, 2)), rise_pref, g_of, j_of, batch.batch, batch.num_graphs)
@@ -144,6 +154,8 @@ class Mogan(ThreeNetModel):
         :meth:`compound_offsets` of the same compounds) skips recomputing the prefixes."""
         if self.e1_mode == "node":
             return super().forward(batch)
+        if self.e1_mode == "geo":
+            return self._forward_geo(batch, offsets)
         x, new = self.normed(batch)
         e2, e3 = self.e2_e3(x, new, batch)
         rise = self.rise(x, new, batch)
@@ -153,3 +165,22 @@ class Mogan(ThreeNetModel):
         if offsets is None:
             offsets = self.compound_offsets(batch)
         return Prediction(rise[batch.batch] + offsets, e2[:, :4], e2[:, 4:], e3)
+
+    def _forward_geo(self, batch, offsets: torch.Tensor | None) -> Prediction:
+        """Geo mode: every network also reads each node's place below the compound's top; the E1
+        network predicts the new object's (top_n - T, T - bottom_n), and E1_i is that plus node
+        i's offsets. Training reads the measured places (``batch.geo``); prediction those of
+        ``offsets`` (the planner's state, or what was observed) or of the model's own rollout."""
+        x, new = self.normed(batch)
+        if self.training:
+            offsets = batch.geo
+        elif offsets is None:
+            offsets = self.compound_offsets(batch)
+        xg = torch.cat([x, offsets], 1)
+        e2, e3 = self.e2_e3(xg, new, batch)
+        u = self.net_e1(xg, new, batch)
+        if self.training:
+            sizes, first = graph_layout(batch.batch, batch.num_graphs)
+            last = first + sizes - 1
+            return Prediction(u + offsets[last], e2[:, :4], e2[:, 4:], e3, e1_index=last)
+        return Prediction(u[batch.batch] + offsets, e2[:, :4], e2[:, 4:], e3)

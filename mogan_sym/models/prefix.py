@@ -81,3 +81,41 @@ def telescope(rise_new: torch.Tensor, rise_pref: torch.Tensor, g_of: torch.Tenso
     within = incl - before[batch_vec]  # sum_{j=1}^{i} R[g, j] for node i
     total = within[first + sizes - 1]  # sum over all j of graph g
     return rise_new[batch_vec] + total[batch_vec] - within
+
+
+def rollout(step, x: torch.Tensor, edge_index: torch.Tensor, batch_vec: torch.Tensor, num_graphs: int,
+            height0: torch.Tensor) -> torch.Tensor:
+    """(N, 2) dm: each node's (T - top_i, bottom_i - T) below its compound's top T, as the model
+    itself would have built the compound (MOGAN's ``e1="geo"`` mode).
+
+    Object 0 stands on the table (bottom 0, top ``height0`` of its graph, (B,) dm); object j is
+    placed on objects 0..j-1 where ``step(prefix, offsets)`` says, (B', 2) = (top_j - T, T -
+    bottom_j) for each prefix batch, fed the offsets it predicted itself for the nodes below.
+    """
+    sizes, first = graph_layout(batch_vec, num_graphs)
+    n = batch_vec.numel()
+    local = torch.arange(n) - first[batch_vec]
+    top = torch.zeros(n, dtype=x.dtype)
+    bottom = torch.zeros(n, dtype=x.dtype)
+    top[first[sizes > 0]] = height0[sizes > 0]
+
+    def offsets_of(nodes: torch.Tensor, graph_of: torch.Tensor, m: int) -> torch.Tensor:
+        t = torch.full((m,), -1e9, dtype=x.dtype).scatter_reduce(0, graph_of, top[nodes], "amax")
+        return torch.stack([t[graph_of] - top[nodes], bottom[nodes] - t[graph_of]], dim=1), t
+
+    src, dst = edge_index
+    for j in range(1, int(sizes.max()) if n else 1):
+        graphs = (sizes > j).nonzero().flatten()
+        keep = (sizes[batch_vec] > j) & (local < j)
+        nodes = keep.nonzero().flatten()
+        remap = torch.full((n,), -1, dtype=torch.long)
+        remap[nodes] = torch.arange(nodes.numel())
+        rank = torch.cumsum(sizes > j, 0) - 1
+        graph_of = rank[batch_vec[nodes]]
+        e = keep[src] & keep[dst]
+        off, t = offsets_of(nodes, graph_of, graphs.numel())
+        prefix = GraphBatch(x[nodes], x[first[graphs] + j], remap[edge_index[:, e]], graph_of, graphs.numel())
+        u = step(prefix, off)
+        top[first[graphs] + j] = t + u[:, 0]
+        bottom[first[graphs] + j] = t - u[:, 1]
+    return offsets_of(torch.arange(n), batch_vec, num_graphs)[0]

@@ -21,7 +21,7 @@ from mogan_sym.learning.fit import AE_PATH
 from mogan_sym.models.autoencoder import state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
-from mogan_sym.models.features import DM, encode_objects, with_actions
+from mogan_sym.models.features import DM, compound_offsets_from_boxes, encode_objects, with_actions
 from mogan_sym.models.graph import compound_edges
 from mogan_sym.models.prefix import GraphBatch
 from mogan_sym.oracles.observe import footprints, object_crops
@@ -134,8 +134,12 @@ class LearnedOracle:
         g = GraphBatch(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(ei),
                        torch.from_numpy(batch), len(queries))
         with torch.inference_mode():
-            if getattr(self.model, "e1_mode", "node") == "rise":  # prefix rises once per state
+            mode = getattr(self.model, "e1_mode", "node")
+            if mode == "rise":  # prefix rises once per state
                 p = self.model(g, offsets=self._offsets(queries, x, edges))
+            elif mode == "geo":  # where each object sits in the state's compound (predicted or observed)
+                p = self.model(g, offsets=torch.from_numpy(np.concatenate(
+                    [compound_offsets_from_boxes(q.state.boxes) for q in queries]).astype(np.float32)))
             else:
                 p = self.model(g)
         e1 = p.e1.numpy().astype(np.float64) / DM
