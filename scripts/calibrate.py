@@ -28,7 +28,8 @@ def main() -> int:
                                  epilog=__doc__.split("\n\n", 1)[1] + "\n\n" + EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", required=True, help="the ensemble's first member (its ensemble/ folder holds the rest)")
     ap.add_argument("--data", default=None, nargs="+", help="dataset folder(s) (default: the ones in the model's card)")
-    ap.add_argument("--test-set", default="data/test", help="fixed test set to report on (scripts/collect_testset.py)")
+    ap.add_argument("--test-set", default="data/test", help="fixed test set to report on (scripts/collect_testset.py; "
+                    "'none': fit and report on validation only)")
     ap.add_argument("--level", type=float, default=0.9, help="E1 interval level the spread is widened to cover")
     a = ap.parse_args()
 
@@ -61,11 +62,13 @@ def main() -> int:
     platt = cal.fit_platt(err.p3, err.e3)
     scale = cal.fit_e1_scale(err.e1_ratio[~err.collapsed], a.level)
     val_raw = calibration(err)
-    tg = TestGraphs(card["data"]["mode"], a.test_set, ae)
-    graphs, _ = tg.graphs(meta["edges"])
-    test_raw = calibration(node_errors(ens, graphs))
+    report = a.test_set != "none"
+    if report:
+        graphs, _ = TestGraphs(card["data"]["mode"], a.test_set, ae).graphs(meta["edges"])
+        test_raw = calibration(node_errors(ens, graphs))
     ens.platt, ens.e1_scale = platt, scale
-    val_cal, test_cal = calibration(node_errors(ens, val)), calibration(node_errors(ens, graphs))
+    val_cal = calibration(node_errors(ens, val))
+    test_cal = calibration(node_errors(ens, graphs)) if report else None
     members = []
     for p in meta["members"]:
         c = json.loads(card_path(p).read_text())
@@ -76,12 +79,14 @@ def main() -> int:
                            "fitted_on": {"data": [str(f) for f in data], "sha256": [d.sha256() for d in sets],
                                          "split": "val", "split_seed": split_seed, "placements": len(val)}},
            "metrics": {"val": {"raw": val_raw, "calibrated": val_cal},
-                       "testset": {"folder": str(a.test_set), "raw": test_raw, "calibrated": test_cal}},
+                       **({"testset": {"folder": str(a.test_set), "raw": test_raw, "calibrated": test_cal}}
+                          if report else {})},
            "parameters": ens.parameter_count(),
            "command": "python " + " ".join(shlex.quote(x) for x in sys.argv)}
     path = model.parent / ENSEMBLE_DIR / "card.json"
     path.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")
-    for name, before, after in (("validation", val_raw, val_cal), ("fixed test set", test_raw, test_cal)):
+    for name, before, after in (("validation", val_raw, val_cal),
+                                *((("fixed test set", test_raw, test_cal),) if report else ())):
         cov = lambda c: " ".join(f"{k}:{v:.3f}" for k, v in c.get("e1_coverage", {}).items())  # noqa: E731
         print(f"{name}: E3 ECE {before['e3']['ece']:.4f} -> {after['e3']['ece']:.4f}, Brier "
               f"{before['e3']['brier']:.4f} -> {after['e3']['brier']:.4f}; E1 coverage {cov(before)} -> {cov(after)}")

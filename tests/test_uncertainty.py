@@ -26,7 +26,7 @@ def members(n: int, **config):
     return out
 
 
-@pytest.mark.parametrize("e1", ["node", "rise"])
+@pytest.mark.parametrize("e1", ["node", "rise", "geo"])
 def test_an_ensemble_is_the_mean_of_its_members_with_their_spread(e1):
     rng = np.random.default_rng(0)
     batch = Batch.from_data_list([graph(k, rng) for k in (1, 3, 5)])
@@ -38,6 +38,11 @@ def test_an_ensemble_is_the_mean_of_its_members_with_their_spread(e1):
         if e1 == "rise":  # the oracle's path: prefix offsets once per compound, for every member
             cached = ens(batch, offsets=ens.compound_offsets(batch))
             assert torch.allclose(cached.e1, got.e1, atol=1e-5)
+        if e1 == "geo":  # the oracle's path: every member reads the one compound the planner holds
+            held = torch.rand(batch.num_nodes, 2) * torch.tensor([1.0, -1.0])
+            read = ens(batch, offsets=held)
+            assert torch.allclose(read.e1, torch.stack([m(batch, offsets=held).e1 for m in ms]).mean(0), atol=1e-6)
+            assert not torch.allclose(read.e1, got.e1)  # not the members' own rollouts
     e1s = torch.stack([p.e1 for p in one])
     assert torch.allclose(got.e1, e1s.mean(0), atol=1e-6)
     assert torch.allclose(got.e1_std, 2.0 * e1s.std(0, unbiased=False), atol=1e-6)
