@@ -14,6 +14,14 @@ added, each measured against it on the same data and budget (README, "Learning")
 * ``e1="rise"``: the E1 network predicts only the new object's rise over the compound's last
   object, and every node's E1 is the telescoped sum of rises over the compound's prefixes
   (:mod:`mogan_sym.models.prefix`); trained on the last node of every placement.
+* ``e1="geo"``: every network also reads, per node, where the object sits below the compound's
+  top T, (T - top_i, bottom_i - T) in dm; the E1 network predicts only the new object's place
+  (top_n - T, T - bottom_n), and E1_i is that plus node i's place -- exact for every node once
+  the compound's geometry is known. Trained on the measured geometry before each placement;
+  when predicting, the planner's state supplies it (its predicted boxes, or what the camera
+  observed in closed loop), and without a state the model rolls the compound out itself from
+  the first object's perceived height (:func:`~mogan_sym.models.prefix.rollout`), so the test
+  error uses no more than the object features and the order.
 * ``stack_prior`` (with ``e1="rise"``; the camera's height in m): the rise is predicted as a
   residual over "rests on top of the last object", (h_new, -h_last), each object's height read
   from its perceived ``depth_min`` (column ``depth_col``) as camera height - depth_min. The
