@@ -18,6 +18,7 @@ collapse, up to the settling noise.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import torch
 
@@ -83,7 +84,7 @@ def telescope(rise_new: torch.Tensor, rise_pref: torch.Tensor, g_of: torch.Tenso
     return rise_new[batch_vec] + total[batch_vec] - within
 
 
-def rollout(step, x: torch.Tensor, edge_index: torch.Tensor, batch_vec: torch.Tensor, num_graphs: int,
+def rollout(step: Callable[[GraphBatch, torch.Tensor], torch.Tensor], x: torch.Tensor, edge_index: torch.Tensor, batch_vec: torch.Tensor, num_graphs: int,
             height0: torch.Tensor) -> torch.Tensor:
     """(N, 2) dm: each node's (T - top_i, bottom_i - T) below its compound's top T, as the model
     itself would have built the compound (MOGAN's ``e1="geo"`` mode).
@@ -99,7 +100,7 @@ def rollout(step, x: torch.Tensor, edge_index: torch.Tensor, batch_vec: torch.Te
     bottom = torch.zeros(n, dtype=x.dtype)
     top[first[sizes > 0]] = height0[sizes > 0]
 
-    def offsets_of(nodes: torch.Tensor, graph_of: torch.Tensor, m: int) -> torch.Tensor:
+    def offsets_of(nodes: torch.Tensor, graph_of: torch.Tensor, m: int) -> tuple[torch.Tensor, torch.Tensor]:
         t = torch.full((m,), -1e9, dtype=x.dtype).scatter_reduce(0, graph_of, top[nodes], "amax")
         return torch.stack([t[graph_of] - top[nodes], bottom[nodes] - t[graph_of]], dim=1), t
 
