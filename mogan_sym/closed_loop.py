@@ -59,7 +59,8 @@ def observed(belief: State, frame) -> tuple[State, list[float | None]]:
     tops = observe_tops(frame, belief.boxes, which=[belief.size - 1])
     boxes = with_observed_tops(belief.boxes, tops)
     sigma = tuple(0.0 if t is not None else s for t, s in zip(tops, belief.sigma or (0.0,) * belief.size))
-    return replace(belief, boxes=boxes, top=float(boxes[:, 5].max()), sigma=sigma), tops
+    seen = tuple(t is not None or s for t, s in zip(tops, belief.seen or (False,) * belief.size))
+    return replace(belief, boxes=boxes, top=float(boxes[:, 5].max()), sigma=sigma, seen=seen), tops
 
 
 def _tail(s: State, k: int) -> list[tuple[str, str]]:
@@ -148,4 +149,5 @@ def _rebased(plan: State, belief: State) -> State:
     """``plan`` with its first ``belief.size`` boxes replaced by the believed ones."""
     k = belief.size
     boxes = np.vstack([belief.boxes, plan.boxes[k:]])
-    return replace(plan, boxes=boxes, top=float(boxes[:, 5].max()))
+    seen = (belief.seen or (False,) * k) + (False,) * (plan.size - k)
+    return replace(plan, boxes=boxes, top=float(boxes[:, 5].max()), seen=seen)

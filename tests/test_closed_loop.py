@@ -78,6 +78,7 @@ def test_closed_loop_replans_from_what_it_saw(monkeypatch):
     monkeypatch.setattr(cl, "search", lambda root, *a: roots.append(root) or real(root, *a))
     run = cl.run_closed_loop(task, oracle, seed=1000, first=wrong)
     assert roots[0].boxes[0, 5] == pytest.approx(run.steps[0].measured_top, abs=0.003)
+    assert roots[0].seen == (True,)  # marked as seen: a geo model builds on it, not on its own place
     assert run.steps[0].predicted_top == pytest.approx(boxes[0, 5])
     assert run.verification.goal_met and run.verification.success
 
@@ -92,6 +93,7 @@ def test_observed_keeps_a_hidden_objects_belief():
                     np.zeros((j, 4), bool), False, 0.0, task.info.identity, 0.002)
     belief, tops = observed(s, frame)
     assert tops[-1] is None and np.array_equal(belief.boxes, s.boxes) and belief.sigma == s.sigma
+    assert belief.seen == (False, False)
 
 
 def _placed(task, scene, j: int):

@@ -115,7 +115,7 @@ def test_learned_oracle_caches_prefix_rises_per_state_without_changing_a_predict
     assert np.allclose(got.e1, want, atol=1e-6)
 
 
-def test_a_geo_model_reads_where_the_planners_state_puts_each_object(tmp_path):
+def test_a_geo_model_plans_on_its_own_rollout_and_reads_what_the_camera_saw(tmp_path):
     import dataclasses
 
     import numpy as np
@@ -124,7 +124,7 @@ def test_a_geo_model_reads_where_the_planners_state_puts_each_object(tmp_path):
     from mogan_sym.learning.fit import AE_PATH
     from mogan_sym.models.autoencoder import state_sha256
     from mogan_sym.models.checkpoint import load_autoencoder, load_model, save_model
-    from mogan_sym.models.features import DM, compound_offsets_from_boxes
+    from mogan_sym.models.features import DM
     from mogan_sym.models.prefix import GraphBatch
     from mogan_sym.models.registry import make_model
     from mogan_sym.oracles.learned import LearnedOracle
@@ -145,16 +145,26 @@ def test_a_geo_model_reads_where_the_planners_state_puts_each_object(tmp_path):
         s = s.then(name, a, oracle.predict([Query(s, name, a)])[0], task.info.identity)
     q = Query(s, "ball_1", a)
     got = oracle.predict([q])[0]
+    assert s.key in oracle._offset_cache  # the rollout once per state, kept for its other children
     x = oracle.table[[oracle.obj[n] for n in s.names], [oracle.act[b] for b in s.actions]]
     g = GraphBatch(torch.from_numpy(x), torch.from_numpy(oracle.table[[oracle.obj["ball_1"]], [oracle.act[a]]]),
                    torch.from_numpy(oracle._state_edges(q)), torch.zeros(3, dtype=torch.long), 1)
     with torch.no_grad():
-        want = oracle.model(g, offsets=torch.from_numpy(compound_offsets_from_boxes(s.boxes)).float()).e1.numpy() / DM
+        want = oracle.model(g).e1.numpy() / DM  # the model building the compound itself
     assert np.allclose(got.e1, want, atol=1e-6)
     moved = s.boxes.copy()
-    moved[1, [2, 5]] += 0.03  # an observation: the ring sits 3 cm higher than predicted
-    seen = oracle.predict([Query(dataclasses.replace(s, boxes=moved), "ball_1", a)])[0]
-    assert np.abs(seen.e1 - got.e1).max() > 1e-4  # the model reads the compound it is given
+    moved[1, [2, 5]] += 0.03  # the ring 3 cm higher than predicted
+    oracle.forget()
+    guessed = oracle.predict([Query(dataclasses.replace(s, boxes=moved), "ball_1", a)])[0]
+    assert np.allclose(guessed.e1, got.e1, atol=1e-6)  # the planner's predicted boxes do not enter
+    oracle.forget()
+    seen = oracle.predict([Query(dataclasses.replace(s, boxes=moved, seen=(False, True, False)), "ball_1", a)])[0]
+    assert np.abs(seen.e1 - got.e1).max() > 1e-4  # a box the camera saw does
+    known = torch.full((3, 2), float("nan"))
+    known[1] = torch.tensor(moved[1, [2, 5]] * DM, dtype=torch.float32)
+    with torch.no_grad():
+        want = oracle.model(g, offsets=oracle.model.compound_offsets(g, known=known)).e1.numpy() / DM
+    assert np.allclose(seen.e1, want, atol=1e-6)
 
 
 def test_the_simulator_oracle_reaches_an_unseen_state_by_replaying_its_path():

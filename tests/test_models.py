@@ -218,6 +218,31 @@ def test_the_geo_rollout_rebuilds_each_compound_from_its_own_placements():
     assert np.allclose(got.numpy(), want, atol=1e-5)
 
 
+def test_the_geo_rollout_builds_on_what_was_observed_in_place_of_its_own_places():
+    from mogan_sym.models.features import compound_offsets_from_boxes
+    from mogan_sym.models.prefix import rollout
+
+    rng = np.random.default_rng(7)
+    b = Batch.from_data_list([graph(4, rng), graph(3, rng)])
+    fed = []
+
+    def step(prefix, off):  # the model's own belief: every object stacks on the top, 1 dm tall
+        fed.append(off.clone())
+        return torch.tensor([[1.0, 0.0]]).repeat(prefix.num_graphs, 1)
+
+    known = torch.full((7, 2), float("nan"))
+    known[1] = torch.tensor([5.0, 7.0])  # graph 0's second object was seen at 5-7 dm
+    known[4] = torch.tensor([0.0, 3.0])  # graph 1's first one stands 3 dm tall, not 2
+    got = rollout(step, b.x, b.edge_index, b.batch, b.num_graphs, torch.tensor([2.0, 2.0]), known)
+    built = [np.array([[0, 2], [5, 7], [7, 8], [8, 9]]), np.array([[0, 3], [3, 4], [4, 5]])]  # (bottom, top) dm
+    want = np.concatenate([compound_offsets_from_boxes(np.c_[np.zeros((len(bx), 2)), bx[:, :1] / 10,
+                                                             np.zeros((len(bx), 2)), bx[:, 1:] / 10]) for bx in built])
+    assert np.allclose(got.numpy(), want, atol=1e-5)
+    assert torch.allclose(fed[1][:2], torch.tensor([[5.0, -7.0], [0.0, -2.0]]))  # the next step read the seen place
+    plain = rollout(step, b.x, b.edge_index, b.batch, b.num_graphs, torch.tensor([2.0, 2.0]))
+    assert not np.allclose(plain.numpy(), want)  # without the observation the model's own stack
+
+
 def test_a_geo_model_answers_every_node_from_one_place_below_the_top():
     rng = np.random.default_rng(6)
     model = make_model("mogan", F, e1="geo").eval()

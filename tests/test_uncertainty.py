@@ -38,7 +38,10 @@ def test_an_ensemble_is_the_mean_of_its_members_with_their_spread(e1):
         if e1 == "rise":  # the oracle's path: prefix offsets once per compound, for every member
             cached = ens(batch, offsets=ens.compound_offsets(batch))
             assert torch.allclose(cached.e1, got.e1, atol=1e-5)
-        if e1 == "geo":  # the oracle's path: every member reads the one compound the planner holds
+        if e1 == "geo":  # the oracle's path: each member's own rollout once per compound
+            cached = ens(batch, offsets=ens.compound_offsets(batch))
+            assert torch.allclose(cached.e1, got.e1, atol=1e-5)
+            # every member can also read one compound given to all
             held = torch.rand(batch.num_nodes, 2) * torch.tensor([1.0, -1.0])
             read = ens(batch, offsets=held)
             assert torch.allclose(read.e1, torch.stack([m(batch, offsets=held).e1 for m in ms]).mean(0), atol=1e-6)

@@ -35,14 +35,16 @@ class Ensemble(nn.Module):
         self.platt = platt
         self.e1_scale = e1_scale
 
-    def compound_offsets(self, batch) -> torch.Tensor:
-        """(N, K, 2): each member's compound offsets (rise models; see ``Mogan.compound_offsets``)."""
+    def compound_offsets(self, batch, known: torch.Tensor | None = None) -> torch.Tensor:
+        """(N, K, 2): each member's compound offsets (rise and geo models; see ``Mogan.compound_offsets``)."""
+        if self.e1_mode == "geo":
+            return torch.stack([m.compound_offsets(batch, known) for m in self.members], dim=1)
         return torch.stack([m.compound_offsets(batch) for m in self.members], dim=1)
 
     def raw(self, batch, offsets: torch.Tensor | None = None) -> list[Prediction]:
-        if self.e1_mode == "rise" and offsets is not None:
+        if offsets is not None and offsets.dim() == 3:  # each member's own (compound_offsets)
             return [m(batch, offsets=offsets[:, i]) for i, m in enumerate(self.members)]
-        if self.e1_mode == "geo" and offsets is not None:  # one compound, as the planner holds it
+        if self.e1_mode == "geo" and offsets is not None:  # one compound for all (N, 2)
             return [m(batch, offsets=offsets) for m in self.members]
         return [m(batch) for m in self.members]
 

@@ -18,10 +18,10 @@ added, each measured against it on the same data and budget (README, "Learning")
   top T, (T - top_i, bottom_i - T) in dm; the E1 network predicts only the new object's place
   (top_n - T, T - bottom_n), and E1_i is that plus node i's place -- exact for every node once
   the compound's geometry is known. Trained on the measured geometry before each placement;
-  when predicting, the planner's state supplies it (its predicted boxes, or what the camera
-  observed in closed loop), and without a state the model rolls the compound out itself from
-  the first object's perceived height (:func:`~mogan_sym.models.prefix.rollout`), so the test
-  error uses no more than the object features and the order.
+  when predicting, the model rolls the compound out itself from the first object's perceived
+  height (:func:`~mogan_sym.models.prefix.rollout`), so the test error uses no more than the
+  object features and the order; in closed loop what the camera observed replaces its own
+  places in that rollout (``known``), and the objects above build on it.
 * ``stack_prior`` (with ``e1="rise"``; the camera's height in m): the rise is predicted as a
   residual over "rests on top of the last object", (h_new, -h_last), each object's height read
   from its perceived ``depth_min`` (column ``depth_col``) as camera height - depth_min. The
@@ -140,19 +140,20 @@ class Mogan(ThreeNetModel):
         sizes, first = graph_layout(batch.batch, batch.num_graphs)
         return out + torch.stack([height(new), -height(x[first + sizes - 1])], dim=1)
 
-    def compound_offsets(self, batch) -> torch.Tensor:
+    def compound_offsets(self, batch, known: torch.Tensor | None = None) -> torch.Tensor:
         """(N, 2): for each node i of each compound, the sum of its prefixes' rises above i --
         what a new object's rise is added to (rise mode); in geo mode where each node sits below
         the compound's top, (T - top_i, bottom_i - T) dm, as the model built the compound itself
-        (:func:`~mogan_sym.models.prefix.rollout`). Compounds shared by many queries (a
-        planner's children of one state) need it once; pass it to :meth:`forward`."""
+        (:func:`~mogan_sym.models.prefix.rollout`; ``known``: the (bottom, top) dm of nodes whose
+        place was observed, NaN elsewhere). Compounds shared by many queries (a planner's
+        children of one state) need it once; pass it to :meth:`forward`."""
         x, _ = self.normed(batch)
         if self.e1_mode == "geo":
             _, first = graph_layout(batch.batch, batch.num_graphs)
             c = self.depth_col  # the first object stands on the table: its height is perceived
             height0 = (self.camera - (x[first, c] * self.x_std[c] + self.x_mean[c])) * DM
             return rollout(lambda g, off: self.net_e1(torch.cat([g.x, off], 1), g.new, g), x, batch.edge_index,
-                           batch.batch, batch.num_graphs, height0)
+                           batch.batch, batch.num_graphs, height0, known)
         pref, g_of, j_of = prefixes(x, batch.edge_index, batch.batch, batch.num_graphs)
         rise_pref = self.rise(pref.x, pref.new, pref) if pref.num_graphs else x.new_zeros((0, 2))
         return telescope(x.new_zeros((batch.num_graphs, 2)), rise_pref, g_of, j_of, batch.batch, batch.num_graphs)
@@ -178,7 +179,7 @@ class Mogan(ThreeNetModel):
         """Geo mode: every network also reads each node's place below the compound's top; the E1
         network predicts the new object's (top_n - T, T - bottom_n), and E1_i is that plus node
         i's offsets. Training reads the measured places (``batch.geo``); prediction those of
-        ``offsets`` (the planner's state, or what was observed) or of the model's own rollout."""
+        ``offsets`` (from :meth:`compound_offsets`, or given) or of the model's own rollout."""
         x, new = self.normed(batch)
         if self.training:
             offsets = batch.geo

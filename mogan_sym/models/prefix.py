@@ -85,13 +85,15 @@ def telescope(rise_new: torch.Tensor, rise_pref: torch.Tensor, g_of: torch.Tenso
 
 
 def rollout(step: Callable[[GraphBatch, torch.Tensor], torch.Tensor], x: torch.Tensor, edge_index: torch.Tensor, batch_vec: torch.Tensor, num_graphs: int,
-            height0: torch.Tensor) -> torch.Tensor:
+            height0: torch.Tensor, known: torch.Tensor | None = None) -> torch.Tensor:
     """(N, 2) dm: each node's (T - top_i, bottom_i - T) below its compound's top T, as the model
     itself would have built the compound (MOGAN's ``e1="geo"`` mode).
 
     Object 0 stands on the table (bottom 0, top ``height0`` of its graph, (B,) dm); object j is
     placed on objects 0..j-1 where ``step(prefix, offsets)`` says, (B', 2) = (top_j - T, T -
     bottom_j) for each prefix batch, fed the offsets it predicted itself for the nodes below.
+    ``known`` (N, 2) dm, the (bottom, top) of nodes whose place is known (observed; NaN where
+    not), replaces what the model would have built for them, and the objects above build on it.
     """
     sizes, first = graph_layout(batch_vec, num_graphs)
     n = batch_vec.numel()
@@ -99,6 +101,14 @@ def rollout(step: Callable[[GraphBatch, torch.Tensor], torch.Tensor], x: torch.T
     top = torch.zeros(n, dtype=x.dtype)
     bottom = torch.zeros(n, dtype=x.dtype)
     top[first[sizes > 0]] = height0[sizes > 0]
+    seen = None if known is None else ~torch.isnan(known).any(1)
+
+    def force(where: torch.Tensor) -> None:
+        if seen is not None:
+            m = seen[where]
+            bottom[where[m]], top[where[m]] = known[where[m], 0], known[where[m], 1]
+
+    force(first[sizes > 0])
 
     def offsets_of(nodes: torch.Tensor, graph_of: torch.Tensor, m: int) -> tuple[torch.Tensor, torch.Tensor]:
         t = torch.full((m,), -1e9, dtype=x.dtype).scatter_reduce(0, graph_of, top[nodes], "amax")
@@ -119,4 +129,5 @@ def rollout(step: Callable[[GraphBatch, torch.Tensor], torch.Tensor], x: torch.T
         u = step(prefix, off)
         top[first[graphs] + j] = t + u[:, 0]
         bottom[first[graphs] + j] = t - u[:, 1]
+        force(first[graphs] + j)
     return offsets_of(torch.arange(n), batch_vec, num_graphs)[0]

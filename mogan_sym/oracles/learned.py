@@ -21,7 +21,7 @@ from mogan_sym.learning.fit import AE_PATH
 from mogan_sym.models.autoencoder import state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
-from mogan_sym.models.features import DM, compound_offsets_from_boxes, encode_objects, with_actions
+from mogan_sym.models.features import DM, encode_objects, with_actions
 from mogan_sym.models.graph import compound_edges
 from mogan_sym.models.prefix import GraphBatch
 from mogan_sym.oracles.observe import footprints, object_crops
@@ -29,6 +29,7 @@ from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.perception.crops import segment_by_mask
 from mogan_sym.planning.geometry import Footprint, boxes_from_e1, first_box
 from mogan_sym.planning.oracle import Outcome, Query
+from mogan_sym.planning.state import State
 
 CHUNK = 8192  # graphs per forward pass
 
@@ -83,8 +84,9 @@ class LearnedOracle:
         return e
 
     def _offsets(self, queries: list[Query], x: np.ndarray, edges: list[np.ndarray]) -> torch.Tensor:
-        """Each query's compound offsets (a rise model's sums of prefix rises), computed once
-        per state and kept: all children of a state share them."""
+        """Each query's compound offsets (a rise model's sums of prefix rises; a geo model's
+        places below the top as it builds the compound itself, with the boxes the camera saw put
+        where they were seen), computed once per state and kept: all children of a state share them."""
         sizes = [q.state.size for q in queries]
         starts = np.concatenate([[0], np.cumsum(sizes)])
         todo: dict[tuple, int] = {}
@@ -99,7 +101,11 @@ class LearnedOracle:
             ei = np.concatenate([edges[i] + first[j] for j, i in enumerate(idx)], axis=1)
             g = GraphBatch(torch.from_numpy(xs), torch.zeros((len(idx), xs.shape[1])), torch.from_numpy(ei),
                            torch.from_numpy(np.repeat(np.arange(len(idx)), k)), len(idx))
-            off = self.model.compound_offsets(g)
+            if getattr(self.model, "e1_mode", "node") == "geo":
+                known = np.concatenate([_seen_places(queries[i].state) for i in idx])
+                off = self.model.compound_offsets(g, known=torch.from_numpy(known.astype(np.float32)))
+            else:
+                off = self.model.compound_offsets(g)
             for j, key in enumerate(todo):
                 self._offset_cache[key] = off[first[j]:first[j + 1]]
         return torch.cat([self._offset_cache[q.state.key] for q in queries])
@@ -135,11 +141,8 @@ class LearnedOracle:
                        torch.from_numpy(batch), len(queries))
         with torch.inference_mode():
             mode = getattr(self.model, "e1_mode", "node")
-            if mode == "rise":  # prefix rises once per state
+            if mode in ("rise", "geo"):  # prefix rises, or the compound's rollout, once per state
                 p = self.model(g, offsets=self._offsets(queries, x, edges))
-            elif mode == "geo":  # where each object sits in the state's compound (predicted or observed)
-                p = self.model(g, offsets=torch.from_numpy(np.concatenate(
-                    [compound_offsets_from_boxes(q.state.boxes) for q in queries]).astype(np.float32)))
             else:
                 p = self.model(g)
         e1 = p.e1.numpy().astype(np.float64) / DM
@@ -153,6 +156,20 @@ class LearnedOracle:
                                       np.array([q.state.height for q in queries]), e1_std, self.weights)
         return [Outcome(e1[offsets[j]:offsets[j + 1]], e2[offsets[j]:offsets[j + 1]], hit[offsets[j]:offsets[j + 1]],
                         float(p3[j]), boxes[j], float(spread[j])) for j in range(len(queries))]
+
+
+def _seen_places(s: State) -> np.ndarray:
+    """(k, 2) dm: (bottom, top) of each box of ``s`` the camera saw, NaN for predicted ones.
+
+    A geo model plans on the compound as it would build it itself (the places it learned from
+    are measured, and its own rollout is what its errors were measured on; the planner's boxes
+    -- perceived heights, clipped to the compound's top -- planned worse: 203 against 214 of
+    240 on evaluation seed 0, README "Learning"), except where the camera saw an object."""
+    out = np.full((s.size, 2), np.nan)
+    for j, seen in enumerate(s.seen):
+        if seen:
+            out[j] = s.boxes[j, [2, 5]] * DM
+    return out
 
 
 def _mode_of(action_strs: list[str], inventory: Inventory, where: str | Path) -> str:

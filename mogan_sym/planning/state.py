@@ -37,6 +37,7 @@ class State:
     key: tuple = field(default=(), compare=False)
     top: float = 0.0  # the highest top (kept, as the search asks for it often)
     sigma: tuple[float, ...] = ()  # m: standard deviation of each box's height (an ensemble's spread, accumulated)
+    seen: tuple[bool, ...] = ()  # each box observed by the camera (closed loop), not predicted; () none
 
     @staticmethod
     def empty(objects: tuple[str, ...] | list[str], kinds: Mapping[str, str]) -> "State":
@@ -82,7 +83,7 @@ class State:
                      self.hit + (np.asarray(hit, dtype=bool).reshape(-1, 4),),
                      left, self.collapsed or collapsed, self.p_steps + (float(p_collapse),),
                      self.child_key(name, action, kinds), max(self.top, float(box[5])) if self.names else float(box[5]),
-                     self.sigma + (sigma,))
+                     self.sigma + (sigma,), self.seen + (False,) if self.seen else ())
 
     def __hash__(self) -> int:
         return hash(self.key)
