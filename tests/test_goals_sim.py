@@ -88,44 +88,14 @@ def test_learned_search_equals_brute_force(objects, objective):
         assert r.score >= best - task.goal.objective.slack - 1e-9
 
 
-def test_learned_oracle_caches_prefix_rises_per_state_without_changing_a_prediction():
-    import numpy as np
-    import torch
-
-    from mogan_sym.models.features import DM
-    from mogan_sym.models.prefix import GraphBatch
-    from mogan_sym.planning.oracle import Query
-
-    task = task_from_dict({"objects": ["pole", "ring_12", "cup_6_5", "ball_1"], "objective": {"maximize": "height"}},
-                          "case.yaml")
-    oracle = make_oracle(task, "learned")
-    assert oracle.model.e1_mode == "rise"  # the shipped MOGAN
-    s = task.root()
-    for name in ("cup_6_5", "ring_12", "pole"):  # a three-object compound, grown through the oracle
-        s = s.then(name, task.actions[0], oracle.predict([Query(s, name, task.actions[0])])[0], task.info.identity)
-    got = oracle.predict([Query(s, "ball_1", task.actions[0])])[0]
-    assert s.key in oracle._offset_cache  # computed once for the state, kept for its other children
-    # the model's own forward, prefixes and all, on the same graph
-    x = oracle.table[[oracle.obj[n] for n in s.names], [oracle.act[a] for a in s.actions]]
-    new = oracle.table[[oracle.obj["ball_1"]], [oracle.act[task.actions[0]]]]
-    g = GraphBatch(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(oracle._state_edges(
-        Query(s, "ball_1", task.actions[0]))), torch.zeros(3, dtype=torch.long), 1)
-    with torch.no_grad():
-        want = oracle.model(g).e1.numpy() / DM
-    assert np.allclose(got.e1, want, atol=1e-6)
-
-
-def test_a_geo_model_plans_on_its_own_rollout_and_reads_what_the_camera_saw(tmp_path):
-    import dataclasses
-
-    import numpy as np
+def _untrained_oracle(tmp_path, e1: str):
+    """A learned oracle over an untrained MOGAN of E1 mode ``e1`` (what it predicts is beside the
+    point), with the shipped model's edges and actions, for a four-object tallest task."""
     import torch
 
     from mogan_sym.learning.fit import AE_PATH
     from mogan_sym.models.autoencoder import state_sha256
     from mogan_sym.models.checkpoint import load_autoencoder, load_model, save_model
-    from mogan_sym.models.features import DM
-    from mogan_sym.models.prefix import GraphBatch
     from mogan_sym.models.registry import make_model
     from mogan_sym.oracles.learned import LearnedOracle
     from mogan_sym.oracles.observe import photograph
@@ -134,37 +104,70 @@ def test_a_geo_model_plans_on_its_own_rollout_and_reads_what_the_camera_saw(tmp_
                           "case.yaml")
     _, meta = load_model(task.model)
     torch.manual_seed(0)
-    net = make_model("mogan", 6, e1="geo").eval()  # untrained: what it predicts is beside the point
-    save_model(tmp_path / "geo.pt", net, edges=meta["edges"], actions=meta["actions"],
+    net = make_model("mogan", 6, e1=e1).eval()
+    save_model(tmp_path / f"{e1}.pt", net, edges=meta["edges"], actions=meta["actions"],
                ae_sha256=state_sha256(load_autoencoder(AE_PATH)), card={})
     frame = photograph(task.inventory, task.objects, seed=task.seed)
-    oracle = LearnedOracle(tmp_path / "geo.pt", task.inventory, task.objects, task.actions, frame, ensemble=False)
-    a = task.actions[0]
+    oracle = LearnedOracle(tmp_path / f"{e1}.pt", task.inventory, task.objects, task.actions, frame, ensemble=False)
     s = task.root()
-    for name in ("cup_6_5", "ring_12", "pole"):
-        s = s.then(name, a, oracle.predict([Query(s, name, a)])[0], task.info.identity)
-    q = Query(s, "ball_1", a)
+    for name in ("cup_6_5", "ring_12", "pole"):  # a three-object compound, grown through the oracle
+        s = s.then(name, task.actions[0], oracle.predict([Query(s, name, task.actions[0])])[0], task.info.identity)
+    return task, oracle, s
+
+
+def _own_forward(oracle, s, q: Query, **kw):
+    """E1 (m) of the oracle's model run on the query's graph directly."""
+    import numpy as np
+    import torch
+
+    from mogan_sym.models.features import DM
+    from mogan_sym.models.prefix import GraphBatch
+
+    x = oracle.table[[oracle.obj[n] for n in s.names], [oracle.act[b] for b in s.actions]]
+    new = oracle.table[[oracle.obj[q.name]], [oracle.act[q.action]]]
+    g = GraphBatch(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(oracle._state_edges(q)),
+                   torch.zeros(s.size, dtype=torch.long), 1)
+    with torch.no_grad():
+        known = kw.get("known")
+        offsets = None if known is None else oracle.model.compound_offsets(g, known=known)
+        return np.asarray(oracle.model(g, offsets=offsets).e1.numpy() / DM)
+
+
+def test_learned_oracle_caches_prefix_rises_per_state_without_changing_a_prediction(tmp_path):
+    import numpy as np
+
+    task, oracle, s = _untrained_oracle(tmp_path, "rise")
+    q = Query(s, "ball_1", task.actions[0])
+    got = oracle.predict([q])[0]
+    assert s.key in oracle._offset_cache  # computed once for the state, kept for its other children
+    assert np.allclose(got.e1, _own_forward(oracle, s, q), atol=1e-6)  # the model's own forward, prefixes and all
+
+
+def test_a_geo_model_plans_on_its_own_rollout_and_reads_what_the_camera_saw(tmp_path):
+    import dataclasses
+
+    import numpy as np
+    import torch
+
+    from mogan_sym.models.features import DM
+
+    task, oracle, s = _untrained_oracle(tmp_path, "geo")
+    q = Query(s, "ball_1", task.actions[0])
     got = oracle.predict([q])[0]
     assert s.key in oracle._offset_cache  # the rollout once per state, kept for its other children
-    x = oracle.table[[oracle.obj[n] for n in s.names], [oracle.act[b] for b in s.actions]]
-    g = GraphBatch(torch.from_numpy(x), torch.from_numpy(oracle.table[[oracle.obj["ball_1"]], [oracle.act[a]]]),
-                   torch.from_numpy(oracle._state_edges(q)), torch.zeros(3, dtype=torch.long), 1)
-    with torch.no_grad():
-        want = oracle.model(g).e1.numpy() / DM  # the model building the compound itself
-    assert np.allclose(got.e1, want, atol=1e-6)
+    assert np.allclose(got.e1, _own_forward(oracle, s, q), atol=1e-6)  # the model building the compound itself
     moved = s.boxes.copy()
     moved[1, [2, 5]] += 0.03  # the ring 3 cm higher than predicted
     oracle.forget()
-    guessed = oracle.predict([Query(dataclasses.replace(s, boxes=moved), "ball_1", a)])[0]
+    guessed = oracle.predict([dataclasses.replace(q, state=dataclasses.replace(s, boxes=moved))])[0]
     assert np.allclose(guessed.e1, got.e1, atol=1e-6)  # the planner's predicted boxes do not enter
     oracle.forget()
-    seen = oracle.predict([Query(dataclasses.replace(s, boxes=moved, seen=(False, True, False)), "ball_1", a)])[0]
+    seen_state = dataclasses.replace(s, boxes=moved, seen=(False, True, False))
+    seen = oracle.predict([Query(seen_state, "ball_1", task.actions[0])])[0]
     assert np.abs(seen.e1 - got.e1).max() > 1e-4  # a box the camera saw does
     known = torch.full((3, 2), float("nan"))
     known[1] = torch.tensor(moved[1, [2, 5]] * DM, dtype=torch.float32)
-    with torch.no_grad():
-        want = oracle.model(g, offsets=oracle.model.compound_offsets(g, known=known)).e1.numpy() / DM
-    assert np.allclose(seen.e1, want, atol=1e-6)
+    assert np.allclose(seen.e1, _own_forward(oracle, seen_state, q, known=known), atol=1e-6)
 
 
 def test_the_simulator_oracle_reaches_an_unseen_state_by_replaying_its_path():
