@@ -115,7 +115,7 @@ def _untrained_oracle(tmp_path, e1: str):
     return task, oracle, s
 
 
-def _own_forward(oracle, s, q: Query, **kw):
+def _own_forward(oracle, s, q: Query, known=None):
     """E1 (m) of the oracle's model run on the query's graph directly."""
     import numpy as np
     import torch
@@ -128,7 +128,6 @@ def _own_forward(oracle, s, q: Query, **kw):
     g = GraphBatch(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(oracle._state_edges(q)),
                    torch.zeros(s.size, dtype=torch.long), 1)
     with torch.no_grad():
-        known = kw.get("known")
         offsets = None if known is None else oracle.model.compound_offsets(g, known=known)
         return np.asarray(oracle.model(g, offsets=offsets).e1.numpy() / DM)
 

@@ -184,8 +184,16 @@ def test_a_rise_model_answers_deep_nodes_with_its_own_prefix_predictions():
         assert torch.allclose(full[i], sum(rises[i:]), atol=1e-5)
 
 
-def test_the_geo_rollout_rebuilds_each_compound_from_its_own_placements():
+def _places(compounds: list[np.ndarray]) -> np.ndarray:
+    """Each node's (T - top, bottom - T) dm, for compounds given as (bottom, top) dm rows."""
     from mogan_sym.models.features import compound_offsets_from_boxes
+
+    z = [np.zeros((len(bx), 2)) for bx in compounds]
+    return np.concatenate([compound_offsets_from_boxes(np.c_[o, bx[:, :1] / 10, o, bx[:, 1:] / 10])
+                           for o, bx in zip(z, compounds)])
+
+
+def test_the_geo_rollout_rebuilds_each_compound_from_its_own_placements():
     from mogan_sym.models.prefix import rollout
 
     rng = np.random.default_rng(5)
@@ -212,14 +220,12 @@ def test_the_geo_rollout_rebuilds_each_compound_from_its_own_placements():
     _, first = torch.unique_consecutive(b.batch, return_counts=True)
     height0 = flat[torch.cumsum(first, 0) - first, 1]
     got = rollout(step, x, b.edge_index, b.batch, b.num_graphs, height0)
-    want = np.concatenate([compound_offsets_from_boxes(np.c_[np.zeros((len(bx), 2)), bx[:, :1] / 10, np.zeros((len(bx), 2)),
-                                                             bx[:, 1:] / 10]) for bx in boxes])
+    want = _places(boxes)
     assert len(seen) == max(sizes) - 1 and all(seen)
     assert np.allclose(got.numpy(), want, atol=1e-5)
 
 
 def test_the_geo_rollout_builds_on_what_was_observed_in_place_of_its_own_places():
-    from mogan_sym.models.features import compound_offsets_from_boxes
     from mogan_sym.models.prefix import rollout
 
     rng = np.random.default_rng(7)
@@ -235,8 +241,7 @@ def test_the_geo_rollout_builds_on_what_was_observed_in_place_of_its_own_places(
     known[4] = torch.tensor([0.0, 3.0])  # graph 1's first one stands 3 dm tall, not 2
     got = rollout(step, b.x, b.edge_index, b.batch, b.num_graphs, torch.tensor([2.0, 2.0]), known)
     built = [np.array([[0, 2], [5, 7], [7, 8], [8, 9]]), np.array([[0, 3], [3, 4], [4, 5]])]  # (bottom, top) dm
-    want = np.concatenate([compound_offsets_from_boxes(np.c_[np.zeros((len(bx), 2)), bx[:, :1] / 10,
-                                                             np.zeros((len(bx), 2)), bx[:, 1:] / 10]) for bx in built])
+    want = _places(built)
     assert np.allclose(got.numpy(), want, atol=1e-5)
     assert torch.allclose(fed[1][:2], torch.tensor([[5.0, -7.0], [0.0, -2.0]]))  # the next step read the seen place
     plain = rollout(step, b.x, b.edge_index, b.batch, b.num_graphs, torch.tensor([2.0, 2.0]))

@@ -37,9 +37,7 @@ class Ensemble(nn.Module):
 
     def compound_offsets(self, batch, known: torch.Tensor | None = None) -> torch.Tensor:
         """(N, K, 2): each member's compound offsets (rise and geo models; see ``Mogan.compound_offsets``)."""
-        if self.e1_mode == "geo":
-            return torch.stack([m.compound_offsets(batch, known) for m in self.members], dim=1)
-        return torch.stack([m.compound_offsets(batch) for m in self.members], dim=1)
+        return torch.stack([m.compound_offsets(batch, known) for m in self.members], dim=1)
 
     def raw(self, batch, offsets: torch.Tensor | None = None) -> list[Prediction]:
         if offsets is not None and offsets.dim() == 3:  # each member's own (compound_offsets)

@@ -145,7 +145,7 @@ class Mogan(ThreeNetModel):
         what a new object's rise is added to (rise mode); in geo mode where each node sits below
         the compound's top, (T - top_i, bottom_i - T) dm, as the model built the compound itself
         (:func:`~mogan_sym.models.prefix.rollout`; ``known``: the (bottom, top) dm of nodes whose
-        place was observed, NaN elsewhere). Compounds shared by many queries (a planner's
+        place was observed, NaN elsewhere; a rise model has no places and ignores it). Compounds shared by many queries (a planner's
         children of one state) need it once; pass it to :meth:`forward`."""
         x, _ = self.normed(batch)
         if self.e1_mode == "geo":

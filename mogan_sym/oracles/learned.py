@@ -101,11 +101,10 @@ class LearnedOracle:
             ei = np.concatenate([edges[i] + first[j] for j, i in enumerate(idx)], axis=1)
             g = GraphBatch(torch.from_numpy(xs), torch.zeros((len(idx), xs.shape[1])), torch.from_numpy(ei),
                            torch.from_numpy(np.repeat(np.arange(len(idx)), k)), len(idx))
-            if getattr(self.model, "e1_mode", "node") == "geo":
-                known = np.concatenate([_seen_places(queries[i].state) for i in idx])
-                off = self.model.compound_offsets(g, known=torch.from_numpy(known.astype(np.float32)))
-            else:
-                off = self.model.compound_offsets(g)
+            known = None  # open loop: nothing was seen, no per-state work
+            if any(any(queries[i].state.seen) for i in idx):
+                known = torch.from_numpy(np.concatenate([_seen_places(queries[i].state) for i in idx]).astype(np.float32))
+            off = self.model.compound_offsets(g, known=known)
             for j, key in enumerate(todo):
                 self._offset_cache[key] = off[first[j]:first[j + 1]]
         return torch.cat([self._offset_cache[q.state.key] for q in queries])
