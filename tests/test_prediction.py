@@ -84,7 +84,7 @@ def test_learning_curve_scores_each_training_size_on_the_test_set(test_set, tmp_
     assert set(rows) == {"50", "100"} and Path(f"{out}.png").stat().st_size > 0
     cards = [json.loads((out / f"mogan_{n}" / "card.json").read_text()) for n in (50, 100)]
     assert [c["data"]["points"] for c in cards] == [50, 100]
-    assert cards[0]["architecture"]["e1"] == "rise"  # the shipped configuration
+    assert cards[0]["architecture"]["e1"] == "geo"  # the shipped configuration
 
 
 def test_a_cards_test_set_record_is_the_checkpoint_alone(test_set, tmp_path):

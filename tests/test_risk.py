@@ -200,3 +200,18 @@ def test_a_bridge_whose_legs_may_be_uneven_is_not_the_safest():
     _, _, wide = run({**spec, "objective": {"maximize": "height", "slack": 0.5}}, oracle_of)
     assert wide.state.risk == pytest.approx(0.05) and task.goal.failure_risk(wide.state) == pytest.approx(0.05)
 
+
+
+def test_a_plan_found_again_with_float_noise_in_its_risk_does_not_displace_the_first():
+    """A learned model's float32 collapse probability for the same compound differs by ~1e-8 between
+    batch compositions: such a difference is a tie (the incumbent stays), a real one is not."""
+    from mogan_sym.planning.search import Choice
+
+    first, again, safer = object(), object(), object()
+    c = Choice(slack=0.01)
+    c.offer(first, 0.42, 0.21021833)
+    c.offer(again, 0.42, 0.21021832)
+    assert c.chosen is first
+    assert c.useless(0.42, 0.21021832)  # a branch no safer than the incumbent, up to the noise, cannot change it
+    c.offer(safer, 0.42, 0.2)
+    assert c.chosen is safer

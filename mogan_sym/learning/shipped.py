@@ -70,9 +70,13 @@ BRIDGE_CONFIG = TrainConfig(schedule="cosine", max_epochs=80, patience=80, max_s
 # MOGAAN since 2026-12-15: the regime grid on validation (README "Baselines on the same grid") chose batches of 128
 MOGAAN_CONFIG = replace(BRIDGE_CONFIG, batch_size=128, lr=6e-3, max_epochs=175, patience=175)
 MOGAN_OPTIONS = {"e1": "rise"}
+# the linear MOGAN since 2026-12-17 (session 25): geo E1 (each network reads where every object sits below the
+# compound's top; the E1 network predicts the new object's place), 70 epochs = the step budget at which it was
+# chosen (~13 minutes a model two at a time; README "Learning")
+LINEAR_MOGAN_CONFIG = replace(LINEAR_CONFIG, max_epochs=70, patience=70)
 
-SHIPPED_LINEAR_MOGAN = Shipped("linear", "mogan", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", MOGAN_OPTIONS,
-                               LINEAR_CONFIG)
+SHIPPED_LINEAR_MOGAN = Shipped("linear", "mogan", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", {"e1": "geo"},
+                               LINEAR_MOGAN_CONFIG)
 SHIPPED: tuple[Shipped, ...] = (
     SHIPPED_LINEAR_MOGAN,
     # MDS since 2026-12-15: three networks, one per effect, each early-stopped on its own, as MOGAN's are

@@ -34,6 +34,8 @@ VARIANTS: dict[str, Variant] = {
     "geo": Variant("mogan", {"e1": "geo"},
                    note="every network reads where each node sits below the compound's top (rolled out by the model "
                         "itself when predicting); E1 = the new object's place below the top + the node's"),
+    "geo-wide": Variant("mogan", {"e1": "geo", "hidden": 64, "decoder": (192, 96)},
+                        note="geo, graph layers 64 wide, decoder 192-96 (~4x parameters)"),
     "mds": Variant("mds", note="the paper's baseline (padded MLP)"),
     "mds-split": Variant("mds", {"split": True},
                          note="the paper's baseline as three padded MLPs, one per effect, each early-stopped on its own"),

@@ -33,6 +33,9 @@ from mogan_sym.planning.oracle import Oracle, Query
 from mogan_sym.planning.state import State
 
 EPS = 1e-9
+# risks closer than this are ties: a learned model's float32 collapse probability for the same compound differs by
+# ~1e-8 between batch compositions, and a plan found again must not displace the same plan found before
+RISK_EPS = 1e-6
 Status = Literal["optimal", "best-within-budget", "no-plan"]
 
 
@@ -113,7 +116,7 @@ class Choice:
         if score >= self.best_score - self.slack - EPS:
             bisect.insort(self.pool, (score, risk, s), key=lambda p: -p[0])
             self._safest = None
-            if self.chosen is None or (risk, -score) < (self.risk, -self.score):
+            if self.chosen is None or risk < self.risk - RISK_EPS or (risk <= self.risk + RISK_EPS and score > self.score):
                 self.score, self.risk, self.chosen = score, risk, s
 
     def out_of_reach(self, bound: float) -> bool:
@@ -129,7 +132,7 @@ class Choice:
         if self._safest is None:
             self._safest = list(itertools.accumulate((p[1] for p in self.pool), min))
         n = bisect.bisect_right(self.pool, -(bound - EPS), key=lambda p: -p[0])  # the plans scoring >= bound
-        return n > 0 and self._safest[n - 1] <= risk + EPS
+        return n > 0 and self._safest[n - 1] <= risk + RISK_EPS
 
 
 def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], kinds: Mapping[str, str],
