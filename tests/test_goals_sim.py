@@ -8,6 +8,7 @@ import pytest
 from mogan_sym.oracles.sim import ParallelSimOracle, SimOracle
 from mogan_sym.planning import predicates as pr
 from mogan_sym.planning.oracle import Query
+from mogan_sym.planning.search import RISK_EPS
 from mogan_sym.planning.spec import task_from_dict
 from mogan_sym.solve import make_oracle, plan
 from mogan_sym.verify import execute
@@ -84,7 +85,8 @@ def test_learned_search_equals_brute_force(objects, objective):
     else:  # the least risky plan within the objective's slack of the best
         best = max(sc for _, sc in plans)
         window = [s.risk for s, sc in plans if sc >= best - task.goal.objective.slack - 1e-9]
-        assert r.status == "optimal" and r.state.risk == pytest.approx(min(window))
+        # risks within RISK_EPS are ties (float32 noise between batch compositions)
+        assert r.status == "optimal" and r.state.risk == pytest.approx(min(window), abs=RISK_EPS)
         assert r.score >= best - task.goal.objective.slack - 1e-9
 
 
@@ -152,13 +154,17 @@ def test_a_geo_model_plans_on_its_own_rollout_and_reads_what_the_camera_saw(tmp_
 
     task, oracle, s = _untrained_oracle(tmp_path, "geo")
     q = Query(s, "ball_1", task.actions[0])
+    rollouts, roll = [], oracle.model.compound_offsets
+    oracle.model.compound_offsets = lambda *a, **k: rollouts.append(1) or roll(*a, **k)
     got = oracle.predict([q])[0]
+    assert not rollouts  # s grew through the oracle: its parent's rollout, extended by the place predicted for it
     assert s.key in oracle._offset_cache  # the rollout once per state, kept for its other children
     assert np.allclose(got.e1, _own_forward(oracle, s, q), atol=1e-6)  # the model building the compound itself
     moved = s.boxes.copy()
     moved[1, [2, 5]] += 0.03  # the ring 3 cm higher than predicted
     oracle.forget()
     guessed = oracle.predict([dataclasses.replace(q, state=dataclasses.replace(s, boxes=moved))])[0]
+    assert rollouts  # forgotten: rolled out again
     assert np.allclose(guessed.e1, got.e1, atol=1e-6)  # the planner's predicted boxes do not enter
     oracle.forget()
     seen_state = dataclasses.replace(s, boxes=moved, seen=(False, True, False))

@@ -248,6 +248,29 @@ def test_the_geo_rollout_builds_on_what_was_observed_in_place_of_its_own_places(
     assert not np.allclose(plain.numpy(), want)  # without the observation the model's own stack
 
 
+@pytest.mark.parametrize("members", [1, 2])
+def test_a_geo_rollout_extended_by_the_predicted_place_is_the_longer_compounds_rollout(members):
+    """What the learned oracle keeps for a child instead of rolling its compound out again."""
+    from mogan_sym.models.ensemble import Ensemble
+    from mogan_sym.models.prefix import extend
+
+    rng = np.random.default_rng(8)
+    torch.manual_seed(3)
+    nets = [make_model("mogan", F, e1="geo").eval() for _ in range(members)]
+    model = nets[0] if members == 1 else Ensemble(nets)
+    for k in (1, 3, 6):
+        g = graph(k, rng)
+        longer = make_graph(np.vstack([g.x.numpy(), g.new.numpy()]), g.new[0].numpy(), "chain:prev")
+        with torch.no_grad():
+            off = model.compound_offsets(Batch.from_data_list([g]))
+            p = model(Batch.from_data_list([g]), offsets=off)
+            want = model.compound_offsets(Batch.from_data_list([longer]))
+        assert p.place.shape == ((1, 2) if members == 1 else (1, members, 2))
+        got = extend(off, p.place[0])
+        assert got.shape == want.shape and torch.allclose(got, want, atol=1e-5)
+        assert not torch.allclose(extend(off, p.place[0] + 0.1), want, atol=1e-3)  # the place matters
+
+
 def test_a_geo_model_answers_every_node_from_one_place_below_the_top():
     rng = np.random.default_rng(6)
     model = make_model("mogan", F, e1="geo").eval()

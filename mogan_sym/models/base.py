@@ -24,6 +24,9 @@ class Prediction:
     # nodes ``e1`` answers for when it does not answer for every node (a rise model in training)
     e1_index: torch.Tensor | None = None
     e1_std: torch.Tensor | None = None  # (N, 2) dm: an ensemble's spread of E1
+    # (B, 2) dm, geo mode: each new object's place (top_n - T, T - bottom_n) below its compound's top T;
+    # an ensemble's (B, K, 2), one per member (prefix.extend: the compound's rollout one object longer)
+    place: torch.Tensor | None = None
 
 
 class EffectModel(nn.Module):

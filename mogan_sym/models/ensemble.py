@@ -53,7 +53,8 @@ class Ensemble(nn.Module):
         a, b = self.platt
         return Prediction(e1.mean(0), torch.stack([p.e2 for p in preds]).mean(0),
                           torch.stack([p.hit for p in preds]).mean(0), a * torch.logit(p3) + b,
-                          e1_std=e1.std(0, unbiased=False) * self.e1_scale)
+                          e1_std=e1.std(0, unbiased=False) * self.e1_scale,
+                          place=None if preds[0].place is None else torch.stack([p.place for p in preds], dim=1))
 
     def parameter_count(self) -> int:
         return sum(p.numel() for p in self.parameters())

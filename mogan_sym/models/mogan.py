@@ -192,4 +192,4 @@ class Mogan(ThreeNetModel):
             sizes, first = graph_layout(batch.batch, batch.num_graphs)
             last = first + sizes - 1
             return Prediction(u + offsets[last], e2[:, :4], e2[:, 4:], e3, e1_index=last)
-        return Prediction(u[batch.batch] + offsets, e2[:, :4], e2[:, 4:], e3)
+        return Prediction(u[batch.batch] + offsets, e2[:, :4], e2[:, 4:], e3, place=u)

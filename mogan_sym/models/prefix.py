@@ -131,3 +131,17 @@ def rollout(step: Callable[[GraphBatch, torch.Tensor], torch.Tensor], x: torch.T
         bottom[first[graphs] + j] = t - u[:, 1]
         force(first[graphs] + j)
     return offsets_of(torch.arange(n), batch_vec, num_graphs)[0]
+
+
+def extend(offsets: torch.Tensor, place: torch.Tensor) -> torch.Tensor:
+    """A compound's geo offsets with one more object: (k + 1, ..., 2) dm from the compound's own
+    ``offsets`` (k, ..., 2), (T - top_i, bottom_i - T) below its top T, and the new object's
+    ``place`` (..., 2), (top_n - T, T - bottom_n), as the E1 network predicts it on that compound
+    (the trailing dims: an ensemble's members). The new top is max(T, top_n). Equal to
+    :func:`rollout` of the longer compound whenever a prefix's edges are the compound's among
+    its nodes (every rule, as long as adding an object leaves the boxes below as they were: a
+    planner's children), so a planner extends a parent's rollout instead of repeating it."""
+    d = place[..., 0].clamp(min=0.0)
+    below = offsets + torch.stack([d, -d], dim=-1)
+    new = torch.stack([d - place[..., 0], -place[..., 1] - d], dim=-1)
+    return torch.cat([below, new.unsqueeze(0)], dim=0)

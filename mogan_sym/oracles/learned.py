@@ -23,7 +23,7 @@ from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import DM, encode_objects, with_actions
 from mogan_sym.models.graph import compound_edges
-from mogan_sym.models.prefix import GraphBatch
+from mogan_sym.models.prefix import GraphBatch, extend
 from mogan_sym.oracles.observe import footprints, object_crops
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.perception.crops import segment_by_mask
@@ -68,12 +68,15 @@ class LearnedOracle:
         self.table = np.stack(table, axis=1).astype(np.float32)  # (objects, actions, F)
         self._edges: dict[tuple, np.ndarray] = {}
         self._offset_cache: dict[tuple, torch.Tensor] = {}
+        # geo: each queried child's offsets, its parent's extended by the place predicted for it, by (names, actions)
+        self._extended: dict[tuple, torch.Tensor] = {}
 
     def forget(self) -> None:
         """Drop what is cached per search state (edges, prefix offsets): after an observation
         moved boxes, a state key no longer names the same geometry."""
         self._edges.clear()
         self._offset_cache.clear()
+        self._extended.clear()
 
     def _state_edges(self, q: Query) -> np.ndarray:
         key = q.state.key
@@ -92,7 +95,11 @@ class LearnedOracle:
         todo: dict[tuple, int] = {}
         for i, q in enumerate(queries):
             if q.state.key not in self._offset_cache and q.state.key not in todo:
-                todo[q.state.key] = i
+                grown = self._extended.pop((q.state.names, q.state.actions), None)
+                if grown is not None:  # a geo model's rollout of the parent, one object longer
+                    self._offset_cache[q.state.key] = grown
+                else:
+                    todo[q.state.key] = i
         if todo:
             idx = list(todo.values())
             k = np.array([sizes[i] for i in idx])
@@ -141,7 +148,12 @@ class LearnedOracle:
         with torch.inference_mode():
             mode = getattr(self.model, "e1_mode", "node")
             if mode in ("rise", "geo"):  # prefix rises, or the compound's rollout, once per state
-                p = self.model(g, offsets=self._offsets(queries, x, edges))
+                off = self._offsets(queries, x, edges)
+                p = self.model(g, offsets=off)
+                if p.place is not None:  # each child's rollout: no network call when it is expanded
+                    for j, q in enumerate(queries):
+                        self._extended[(q.state.names + (q.name,), q.state.actions + (q.action,))] = \
+                            extend(off[offsets[j]:offsets[j + 1]], p.place[j])
             else:
                 p = self.model(g)
         e1 = p.e1.numpy().astype(np.float64) / DM
