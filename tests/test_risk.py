@@ -201,7 +201,6 @@ def test_a_bridge_whose_legs_may_be_uneven_is_not_the_safest():
     assert wide.state.risk == pytest.approx(0.05) and task.goal.failure_risk(wide.state) == pytest.approx(0.05)
 
 
-
 def test_a_plan_found_again_with_float_noise_in_its_risk_does_not_displace_the_first():
     """A learned model's float32 collapse probability for the same compound differs by ~1e-8 between
     batch compositions: such a difference is a tie (the incumbent stays), a real one is not."""

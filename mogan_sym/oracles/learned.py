@@ -89,7 +89,9 @@ class LearnedOracle:
     def _offsets(self, queries: list[Query], x: np.ndarray, edges: list[np.ndarray]) -> torch.Tensor:
         """Each query's compound offsets (a rise model's sums of prefix rises; a geo model's
         places below the top as it builds the compound itself, with the boxes the camera saw put
-        where they were seen), computed once per state and kept: all children of a state share them."""
+        where they were seen), computed once per state and kept: all children of a state share them. A geo
+        state that was a queried child takes its parent's, extended by the place predicted for it
+        (``prefix.extend``), with no network call."""
         sizes = [q.state.size for q in queries]
         starts = np.concatenate([[0], np.cumsum(sizes)])
         todo: dict[tuple, int] = {}
