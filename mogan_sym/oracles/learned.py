@@ -68,8 +68,9 @@ class LearnedOracle:
         self.table = np.stack(table, axis=1).astype(np.float32)  # (objects, actions, F)
         self._edges: dict[tuple, np.ndarray] = {}
         self._offset_cache: dict[tuple, torch.Tensor] = {}
-        # geo: each queried child's offsets, its parent's extended by the place predicted for it, by (names, actions)
-        self._extended: dict[tuple, torch.Tensor] = {}
+        # geo: each queried child's parent offsets and the place predicted for it, by (names, actions); extended
+        # (prefix.extend) only when the child is expanded -- most children never are
+        self._extended: dict[tuple, tuple[torch.Tensor, torch.Tensor]] = {}
 
     def forget(self) -> None:
         """Drop what is cached per search state (edges, prefix offsets): after an observation
@@ -99,7 +100,7 @@ class LearnedOracle:
             if q.state.key not in self._offset_cache and q.state.key not in todo:
                 grown = self._extended.pop((q.state.names, q.state.actions), None)
                 if grown is not None:  # a geo model's rollout of the parent, one object longer
-                    self._offset_cache[q.state.key] = grown
+                    self._offset_cache[q.state.key] = extend(*grown)
                 else:
                     todo[q.state.key] = i
         if todo:
@@ -155,7 +156,7 @@ class LearnedOracle:
                 if p.place is not None:  # each child's rollout: no network call when it is expanded
                     for j, q in enumerate(queries):
                         self._extended[(q.state.names + (q.name,), q.state.actions + (q.action,))] = \
-                            extend(off[offsets[j]:offsets[j + 1]], p.place[j])
+                            (off[offsets[j]:offsets[j + 1]], p.place[j])
             else:
                 p = self.model(g)
         e1 = p.e1.numpy().astype(np.float64) / DM
