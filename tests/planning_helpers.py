@@ -9,6 +9,7 @@ around the rod (encloses it). Heights come from the objects' sizes.
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 
 import numpy as np
 
@@ -109,3 +110,11 @@ def every_plan(task, oracle) -> list[tuple[State, float]]:
                     continue
                 out.append((s, goal.objective.score(s)))
     return out
+
+
+def without_wall_clock(task, **budget):
+    """``task`` with its wall-clock ``improve_seconds`` replaced by a count of states (``budget``), so that
+    a loaded machine finds the same plan as an idle one; unchanged where the spec has no such budget."""
+    if task.budget.improve_seconds is None:
+        return task
+    return replace(task, budget=replace(task.budget, improve_seconds=None, seconds=600.0, **budget))

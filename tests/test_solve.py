@@ -12,6 +12,7 @@ import pytest
 
 from mogan_sym.planning.spec import load_spec
 from mogan_sym.solve import solve
+from tests.planning_helpers import without_wall_clock
 
 ROOT = Path(__file__).resolve().parent.parent
 DOMAINS = sorted(p for p in (ROOT / "domains").glob("*.yaml") if p.name != "inventory.yaml")
@@ -19,13 +20,15 @@ DOMAINS = sorted(p for p in (ROOT / "domains").glob("*.yaml") if p.name != "inve
 
 @pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
 def test_domain_solves_verifies_and_matches_the_simulator(path):
-    task = load_spec(path)
+    # the bridge's 10 s of looking for a safer plan, as 3,000 states (what it expands in 10 s here, the same
+    # plan): under load the seconds held fewer states and a different plan (a flaky test)
+    task = without_wall_clock(load_spec(path), improve_expansions=3000)
     has_objective = task.goal.objective.quantity is not None
     report = solve(task, "learned", against_sim=has_objective)
     d = report.to_dict()
     assert report.exit_code() == 0, d
     assert d["verified"]["success"]
-    # the safest bridge is searched for 10 s after the first plan (improve_seconds), rarely proven
+    # the safest bridge is searched for 3,000 states after the first plan, rarely proven
     assert d["status"] == "optimal" or (not has_objective and d["status"] == "best-within-budget")
     if has_objective:
         tol = 0.01 if task.goal.objective.quantity.unit == "m" else 0.0

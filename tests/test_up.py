@@ -4,7 +4,6 @@ constraints are symbolic goals (the learned symbols' real PDDL: tests/test_symbo
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -18,6 +17,7 @@ from mogan_sym.planning.spec import load_spec, task_from_dict
 from mogan_sym.solve import make_oracle, plan, solve
 from mogan_sym.up.engine import solve_with_up
 from mogan_sym.up.problem import build_problem
+from tests.planning_helpers import without_wall_clock
 
 ROOT = Path(__file__).resolve().parent.parent
 DOMAINS = sorted(p for p in (ROOT / "domains").glob("*.yaml") if p.name != "inventory.yaml")
@@ -26,8 +26,7 @@ DOMAINS = sorted(p for p in (ROOT / "domains").glob("*.yaml") if p.name != "inve
 @pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
 def test_every_domain_through_up_gives_the_native_plan_and_validates(path):
     task = load_spec(path)
-    if task.budget.improve_seconds is not None:  # a wall-clock budget: two runs on a loaded machine differ
-        task = replace(task, budget=replace(task.budget, improve_seconds=None, expansions=2000, seconds=600.0))
+    task = without_wall_clock(task, expansions=2000)  # two wall-clock runs on a loaded machine differ
     oracle = make_oracle(task, "learned")
     native = plan(task, oracle)
     via_up = solve_with_up(task, oracle)
