@@ -24,20 +24,48 @@ class Orientation(str, enum.Enum):
         return 1.0 if self is Orientation.UP else -1.0
 
 
+class _CachedHash:
+    """A frozen dataclass whose hash is computed once (search keys hash actions very often); the
+    cache is not pickled, as string hashes differ between processes."""
+
+    def _fields(self) -> tuple:  # pragma: no cover - each class says what it hashes
+        raise NotImplementedError
+
+    def __hash__(self) -> int:
+        try:
+            return self.__dict__["_hash"]
+        except KeyError:
+            object.__setattr__(self, "_hash", hash(self._fields()))
+            return self.__dict__["_hash"]
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_hash"}
+
+
 @dataclass(frozen=True, order=True)
-class Slot:
+class Slot(_CachedHash):
     """A release position on the x axis of the build site, in metres."""
 
     name: str
     x: float
 
+    __hash__ = _CachedHash.__hash__  # a dataclass(eq=True, frozen=True) would generate its own
+
+    def _fields(self) -> tuple:
+        return self.name, self.x
+
 
 @dataclass(frozen=True, order=True)
-class Action:
+class Action(_CachedHash):
     """Place the picked object at ``slot`` in ``orientation``."""
 
     slot: Slot
     orientation: Orientation = Orientation.UP
+
+    __hash__ = _CachedHash.__hash__
+
+    def _fields(self) -> tuple:
+        return self.slot, self.orientation
 
     def __str__(self) -> str:
         return f"{self.slot.name}/{self.orientation.value}"

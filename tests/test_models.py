@@ -360,3 +360,39 @@ def test_the_split_mds_is_three_networks_each_stopped_on_its_own_effect():
     moved = {g: any(not torch.equal(a, b) for (n, a), (_, b) in zip(split.named_parameters(), fresh.named_parameters())
                     if n.startswith(g)) for g in groups}
     assert moved == {"net_e1.": True, "net_e2.": False, "net_e3.": False}
+
+
+@pytest.mark.parametrize("name,config", [("mogan", {}), ("mogan", {"e1": "geo"}),
+                                         ("mogan", {"e1": "rise", "position": True, "readout": "gru"}),
+                                         ("mogaan", {}), ("moffan", {})])
+def test_queries_sharing_a_compound_are_answered_as_if_each_had_its_own(name, config):
+    """The learned oracle's batches: the children of one state share its compound (one encoder
+    pass), and each child gets exactly what a graph of its own would give."""
+    from mogan_sym.models.prefix import GraphBatch
+
+    rng = np.random.default_rng(11)
+    torch.manual_seed(5)
+    model = make_model(name, F, **config).eval()
+    assert model.shares_compounds and not make_model("mds", F).shares_compounds
+    compounds = [graph(k, rng) for k in (3, 1, 5)]
+    query_graph = [0, 2, 2, 0, 1, 2]  # not grouped by compound, one compound with one child
+    news = rng.normal(size=(len(query_graph), F)).astype(np.float32)
+    each = Batch.from_data_list([make_graph(compounds[c].x.numpy(), news[q], "chain:prev")
+                                 for q, c in enumerate(query_graph)])
+    shared = Batch.from_data_list(compounds)
+    shared = GraphBatch(shared.x, torch.from_numpy(news), shared.edge_index, shared.batch, shared.num_graphs,
+                        torch.tensor(query_graph))
+    with torch.no_grad():
+        kw = {}
+        if config.get("e1") in ("rise", "geo"):  # offsets per compound node, as the oracle keeps them per state
+            off = model.compound_offsets(shared)
+            kw = {"offsets": off}
+            first = np.cumsum([0] + [c.num_nodes for c in compounds])
+            each_kw = {"offsets": torch.cat([off[first[c]:first[c + 1]] for c in query_graph])}
+        else:
+            each_kw = {}
+        a, b = model(shared, **kw), model(each, **each_kw)
+    assert a.e1.shape == b.e1.shape == (sum(compounds[c].num_nodes for c in query_graph), 2)
+    for f in ("e1", "e2", "hit", "e3") + (("place",) if config.get("e1") == "geo" else ()):
+        assert torch.allclose(getattr(a, f), getattr(b, f), atol=1e-5), f
+    assert not torch.allclose(a.e2[0:3], a.e2[13:16], atol=1e-3)  # queries 0 and 3: one compound, two new objects

@@ -14,6 +14,8 @@ from torch import nn
 from torch_geometric.data import Batch
 from torch_geometric.utils import scatter
 
+from mogan_sym.models.prefix import QueryRows, query_rows
+
 
 @dataclass
 class Prediction:
@@ -33,6 +35,8 @@ class EffectModel(nn.Module):
     """Base: holds the feature statistics (buffers, saved with the weights)."""
 
     name = "base"
+    # answers a batch whose queries share compounds (GraphBatch.query_graph); else one graph per query
+    shares_compounds = False
 
     def __init__(self, feat_dim: int, **config) -> None:
         super().__init__()
@@ -64,6 +68,8 @@ class ThreeNetModel(EffectModel):
     logits (every node votes on whether the placement collapses the compound).
     """
 
+    shares_compounds = True  # its networks are CompoundNets
+
     def make_net(self, out_dim: int) -> nn.Module:  # pragma: no cover - subclasses define it
         raise NotImplementedError
 
@@ -76,16 +82,39 @@ class ThreeNetModel(EffectModel):
         self.net_e2 = self.make_net(8)
         self.net_e3 = self.make_net(1)
 
-    def e2_e3(self, x: torch.Tensor, new: torch.Tensor, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
-        """(E2 with its hit logits (N, 8), E3 logits per placement (B,)) from normed inputs."""
-        e3_nodes = self.net_e3(x, new, batch)[:, 0]
-        e3 = scatter(e3_nodes, batch.batch, dim=0, dim_size=batch.num_graphs, reduce="mean")
-        return self.net_e2(x, new, batch), e3
+    def e2_e3(self, x: torch.Tensor, new: torch.Tensor, batch: Batch,
+              rows: QueryRows | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(E2 with its hit logits (M, 8), E3 logits per query (Q,)) from normed inputs."""
+        rows = query_rows(batch) if rows is None else rows
+        e3_rows = self.net_e3(x, new, batch, rows)[:, 0]
+        e3 = scatter(e3_rows, rows.query, dim=0, dim_size=rows.num_queries, reduce="mean")
+        return self.net_e2(x, new, batch, rows), e3
 
-    def forward(self, batch: Batch) -> Prediction:
+    def forward(self, batch: Batch, rows: QueryRows | None = None) -> Prediction:
         x, new = self.normed(batch)
-        e2, e3 = self.e2_e3(x, new, batch)
-        return Prediction(self.net_e1(x, new, batch), e2[:, :4], e2[:, 4:], e3)
+        rows = query_rows(batch) if rows is None else rows
+        e2, e3 = self.e2_e3(x, new, batch, rows)
+        return Prediction(self.net_e1(x, new, batch, rows), e2[:, :4], e2[:, 4:], e3)
+
+
+class CompoundNet(nn.Module):
+    """One effect network in two halves: ``encode`` reads the compound alone (per node a latent,
+    per graph a summary), ``decoder`` reads [new object, summary, node latent] per query and
+    node (``per_graph``: per query, at its compound's last node). The new object enters only the
+    decoder, so the children of one planner state run the encoder once (:class:`QueryRows`)."""
+
+    per_graph = False
+    decoder: nn.Module
+
+    def encode(self, x: torch.Tensor, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:  # pragma: no cover
+        raise NotImplementedError
+
+    def forward(self, x: torch.Tensor, new: torch.Tensor, batch: Batch, rows: QueryRows | None = None) -> torch.Tensor:
+        rows = query_rows(batch) if rows is None else rows
+        node, summary = self.encode(x, batch)
+        if self.per_graph:
+            return self.decoder(torch.cat([new, summary[rows.graph], node[rows.last]], dim=1))
+        return self.decoder(torch.cat([new[rows.query], summary[rows.graph][rows.query], node[rows.node]], dim=1))
 
 
 def mlp(sizes: list[int]) -> nn.Sequential:

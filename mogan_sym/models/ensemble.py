@@ -19,6 +19,7 @@ from torch import nn
 
 from mogan_sym.models.base import Prediction
 from mogan_sym.models.checkpoint import ModelError, load_model
+from mogan_sym.models.prefix import query_rows
 
 ENSEMBLE_DIR = "ensemble"
 
@@ -32,6 +33,7 @@ class Ensemble(nn.Module):
         self.members = nn.ModuleList(members)
         self.name = members[0].name
         self.e1_mode = getattr(members[0], "e1_mode", "node")
+        self.shares_compounds = members[0].shares_compounds
         self.platt = platt
         self.e1_scale = e1_scale
 
@@ -40,11 +42,12 @@ class Ensemble(nn.Module):
         return torch.stack([m.compound_offsets(batch, known) for m in self.members], dim=1)
 
     def raw(self, batch, offsets: torch.Tensor | None = None) -> list[Prediction]:
+        kw = {"rows": query_rows(batch)} if self.shares_compounds else {}  # computed once for all members
         if offsets is not None and offsets.dim() == 3:  # each member's own (compound_offsets)
-            return [m(batch, offsets=offsets[:, i]) for i, m in enumerate(self.members)]
+            return [m(batch, offsets=offsets[:, i], **kw) for i, m in enumerate(self.members)]
         if self.e1_mode == "geo" and offsets is not None:  # one compound for all (N, 2)
-            return [m(batch, offsets=offsets) for m in self.members]
-        return [m(batch) for m in self.members]
+            return [m(batch, offsets=offsets, **kw) for m in self.members]
+        return [m(batch, **kw) for m in self.members]
 
     def forward(self, batch, offsets: torch.Tensor | None = None) -> Prediction:
         preds = self.raw(batch, offsets)

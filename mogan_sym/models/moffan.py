@@ -8,10 +8,11 @@ from torch import nn
 from torch_geometric.data import Batch
 from torch_geometric.utils import to_dense_batch
 
-from mogan_sym.models.base import ThreeNetModel, mlp
+from mogan_sym.models.base import CompoundNet, ThreeNetModel, mlp
+from mogan_sym.models.prefix import QueryRows
 
 
-class FlatEffectNet(nn.Module):
+class FlatEffectNet(CompoundNet):
     def __init__(self, feat_dim: int, out_dim: int, hidden: int, decoder: tuple[int, int], max_nodes: int) -> None:
         super().__init__()
         self.max_nodes = max_nodes
@@ -20,11 +21,9 @@ class FlatEffectNet(nn.Module):
         self.act = nn.LeakyReLU()
         self.decoder = mlp([feat_dim + 3 * hidden, decoder[0], decoder[1], out_dim])
 
-    def forward(self, x: torch.Tensor, new: torch.Tensor, batch: Batch) -> torch.Tensor:
+    def encode(self, x: torch.Tensor, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         dense, _ = to_dense_batch(x, batch.batch, max_num_nodes=self.max_nodes, batch_size=batch.num_graphs)
-        comp = self.act(self.compound(dense.flatten(1)))
-        h = self.act(self.node(x))
-        return self.decoder(torch.cat([new[batch.batch], comp[batch.batch], h], dim=1))
+        return self.act(self.node(x)), self.act(self.compound(dense.flatten(1)))
 
 
 class Moffan(ThreeNetModel):
@@ -38,7 +37,7 @@ class Moffan(ThreeNetModel):
     def make_net(self, out_dim: int) -> nn.Module:
         return FlatEffectNet(self.feat_dim, out_dim, self.hidden, self.decoder, self.max_nodes)
 
-    def forward(self, batch: Batch):
+    def forward(self, batch: Batch, rows: QueryRows | None = None):
         if int(torch.bincount(batch.batch).max()) > self.max_nodes:
             raise ValueError(f"MOFFAN takes compounds of at most {self.max_nodes} objects")
-        return super().forward(batch)
+        return super().forward(batch, rows)

@@ -37,9 +37,9 @@ from torch_geometric.data import Batch
 from torch_geometric.nn import GCNConv, global_max_pool, global_mean_pool
 from torch_geometric.utils import to_dense_batch
 
-from mogan_sym.models.base import Prediction, ThreeNetModel, mlp
+from mogan_sym.models.base import CompoundNet, Prediction, ThreeNetModel, mlp
 from mogan_sym.models.features import DM
-from mogan_sym.models.prefix import graph_layout, prefixes, rollout, telescope
+from mogan_sym.models.prefix import QueryRows, graph_layout, prefixes, query_rows, rollout, telescope
 
 READOUTS = ("pool", "gru")
 E1_MODES = ("node", "rise", "geo")
@@ -52,7 +52,7 @@ def node_positions(batch_vec: torch.Tensor, num_graphs: int) -> torch.Tensor:
     return torch.stack([sizes[batch_vec] - 1 - idx, idx], dim=1).float() / 10.0
 
 
-class GraphEffectNet(nn.Module):
+class GraphEffectNet(CompoundNet):
     """One effect network; ``conv`` builds each graph layer (GCNConv here, GATConv in MOGAAN).
 
     ``per_graph`` answers once per graph, from its last node (the rise), instead of per node.
@@ -73,7 +73,7 @@ class GraphEffectNet(nn.Module):
         width = feat_dim + 3 * hidden + (hidden if readout == "gru" else 0)
         self.decoder = mlp([width, decoder[0], decoder[1], out_dim])
 
-    def forward(self, x: torch.Tensor, new: torch.Tensor, batch: Batch) -> torch.Tensor:
+    def encode(self, x: torch.Tensor, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         b, n_graphs = batch.batch, batch.num_graphs
         if self.position:
             x = torch.cat([x, node_positions(b, n_graphs)], dim=1)
@@ -90,11 +90,7 @@ class GraphEffectNet(nn.Module):
             packed = pack_padded_sequence(dense, sizes.cpu(), batch_first=True, enforce_sorted=False)
             seq, _ = pad_packed_sequence(self.gru(packed)[0], batch_first=True, total_length=dense.shape[1])
             parts.append(seq[mask])
-        node = torch.cat(parts, dim=1)
-        if self.per_graph:
-            sizes, first = graph_layout(b, n_graphs)
-            return self.decoder(torch.cat([new, pooled, node[first + sizes - 1]], dim=1))
-        return self.decoder(torch.cat([new[b], pooled[b], node], dim=1))
+        return torch.cat(parts, dim=1), pooled
 
 
 class Mogan(ThreeNetModel):
@@ -130,15 +126,15 @@ class Mogan(ThreeNetModel):
             self.net_e1 = GraphEffectNet(self.feat_dim, 2, self.hidden, self.decoder, type(self).conv,
                                          per_graph=True, extra=2 if self.e1_mode == "geo" else 0, **self.opts)
 
-    def rise(self, x: torch.Tensor, new: torch.Tensor, batch) -> torch.Tensor:
-        """(B, 2) rise of each graph's new object over its last node, in dm (normed inputs)."""
-        out = self.net_e1(x, new, batch)
+    def rise(self, x: torch.Tensor, new: torch.Tensor, batch, rows: QueryRows | None = None) -> torch.Tensor:
+        """(Q, 2) rise of each query's new object over its compound's last node, in dm (normed inputs)."""
+        rows = query_rows(batch) if rows is None else rows
+        out = self.net_e1(x, new, batch, rows)
         if self.stack_prior is None:
             return out
         c = self.depth_col
         height = lambda f: (self.stack_prior - (f[:, c] * self.x_std[c] + self.x_mean[c])) * DM
-        sizes, first = graph_layout(batch.batch, batch.num_graphs)
-        return out + torch.stack([height(new), -height(x[first + sizes - 1])], dim=1)
+        return out + torch.stack([height(new), -height(x[rows.last])], dim=1)
 
     def compound_offsets(self, batch, known: torch.Tensor | None = None) -> torch.Tensor:
         """(N, 2): for each node i of each compound, the sum of its prefixes' rises above i --
@@ -158,24 +154,26 @@ class Mogan(ThreeNetModel):
         rise_pref = self.rise(pref.x, pref.new, pref) if pref.num_graphs else x.new_zeros((0, 2))
         return telescope(x.new_zeros((batch.num_graphs, 2)), rise_pref, g_of, j_of, batch.batch, batch.num_graphs)
 
-    def forward(self, batch: Batch, offsets: torch.Tensor | None = None) -> Prediction:
-        """Effects of each graph's new object; ``offsets`` (rise mode, from
-        :meth:`compound_offsets` of the same compounds) skips recomputing the prefixes."""
+    def forward(self, batch: Batch, offsets: torch.Tensor | None = None, rows: QueryRows | None = None) -> Prediction:
+        """Effects of each query's new object (one per graph, or ``batch.query_graph``'s); ``offsets``
+        (rise and geo modes: :meth:`compound_offsets` of the batch's compounds, (N, 2)) skips
+        recomputing the prefixes or the rollout; ``rows``: the batch's :func:`query_rows` (an
+        ensemble's members share them)."""
         if self.e1_mode == "node":
-            return super().forward(batch)
+            return super().forward(batch, rows)
+        rows = query_rows(batch) if rows is None else rows
         if self.e1_mode == "geo":
-            return self._forward_geo(batch, offsets)
+            return self._forward_geo(batch, offsets, rows)
         x, new = self.normed(batch)
-        e2, e3 = self.e2_e3(x, new, batch)
-        rise = self.rise(x, new, batch)
+        e2, e3 = self.e2_e3(x, new, batch, rows)
+        rise = self.rise(x, new, batch, rows)
         if self.training:  # the rise is learned on each placement's last node
-            sizes, first = graph_layout(batch.batch, batch.num_graphs)
-            return Prediction(rise, e2[:, :4], e2[:, 4:], e3, e1_index=first + sizes - 1)
+            return Prediction(rise, e2[:, :4], e2[:, 4:], e3, e1_index=rows.last)
         if offsets is None:
             offsets = self.compound_offsets(batch)
-        return Prediction(rise[batch.batch] + offsets, e2[:, :4], e2[:, 4:], e3)
+        return Prediction(rise[rows.query] + offsets[rows.node], e2[:, :4], e2[:, 4:], e3)
 
-    def _forward_geo(self, batch, offsets: torch.Tensor | None) -> Prediction:
+    def _forward_geo(self, batch, offsets: torch.Tensor | None, rows: QueryRows) -> Prediction:
         """Geo mode: every network also reads each node's place below the compound's top; the E1
         network predicts the new object's (top_n - T, T - bottom_n), and E1_i is that plus node
         i's offsets. Training reads the measured places (``batch.geo``); prediction those of
@@ -186,10 +184,8 @@ class Mogan(ThreeNetModel):
         elif offsets is None:
             offsets = self.compound_offsets(batch)
         xg = torch.cat([x, offsets], 1)
-        e2, e3 = self.e2_e3(xg, new, batch)
-        u = self.net_e1(xg, new, batch)
+        e2, e3 = self.e2_e3(xg, new, batch, rows)
+        u = self.net_e1(xg, new, batch, rows)
         if self.training:
-            sizes, first = graph_layout(batch.batch, batch.num_graphs)
-            last = first + sizes - 1
-            return Prediction(u + offsets[last], e2[:, :4], e2[:, 4:], e3, e1_index=last)
-        return Prediction(u[batch.batch] + offsets, e2[:, :4], e2[:, 4:], e3, place=u)
+            return Prediction(u + offsets[rows.last], e2[:, :4], e2[:, 4:], e3, e1_index=rows.last)
+        return Prediction(u[rows.query] + offsets[rows.node], e2[:, :4], e2[:, 4:], e3, place=u)

@@ -25,19 +25,55 @@ import torch
 
 @dataclass
 class GraphBatch:
-    """The attributes the effect networks read from a PyG batch (also the learned oracle's)."""
+    """The attributes the effect networks read from a PyG batch (also the learned oracle's).
+
+    ``query_graph`` (Q,): when given, ``new`` holds Q queries and query q places ``new[q]`` on
+    compound ``query_graph[q]`` -- the children of one planner state share its compound, whose
+    graph layers then run once for all of them (:class:`QueryRows`). Without it, graph g's new
+    object is ``new[g]`` (a PyG batch of placements).
+    """
 
     x: torch.Tensor
     new: torch.Tensor
     edge_index: torch.Tensor
     batch: torch.Tensor
     num_graphs: int
+    query_graph: torch.Tensor | None = None
 
 
 def graph_layout(batch_vec: torch.Tensor, num_graphs: int) -> tuple[torch.Tensor, torch.Tensor]:
     """(sizes (B,), first node index (B,)) of a batch whose nodes are grouped by graph."""
     sizes = torch.bincount(batch_vec, minlength=num_graphs)
     return sizes, torch.cumsum(sizes, 0) - sizes
+
+
+@dataclass
+class QueryRows:
+    """Where each query's outputs come from: per-node outputs are one row per (query, node of its
+    compound), queries in order and each compound's nodes in placement order (the layout of a
+    batch with one graph per query)."""
+
+    graph: torch.Tensor  # (Q,) each query's compound
+    query: torch.Tensor  # (M,) each row's query
+    node: torch.Tensor  # (M,) each row's compound node
+    last: torch.Tensor  # (Q,) the last node of each query's compound
+
+    @property
+    def num_queries(self) -> int:
+        return self.graph.numel()
+
+
+def query_rows(batch) -> QueryRows:
+    """The rows of ``batch``'s queries (``GraphBatch.query_graph``; one per graph without it)."""
+    sizes, first = graph_layout(batch.batch, batch.num_graphs)
+    last = first + sizes - 1
+    qg = getattr(batch, "query_graph", None)
+    if qg is None:
+        return QueryRows(torch.arange(batch.num_graphs), batch.batch, torch.arange(batch.batch.numel()), last)
+    k = sizes[qg]
+    query = torch.repeat_interleave(torch.arange(qg.numel()), k)
+    local = torch.arange(int(k.sum())) - torch.repeat_interleave(torch.cumsum(k, 0) - k, k)
+    return QueryRows(qg, query, first[qg][query] + local, last[qg])
 
 
 def prefixes(x: torch.Tensor, edge_index: torch.Tensor, batch_vec: torch.Tensor,

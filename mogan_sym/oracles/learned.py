@@ -136,39 +136,46 @@ class LearnedOracle:
         return out  # type: ignore[return-value]
 
     def _predict(self, queries: list[Query]) -> list[Outcome]:
-        sizes = np.array([q.state.size for q in queries])
+        if self.model.shares_compounds:  # one compound per state: the encoders run once for all its children
+            index: dict[tuple, int] = {}
+            qg = np.array([index.setdefault(q.state.key, len(index)) for q in queries])
+            compounds = [queries[i] for i in np.unique(qg, return_index=True)[1]]
+        else:
+            qg, compounds = np.arange(len(queries)), queries
+        sizes = np.array([q.state.size for q in compounds])
         offsets = np.concatenate([[0], np.cumsum(sizes)])
-        obj_rows = np.concatenate([[self.obj[n] for n in q.state.names] for q in queries])
-        act_rows = np.concatenate([[self.act[a] for a in q.state.actions] for q in queries])
+        obj_rows = np.concatenate([[self.obj[n] for n in q.state.names] for q in compounds])
+        act_rows = np.concatenate([[self.act[a] for a in q.state.actions] for q in compounds])
         x = self.table[obj_rows, act_rows]
         new = self.table[[self.obj[q.name] for q in queries], [self.act[q.action] for q in queries]]
-        edges = [self._state_edges(q) for q in queries]
+        edges = [self._state_edges(q) for q in compounds]
         counts = np.array([e.shape[1] for e in edges])
         ei = np.concatenate(edges, axis=1) + np.repeat(offsets[:-1], counts)[None, :]
-        batch = np.repeat(np.arange(len(queries)), sizes)
-        g = GraphBatch(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(ei),
-                       torch.from_numpy(batch), len(queries))
+        batch = np.repeat(np.arange(len(compounds)), sizes)
+        g = GraphBatch(torch.from_numpy(x), torch.from_numpy(new), torch.from_numpy(ei), torch.from_numpy(batch),
+                       len(compounds), torch.from_numpy(qg) if self.model.shares_compounds else None)
         with torch.inference_mode():
             mode = getattr(self.model, "e1_mode", "node")
             if mode in ("rise", "geo"):  # prefix rises, or the compound's rollout, once per state
-                off = self._offsets(queries, x, edges)
+                off = self._offsets(compounds, x, edges)
                 p = self.model(g, offsets=off)
                 if p.place is not None:  # each child's rollout: no network call when it is expanded
                     for j, q in enumerate(queries):
                         self._extended[(q.state.names + (q.name,), q.state.actions + (q.action,))] = \
-                            (off[offsets[j]:offsets[j + 1]], p.place[j])
+                            (off[offsets[qg[j]]:offsets[qg[j] + 1]], p.place[j])
             else:
                 p = self.model(g)
+        rows = np.concatenate([[0], np.cumsum(sizes[qg])])  # each query's (query, node) rows
         e1 = p.e1.numpy().astype(np.float64) / DM
         e1_std = None if p.e1_std is None else p.e1_std.numpy().astype(np.float64) / DM
         e2 = p.e2.numpy().astype(np.float64) / DM
         hit = p.hit.numpy() > 0.0
         p3 = torch.sigmoid(p.e3).numpy().astype(np.float64)
-        boxes, spread = boxes_from_e1(np.concatenate([q.state.boxes for q in queries]), e1, offsets,
+        boxes, spread = boxes_from_e1(np.concatenate([q.state.boxes for q in queries]), e1, rows,
                                       [self.footprints[q.name] for q in queries],
                                       np.array([q.action.slot.x for q in queries]),
                                       np.array([q.state.height for q in queries]), e1_std, self.weights)
-        return [Outcome(e1[offsets[j]:offsets[j + 1]], e2[offsets[j]:offsets[j + 1]], hit[offsets[j]:offsets[j + 1]],
+        return [Outcome(e1[rows[j]:rows[j + 1]], e2[rows[j]:rows[j + 1]], hit[rows[j]:rows[j + 1]],
                         float(p3[j]), boxes[j], float(spread[j])) for j in range(len(queries))]
 
 

@@ -46,9 +46,9 @@ class State:
 
     def child_key(self, name: str, action: Action, kinds: Mapping[str, str]) -> tuple:
         """The merge key of the state after placing ``name`` with ``action``."""
-        rest = list(self.left)
-        rest.remove(name)
-        return self.key[0] + ((kinds[name], action),), _kinds_key(tuple(rest), kinds)
+        rest = list(self.key[1])  # the sorted kinds left, less one of this kind (still sorted)
+        rest.remove(kinds[name])
+        return self.key[0] + ((kinds[name], action),), tuple(rest)
 
     def successors(self, actions, kinds: Mapping[str, str]):
         """(name, action, child key) for one object of every distinct kind left and every action."""
