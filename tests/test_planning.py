@@ -75,6 +75,28 @@ def test_branch_and_bound_is_optimal_against_brute_force(seed):
         assert task.goal.accepts(r.state)
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_a_cap_on_the_objects_placed_tightens_the_height_bound_and_keeps_it_admissible(seed, monkeypatch):
+    """"Exactly k of these" (domains/five.yaml): the bound adds the largest rises of the k - placed objects that
+    may still come, not of all left; still the brute-force optimum, with fewer states opened."""
+    rng = random.Random(100 + seed)
+    pool = ["pole", "ring_12", "ring_9", "ring_8", "cup_10_5", "cup_7_5", "cup_6_5", "ball_1", "cube"]
+    objects = rng.sample(pool, 5)
+    spec = {"objects": objects, "objective": {"maximize": "height"}, "use_all": False,
+            "constraints": [{"quantity": "placed", "min": 3, "max": 3}]}
+    task, oracle, r = run(spec)
+    best, _ = brute_force(task, oracle)
+    assert r.status == "optimal" and r.score == pytest.approx(best) and r.state.size == 3
+    reach = task.goal.reach(True)
+    assert reach.most == 3
+    root = task.root()
+    rises = sorted((reach.rise[n] for n in objects), reverse=True)
+    assert task.goal.objective.bound(root, reach) == pytest.approx(sum(rises[:3]))
+    monkeypatch.setattr(type(task.goal), "reach", lambda goal, exact: goal.info.reach(exact))  # no cap
+    loose = search(root, task.goal, rule_oracle(task), task.actions, task.info.identity, task.budget)
+    assert loose.score == pytest.approx(best) and loose.stats.expanded > r.stats.expanded
+
+
 def test_target_height_accepts_the_first_plan_within_tolerance():
     _, _, r = run({"objects": ["pole", "ring_9"], "objective": {"target": "height", "value": 0.17, "tolerance": 0.005}})
     assert r.status == "optimal" and r.state.height == pytest.approx(0.17)

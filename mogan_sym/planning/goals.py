@@ -8,7 +8,8 @@ kind of constraint is one class registered with :func:`register_constraint`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from statistics import NormalDist
 from typing import ClassVar, Literal
 
@@ -16,7 +17,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, model_validator
 
 from mogan_sym.planning import predicates as pr
-from mogan_sym.planning.quantities import Quantity, Reach, TaskInfo, register_class, unknown_names
+from mogan_sym.planning.quantities import Placed, Quantity, Reach, TaskInfo, register_class, unknown_names
 from mogan_sym.planning.state import State
 
 Sense = Literal["maximize", "minimize", "target", "closest", "satisfy"]
@@ -410,6 +411,14 @@ class Goal:
     max_risk: float = 0.5  # a placement predicted to collapse with this probability is cut
     max_plan_risk: float = 1.0  # ... and a plan whose risk (1 - prod(1 - p_i)) would exceed this
     constraint_doubt: bool = False  # a plan's failure risk counts its constraints' doubt under the spread
+
+    def reach(self, exact: bool) -> Reach:
+        """The task's reach for an oracle kind (``TaskInfo.reach``), with ``most``: the fewest objects a
+        ``placed`` range allows at most, so that the bounds add only that many more objects' rises."""
+        caps = [int(math.floor(c.params.max + 1e-9)) for c in self.constraints
+                if isinstance(c, QuantityRange) and isinstance(c.quantity, Placed) and c.params.max is not None]
+        r = self.info.reach(exact)
+        return replace(r, most=min(caps)) if caps else r
 
     def finished(self, s: State) -> bool:
         """Whether ``s`` may end a plan (everything placed, or anything when not ``use_all``)."""

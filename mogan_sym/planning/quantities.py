@@ -63,6 +63,7 @@ class Reach:
 
     rise: Mapping[str, float]
     stand: Mapping[str, float]
+    most: int | None = None  # the most objects a plan may place (a ``placed`` range's max; None: all)
 
     @staticmethod
     def exact(sizes: Mapping[str, Size]) -> "Reach":
@@ -153,8 +154,14 @@ def register_quantity(cls: type[Quantity]) -> type[Quantity]:
     return cls
 
 
-def _rise(reach: Reach, names: tuple[str, ...]) -> float:
-    return sum(reach.rise[n] for n in names)
+def _rise(reach: Reach, s: State) -> float:
+    """The most the objects left can raise ``s``'s top: each one's rise, or, when a plan may place
+    only ``reach.most`` objects, the largest rises of as many as may still come."""
+    rises = [reach.rise[n] for n in s.left]
+    more = len(rises) if reach.most is None else max(0, reach.most - s.size)
+    if more < len(rises):
+        rises = sorted(rises, reverse=True)[:more]
+    return sum(rises)
 
 
 class OneParams(BaseModel):
@@ -197,12 +204,12 @@ class Height(Quantity):
             if of in s.names:
                 v = self.value(s)
                 return v, v  # a placed object's predicted box does not move
-            return reach.stand[of], s.height + _rise(reach, s.left)
+            return reach.stand[of], s.height + _rise(reach, s)
         lo = s.height - SETTLE * len(s.left)
         if self.task.use_all and s.left:
             # every object ends somewhere in the compound, its top at least this high
             lo = max(lo, max(reach.stand[n] for n in s.left))
-        return lo, s.height + _rise(reach, s.left)
+        return lo, s.height + _rise(reach, s)
 
     def label(self) -> str:
         return f"height({self.params.of})" if self.params.of else "height"
@@ -393,7 +400,7 @@ class Distance(Quantity):
         if a in s.names and b in s.names:
             v = self.value(s)
             return v, v
-        top = s.height + _rise(reach, s.left)
+        top = s.height + _rise(reach, s)
         wide = self.task.slot_span + 2 * max(max(z.width, z.depth) for z in self.task.sizes.values())
         return 0.0, math.hypot(top, wide)
 

@@ -145,7 +145,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     t0 = time.perf_counter()
     # how far a placement can move the compound's top: exact for oracles whose boxes keep each
     # object's height (the learned one says so), else what any non-collapsing tilt allows
-    reach = goal.info.reach(bool(getattr(oracle, "boxes_keep_height", False)))
+    reach = goal.reach(bool(getattr(oracle, "boxes_keep_height", False)))
     stats = SearchStats()
     # a slow oracle (the simulator) says how many states it wants per round: a wide round of it
     # would spend the budget on one level of the tree
