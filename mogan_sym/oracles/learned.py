@@ -1,9 +1,11 @@
 """The learned oracle: autoencoder features of the photographed objects + an effect model.
 
-Queries are answered in wide batches: every query's compound graph is assembled with numpy
-(node features are looked up per (object, action) from a table made once; a state's edges are
-built once and reused by all its children) and handed to the model as one batch, without
-PyG's per-graph collation. The first object's box comes from perception, not from the model.
+Queries are answered in wide batches: each queried state's compound graph is assembled once with
+numpy (node features are looked up per (object, action) from a table made once; a state's edges
+are built once and reused by all its children) and handed to the model as one batch, without
+PyG's per-graph collation; the children of one state share its compound (``GraphBatch.query_graph``),
+so a model whose networks encode the compound apart from the new object runs that part once per
+state. The first object's box comes from perception, not from the model.
 """
 
 from __future__ import annotations
