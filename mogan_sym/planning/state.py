@@ -13,6 +13,7 @@ the same kinds left: identical objects in swapped order are merged.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Mapping
 
 import numpy as np
@@ -91,7 +92,7 @@ class State:
     def __eq__(self, other: object) -> bool:
         return isinstance(other, State) and self.key == other.key
 
-    @property
+    @cached_property  # the search asks for it several times per state (the state is immutable)
     def risk(self) -> float:
         """1 - prod(1 - p): the predicted chance that some placement collapses."""
         return 1.0 - float(np.prod([1.0 - p for p in self.p_steps]))
