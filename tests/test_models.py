@@ -396,3 +396,25 @@ def test_queries_sharing_a_compound_are_answered_as_if_each_had_its_own(name, co
     for f in ("e1", "e2", "hit", "e3") + (("place",) if config.get("e1") == "geo" else ()):
         assert torch.allclose(getattr(a, f), getattr(b, f), atol=1e-5), f
     assert not torch.allclose(a.e2[0:3], a.e2[13:16], atol=1e-3)  # queries 0 and 3: one compound, two new objects
+
+
+def test_gcn_layers_on_the_batchs_normalised_edges_are_pyg_gcnconv():
+    """The GCN layers take the batch's normalised edges (``gcn_edges``, computed once per batch) instead of
+    normalising in every layer: the shipped checkpoints were trained with GCNConv's own normalisation."""
+    from torch_geometric.nn import GCNConv
+
+    from mogan_sym.models.mogan import gcn_edges
+    from mogan_sym.models.prefix import GraphBatch
+
+    rng = np.random.default_rng(2)
+    b = Batch.from_data_list([graph(k, rng) for k in (1, 4, 7)])
+    shared = GraphBatch(b.x, b.new, b.edge_index, b.batch, b.num_graphs)
+    net = make_model("mogan", F).net_e2
+    assert net.gcn and not net.conv1.normalize
+    plain = GCNConv(F, 32)  # normalises itself
+    plain.load_state_dict(net.conv1.state_dict())
+    with torch.no_grad():
+        want = plain(b.x, b.edge_index)
+        assert torch.allclose(net.conv1(b.x, *gcn_edges(b)), want, atol=1e-6)
+        assert torch.allclose(net.conv1(b.x, *gcn_edges(shared)), want, atol=1e-6)
+    assert shared.gcn_edges is not None and gcn_edges(shared) is shared.gcn_edges  # kept for the other networks

@@ -35,11 +35,12 @@ from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 from torch_geometric.data import Batch
 from torch_geometric.nn import GCNConv, global_max_pool, global_mean_pool
+from torch_geometric.nn.conv.gcn_conv import gcn_norm
 from torch_geometric.utils import to_dense_batch
 
 from mogan_sym.models.base import CompoundNet, Prediction, ThreeNetModel, mlp
 from mogan_sym.models.features import DM
-from mogan_sym.models.prefix import QueryRows, graph_layout, prefixes, query_rows, rollout, telescope
+from mogan_sym.models.prefix import GraphBatch, QueryRows, graph_layout, prefixes, query_rows, rollout, telescope
 
 READOUTS = ("pool", "gru")
 E1_MODES = ("node", "rise", "geo")
@@ -50,6 +51,18 @@ def node_positions(batch_vec: torch.Tensor, num_graphs: int) -> torch.Tensor:
     sizes, first = graph_layout(batch_vec, num_graphs)
     idx = torch.arange(batch_vec.numel()) - first[batch_vec]
     return torch.stack([sizes[batch_vec] - 1 - idx, idx], dim=1).float() / 10.0
+
+
+def gcn_edges(batch) -> tuple[torch.Tensor, torch.Tensor]:
+    """(edge index with self-loops, symmetric degree weights): what every ``GCNConv`` would compute
+    from ``batch.edge_index`` (``gcn_norm``); kept on a :class:`GraphBatch`, which an ensemble's
+    members and their three networks share."""
+    edges = getattr(batch, "gcn_edges", None)
+    if edges is None:
+        edges = gcn_norm(batch.edge_index, None, batch.batch.numel(), add_self_loops=True, dtype=torch.float32)
+        if isinstance(batch, GraphBatch):
+            batch.gcn_edges = edges
+    return edges
 
 
 class GraphEffectNet(CompoundNet):
@@ -65,9 +78,12 @@ class GraphEffectNet(CompoundNet):
         self.position, self.readout, self.per_graph = position, readout, per_graph
         f = feat_dim + extra + (2 if position else 0)
         self.embed = mlp([f, hidden, f]) if embed else None
-        self.conv1 = conv(f, hidden)  # named as in the first shipped checkpoints
-        self.conv2 = conv(hidden, hidden)
-        self.more = nn.ModuleList([conv(hidden, hidden) for _ in range(layers - 2)])
+        # GCN layers are handed the batch's normalised edges (gcn_edges: once per batch, not once per layer)
+        self.gcn = issubclass(conv, GCNConv)
+        make = (lambda a, b: conv(a, b, normalize=False)) if self.gcn else conv
+        self.conv1 = make(f, hidden)  # named as in the first shipped checkpoints
+        self.conv2 = make(hidden, hidden)
+        self.more = nn.ModuleList([make(hidden, hidden) for _ in range(layers - 2)])
         self.act = nn.LeakyReLU()
         self.gru = nn.GRU(hidden, hidden // 2, batch_first=True, bidirectional=True) if readout == "gru" else None
         width = feat_dim + 3 * hidden + (hidden if readout == "gru" else 0)
@@ -80,8 +96,9 @@ class GraphEffectNet(CompoundNet):
         if self.embed is not None:
             x = x + self.embed(x)
         h = x
+        edges = gcn_edges(batch) if self.gcn else (batch.edge_index,)
         for conv in (self.conv1, self.conv2, *self.more):
-            h = self.act(conv(h, batch.edge_index))
+            h = self.act(conv(h, *edges))
         pooled = torch.cat([global_mean_pool(h, b, n_graphs), global_max_pool(h, b, n_graphs)], dim=1)
         parts = [h]
         if self.gru is not None:

@@ -39,6 +39,7 @@ class GraphBatch:
     batch: torch.Tensor
     num_graphs: int
     query_graph: torch.Tensor | None = None
+    gcn_edges: tuple[torch.Tensor, torch.Tensor] | None = None  # filled once by mogan.gcn_edges
 
 
 def graph_layout(batch_vec: torch.Tensor, num_graphs: int) -> tuple[torch.Tensor, torch.Tensor]:
