@@ -59,7 +59,7 @@ def gcn_edges(batch) -> tuple[torch.Tensor, torch.Tensor]:
     members and their three networks share."""
     edges = getattr(batch, "gcn_edges", None)
     if edges is None:
-        edges = gcn_norm(batch.edge_index, None, batch.batch.numel(), add_self_loops=True, dtype=torch.float32)
+        edges = gcn_norm(batch.edge_index, None, batch.batch.numel(), add_self_loops=True, dtype=batch.x.dtype)
         if isinstance(batch, GraphBatch):
             batch.gcn_edges = edges
     return edges
