@@ -9,7 +9,7 @@ in a mode's action list, which is what the dataset stores.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 
 class Orientation(str, enum.Enum):
@@ -25,18 +25,16 @@ class Orientation(str, enum.Enum):
 
 
 class _CachedHash:
-    """A frozen dataclass whose hash is computed once (search keys hash actions very often); the
-    cache is not pickled, as string hashes differ between processes."""
-
-    def _fields(self) -> tuple:  # pragma: no cover - each class says what it hashes
-        raise NotImplementedError
+    """A frozen dataclass whose hash (of its fields, as the generated one) is computed once: search
+    keys hash actions very often. Each class sets ``__hash__ = _CachedHash.__hash__`` (a frozen
+    dataclass would generate its own). The cache is not pickled: string hashes differ between processes."""
 
     def __hash__(self) -> int:
-        try:
-            return self.__dict__["_hash"]
-        except KeyError:
-            object.__setattr__(self, "_hash", hash(self._fields()))
-            return self.__dict__["_hash"]
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash(tuple(getattr(self, f.name) for f in fields(self)))
+            object.__setattr__(self, "_hash", h)
+        return h
 
     def __getstate__(self) -> dict:
         return {k: v for k, v in self.__dict__.items() if k != "_hash"}
@@ -49,10 +47,7 @@ class Slot(_CachedHash):
     name: str
     x: float
 
-    __hash__ = _CachedHash.__hash__  # a dataclass(eq=True, frozen=True) would generate its own
-
-    def _fields(self) -> tuple:
-        return self.name, self.x
+    __hash__ = _CachedHash.__hash__
 
 
 @dataclass(frozen=True, order=True)
@@ -63,9 +58,6 @@ class Action(_CachedHash):
     orientation: Orientation = Orientation.UP
 
     __hash__ = _CachedHash.__hash__
-
-    def _fields(self) -> tuple:
-        return self.slot, self.orientation
 
     def __str__(self) -> str:
         return f"{self.slot.name}/{self.orientation.value}"

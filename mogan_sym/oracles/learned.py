@@ -140,8 +140,12 @@ class LearnedOracle:
     def _predict(self, queries: list[Query]) -> list[Outcome]:
         if self.model.shares_compounds:  # one compound per state: the encoders run once for all its children
             index: dict[tuple, int] = {}
-            qg = np.array([index.setdefault(q.state.key, len(index)) for q in queries])
-            compounds = [queries[i] for i in np.unique(qg, return_index=True)[1]]
+            compounds: list[Query] = []
+            for q in queries:
+                if q.state.key not in index:
+                    index[q.state.key] = len(compounds)
+                    compounds.append(q)
+            qg = np.array([index[q.state.key] for q in queries])
         else:
             qg, compounds = np.arange(len(queries)), queries
         sizes = np.array([q.state.size for q in compounds])
