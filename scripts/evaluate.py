@@ -74,8 +74,13 @@ def main() -> int:
                          "come out uneven under the model's spread)")
     ap.add_argument("--max-plan-risk", type=float, default=None,
                     help="plans: the planner's plan-risk limit in every task (default: the spec default)")
+    ap.add_argument("--confidence", type=float, default=None,
+                    help="plans: every objective's confidence, 0.5 <= C < 1 (the planner optimises the value's "
+                         "C one-sided bound under the model's spread; default: the spec default, the mean)")
     add_backend_args(ap)
     a = ap.parse_args()
+    if a.confidence is not None and not 0.5 <= a.confidence < 1:
+        ap.error(f"--confidence: {a.confidence:g} is not in [0.5, 1)")
     use_backend(a)
     from mogan_sym.evaluation import suite as ev
     from mogan_sym.evaluation.plan_report import bridge_text, plan_text, plot_plans, robust_text
@@ -97,7 +102,7 @@ def main() -> int:
     if a.what == "plans":
         models = [m for m in a.models.split(",") if m] + ([] if a.no_random else ["random"])
         r = run_plans(models, a.sizes, a.configs, a.seed, closed_loop=a.closed_loop, max_plan_risk=a.max_plan_risk,
-                      planner=a.planner)
+                      planner=a.planner, confidence=a.confidence)
         plot_plans(a.plot or out / "plans.png", r["results"])
         out.mkdir(parents=True, exist_ok=True)  # every plan's outcome, for comparing models task by task
         (out / "plan_tasks.json").write_text(json.dumps(r["plans"]))

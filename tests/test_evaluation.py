@@ -120,3 +120,17 @@ def test_the_simulator_row_of_the_bridge_ablation():
     (p,) = r["plans"]
     assert len(p["plan"]) == 6 and p["expanded"] < 100
     assert {a.split("/")[0] for _, a in p["plan"]} == {"left", "right", "center"}
+
+
+def test_an_evaluation_run_sets_the_risk_limit_and_confidence_of_every_task():
+    from mogan_sym.evaluation.plan_protocol import sample_sets, task_specs
+    from mogan_sym.evaluation.plan_runs import overridden
+    from mogan_sym.planning.spec import task_from_dict
+
+    specs = task_specs(sample_sets([2], 1, 3, workers=1)[0], 3)
+    assert overridden(specs) == specs
+    for name, spec in overridden(specs, max_plan_risk=0.3, confidence=0.9).items():
+        goal = task_from_dict(spec, name).goal
+        assert goal.max_plan_risk == 0.3 and goal.objective.confidence == 0.9
+        assert goal.objective.z > 1.28
+    assert "confidence" not in specs["tallest"]["objective"]  # the protocol's own specs are left as they are

@@ -94,9 +94,23 @@ def execute_many(jobs: list, closed: list, workers: int, progress=None) -> tuple
     return out, counts
 
 
+def overridden(specs: dict[str, dict], max_plan_risk: float | None = None,
+               confidence: float | None = None) -> dict[str, dict]:
+    """The protocol's task specs with the planner settings an evaluation run sets for every task (None: the
+    spec default): the plan-risk limit, and the objective's confidence (optimise that one-sided bound)."""
+    out = {}
+    for name, spec in specs.items():
+        spec = {**spec, **({"max_plan_risk": max_plan_risk} if max_plan_risk is not None else {})}
+        if confidence is not None:
+            spec["objective"] = {**spec["objective"], "confidence": confidence}
+        out[name] = spec
+    return out
+
+
 def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, workers: int = 2,
               exhaustive: bool = True, sim_seconds: float = 12.0, budget_seconds: float = 30.0,
-              closed_loop: bool = False, max_plan_risk: float | None = None, planner: str = "search") -> dict:
+              closed_loop: bool = False, max_plan_risk: float | None = None, planner: str = "search",
+              confidence: float | None = None) -> dict:
     """The plan-success table for ``models`` (names under learned/linear/, plus ``random``, and
     ``sim``: the simulator oracle's own plans, searched with the protocol's seed, which the
     verification seeds are apart from; ``optimum``: the enumeration's best robust order itself,
@@ -105,7 +119,8 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
     scene); failures are split into ``goal_not_met`` (a collapse, a broken constraint or a missed
     target under the first verification seed) and ``short_of_optimum`` (the goal met, the value not as good as
     the optimum allows);
-    ``max_plan_risk`` sets the planner's plan-risk limit in every task (default: the spec default);
+    ``max_plan_risk`` sets the planner's plan-risk limit in every task (default: the spec default),
+    ``confidence`` every objective's confidence (the planner optimises that one-sided bound of the value);
     ``planner="bilevel"`` plans through the learned symbols (cells then count ``symbolic``: plans
     whose proposal held unchanged, and ``proposal_held``: tasks with a proposal that passed the check)."""
     if OPTIMUM in models and not exhaustive:
@@ -136,8 +151,7 @@ def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, work
     rng = random.Random(seed)
     for obj_set in sets:
         specs = task_specs(obj_set, seed)
-        if max_plan_risk is not None:
-            specs = {k: {**v, "max_plan_risk": max_plan_risk} for k, v in specs.items()}
+        specs = overridden(specs, max_plan_risk, confidence)
         frame = None
         oracles = {}
         for tname, spec in specs.items():
