@@ -160,10 +160,10 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
             Path(out).parent.mkdir(parents=True, exist_ok=True)
     oracle = make_oracle(task, oracle_kind)
     if pddl_dir is not None:
-        from mogan_sym.symbols.domain import build, write_pddl
-        from mogan_sym.symbols.effects import discover
+        from mogan_sym.symbols.bilevel import checked_domain
+        from mogan_sym.symbols.domain import write_pddl
 
-        report_files = write_pddl(build(discover(task, oracle)), pddl_dir)
+        report_files = write_pddl(checked_domain(task, oracle), pddl_dir)
     else:
         report_files = []
     if via_up:

@@ -41,7 +41,8 @@ def main() -> int:
     ap.add_argument("--up", action="store_true", help="solve through unified-planning's OneshotPlanner")
     ap.add_argument("--against-sim", action="store_true", help="also solve with the simulator oracle; report the gap")
     ap.add_argument("--pddl", metavar="DIR", help="write DIR/domain.pddl and DIR/problem.pddl: the symbols learned from "
-                                                  "the model as a deterministic PDDL task (STRIPS, action costs)")
+                                                  "the model as a deterministic PDDL task (STRIPS, action costs), without the "
+                                                  "operators the full model refuted on this task's proposals")
     ap.add_argument("--planner", choices=("search", "bilevel"), default="search",
                     help="search: best-first branch-and-bound over the oracle; bilevel: Fast Downward proposes over "
                          "the learned symbols, the model checks, the search refines (and is the fallback)")

@@ -16,15 +16,15 @@ from mogan_sym.oracles.sim import SimOracle
 from mogan_sym.planning.search import Budget, search
 from mogan_sym.planning.spec import load_spec, task_from_dict
 from mogan_sym.solve import make_oracle, plan
-from mogan_sym.symbols.bilevel import plan_bilevel, replay
+from mogan_sym.symbols.bilevel import checked_domain, plan_bilevel, replay
 from mogan_sym.symbols.domain import build, write_pddl
 from mogan_sym.symbols.effects import GRID, discover
 from mogan_sym.verify import execute
 
 DOMAINS = sorted(p.resolve() for p in Path("domains").glob("*.yaml") if p.name != "inventory.yaml")
-# Fast Downward's cheapest symbolic plan that PyBullet knocks over: its last placement (cup_10_5) is
-# stable in the short contexts, and the full model predicts it to collapse (p = 0.99); the bilevel
-# planner's check rejects it (test_bilevel_plans_as_well_as_the_search). strict: a fix shows.
+# Fast Downward's cheapest plan of the raw discovered symbols that PyBullet knocks over: its last placement
+# (cup_10_5) is stable in the short contexts, and the full model predicts it to collapse (p = 0.99). The
+# exported domain leaves out what the model refuted on the task's own proposals (checked_domain).
 RAW_PLAN_COLLAPSES = {"hidden"}
 
 
@@ -67,12 +67,11 @@ def _fd(problem):
 
 
 @pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
-def test_every_shipped_domain_exports_a_real_pddl_that_fast_downward_solves(path, tmp_path, request):
-    if path.stem in RAW_PLAN_COLLAPSES:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="the raw symbolic plan collapses in PyBullet"))
+def test_every_shipped_domain_exports_a_real_pddl_that_fast_downward_solves(path, tmp_path):
     task = load_spec(path)
     oracle = make_oracle(task)
-    sp = build(discover(task, oracle))
+    sp = checked_domain(task, oracle)  # what solve.py --pddl writes
+    assert sp.removed or path.stem not in RAW_PLAN_COLLAPSES  # the model refutes the raw plan that collapses
     domain, problem = write_pddl(sp, tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["domain.pddl", "problem.pddl"]
     text = domain.read_text()

@@ -27,7 +27,7 @@ from __future__ import annotations
 import contextlib
 import tempfile
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from unified_planning.exceptions import UPException
 from unified_planning.shortcuts import OneshotPlanner, get_environment
@@ -107,21 +107,26 @@ def propose(ab: Abstraction, banned: set[str], seconds: float):
     return None, None, None
 
 
-def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, proposals: int = 4,
-                 refine_seconds: float | None = None) -> SearchResult:
-    """The bilevel plan of ``task`` (module docstring); ``budget`` defaults to the task's."""
+@dataclass
+class Proposals:
+    """What :func:`checked_proposal` found: the replayed states of the proposal that held (None: none held), the
+    operators the model's check removed, and the counts ``result.planner`` reports."""
+
+    states: list[State] | None
+    banned: set[str]
+    info: dict
+    seconds: float  # spent in the symbolic planner
+
+
+def checked_proposal(task: Task, oracle: Oracle, ab: Abstraction, proposals: int, seconds: float) -> Proposals:
+    """Steps 2-3 of the module docstring: propose, replay and check, ban the failing step's operator, propose
+    again (at most ``proposals`` times, within ``seconds``)."""
     t0 = time.perf_counter()
-    budget = budget or task.budget
-    refine = refine_seconds if refine_seconds is not None else (
-        task.budget.improve_seconds if task.budget.improve_seconds is not None else REFINE_SECONDS)
-    ab = discover(task, oracle)
     banned: set[str] = set()
-    info = {"engines": [], "proposals": 0, "level": "search", "categories": len(ab.members()),
-            "operators": 0, "banned": []}
-    incumbent: State | None = None
+    info = {"engines": [], "proposals": 0, "operators": 0, "banned": []}
     t_sym = 0.0
     for _ in range(proposals):
-        left = SYMBOLIC_SHARE * budget.seconds - (time.perf_counter() - t0)
+        left = seconds - (time.perf_counter() - t0)
         if left <= 0:
             break
         t1 = time.perf_counter()
@@ -136,8 +141,7 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         states = replay(task, oracle, steps)
         ok, bad = check(task, states)
         if ok:
-            incumbent = states[-1]
-            break
+            return Proposals(states, banned, info, t_sym)
         names = sp.placements(plan)
         if bad is None:  # only the goal fails: the first step where the model contradicts the symbol
             wrong = [j for j in range(len(names)) if _disagrees(sp, j, states, names[j])]
@@ -146,7 +150,21 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
             j = bad
         banned.add(names[j])
         info["banned"].append(names[j])
-    info["symbolic_seconds"] = round(t_sym, 4)
+    return Proposals(None, banned, info, t_sym)
+
+
+def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, proposals: int = 4,
+                 refine_seconds: float | None = None) -> SearchResult:
+    """The bilevel plan of ``task`` (module docstring); ``budget`` defaults to the task's."""
+    t0 = time.perf_counter()
+    budget = budget or task.budget
+    refine = refine_seconds if refine_seconds is not None else (
+        task.budget.improve_seconds if task.budget.improve_seconds is not None else REFINE_SECONDS)
+    ab = discover(task, oracle)
+    found = checked_proposal(task, oracle, ab, proposals, SYMBOLIC_SHARE * budget.seconds - (time.perf_counter() - t0))
+    info = {**found.info, "level": "search", "categories": len(ab.members()),
+            "symbolic_seconds": round(found.seconds, 4)}
+    incumbent = found.states[-1] if found.states else None
     left = max(0.0, budget.seconds - (time.perf_counter() - t0))
     if incumbent is not None:
         b = replace(budget, seconds=min(left, refine), improve_seconds=None)
@@ -158,3 +176,12 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
     result.planner = info
     result.stats.seconds = time.perf_counter() - t0
     return result
+
+
+def checked_domain(task: Task, oracle: Oracle, proposals: int = 4, seconds: float = 30.0) -> SymbolicProblem:
+    """The discovered symbols' problem without the operators the learned model refuted on this task's own
+    proposals (:func:`checked_proposal`): what ``solve.py --pddl`` writes, so that Fast Downward's plan of
+    the file is one the full model accepts."""
+    ab = discover(task, oracle)
+    found = checked_proposal(task, oracle, ab, proposals, seconds)
+    return build(ab, found.banned)

@@ -58,6 +58,7 @@ class SymbolicProblem:
     operators: dict[str, Operator]
     abstraction: Abstraction
     skip_cost: int | None = None  # the skip action's cost (None: use_all, no skip action)
+    removed: tuple[str, ...] = ()  # discovered operators left out (the learned model refuted them on this task)
 
     def placements(self, plan) -> list[str]:
         """The names of the plan's placing actions (skips left out), in order."""
@@ -311,7 +312,7 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
         for o_ in objs.values():
             problem.add_goal(decided(o_))
     problem.add_quality_metric(MinimizeActionCosts(costs, default=Int(1)))
-    return SymbolicProblem(problem, {op.name: op for op in ops}, ab, skip_cost)
+    return SymbolicProblem(problem, {op.name: op for op in ops}, ab, skip_cost, tuple(sorted(banned)))
 
 
 class _Shifts:
@@ -333,13 +334,18 @@ class _Shifts:
                 if 0 <= i + d < n]
 
 
-def header(ab: Abstraction) -> str:
-    """PDDL comments: where the domain comes from, the categories, what the goal leaves out."""
+def header(sp: SymbolicProblem) -> str:
+    """PDDL comments: where the domain comes from, the categories, the operators the learned model
+    refuted, what the goal leaves out."""
+    ab = sp.abstraction
     lines = [f"mogan_sym: symbols discovered from the predictions of {ab.task.model} (no human naming).",
              "effect codes: r = the top rises, e = the new object enters what is below, c = collapse; "
              "collapsing effects have no operator.",
              "object categories:"]
     lines += [f"  {k}: {', '.join(v)}" for k, v in ab.members().items()]
+    if sp.removed:
+        lines.append("left out: operators whose use in a proposal for this task the full learned model predicted "
+                     "to collapse or to miss the goal: " + ", ".join(sp.removed))
     if ab.left_to_refinement:
         lines.append("not in the goal (checked by the learned model's refinement): " + "; ".join(ab.left_to_refinement))
     return "".join(f";; {x}\n" for x in lines)
@@ -355,7 +361,7 @@ def write_pddl(sp: SymbolicProblem, folder: str | Path) -> list[Path]:
     out = []
     for name, body in (("domain.pddl", w.get_domain()), ("problem.pddl", w.get_problem())):
         p = folder / name
-        p.write_text(header(sp.abstraction) + body)
+        p.write_text(header(sp) + body)
         out.append(p)
     return out
 
