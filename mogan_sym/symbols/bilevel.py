@@ -180,9 +180,10 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
 
 def checked_domain(task: Task, oracle: Oracle, proposals: int = 4, seconds: float = 30.0) -> SymbolicProblem:
     """The discovered symbols' problem without the operators the learned model refuted on this task's own
-    proposals (:func:`checked_proposal`): what ``solve.py --pddl`` writes. Where a proposal held, Fast
-    Downward's plan of the file is that proposal (the same engine on the same problem); where none did in
-    ``proposals`` tries, the file may have no plan left -- the symbols and the model agree on none."""
+    proposals (:func:`checked_proposal`): what ``solve.py --pddl`` writes. Where a proposal held, that
+    proposal is a plan of the file (and with A*, up to ``SMALL`` objects, the cheapest plan of it costs the
+    same); where none did in ``proposals`` tries, the file may have no plan left -- the symbols and the
+    model agree on none."""
     ab = discover(task, oracle)
     found = checked_proposal(task, oracle, ab, proposals, seconds)
     return build(ab, found.banned)
