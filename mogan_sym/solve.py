@@ -159,19 +159,20 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
         if out is not None:
             Path(out).parent.mkdir(parents=True, exist_ok=True)
     oracle = make_oracle(task, oracle_kind)
-    if pddl_dir is not None:
-        from mogan_sym.symbols.bilevel import checked_domain
-        from mogan_sym.symbols.domain import write_pddl
-
-        report_files = write_pddl(checked_domain(task, oracle), pddl_dir)
-    else:
-        report_files = []
     if via_up:
         from mogan_sym.up.engine import solve_with_up  # unified-planning loads only when asked
 
         result = solve_with_up(task, oracle)
     else:
         result = plan(task, oracle, planner)
+    report_files = []
+    if pddl_dir is not None:
+        from mogan_sym.symbols.bilevel import checked_domain
+        from mogan_sym.symbols.domain import write_pddl
+
+        # a bilevel plan has already checked this task's proposals: its bans, not a second round of Fast Downward
+        banned = set(result.planner["banned"]) if result.planner is not None else None
+        report_files = write_pddl(checked_domain(task, oracle, banned=banned), pddl_dir)
     report = Report(task, oracle.name, result, files=report_files)
     if graph is not None:
         nx.write_graphml(result.graph, str(graph))

@@ -100,10 +100,11 @@ def overridden(specs: dict[str, dict], max_plan_risk: float | None = None,
     spec default): the plan-risk limit, and the objective's confidence (optimise that one-sided bound)."""
     out = {}
     for name, spec in specs.items():
-        spec = {**spec, **({"max_plan_risk": max_plan_risk} if max_plan_risk is not None else {})}
+        out[name] = spec = dict(spec)
+        if max_plan_risk is not None:
+            spec["max_plan_risk"] = max_plan_risk
         if confidence is not None:
             spec["objective"] = {**spec["objective"], "confidence": confidence}
-        out[name] = spec
     return out
 
 

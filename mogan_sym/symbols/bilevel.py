@@ -178,12 +178,15 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
     return result
 
 
-def checked_domain(task: Task, oracle: Oracle, proposals: int = 4, seconds: float = 30.0) -> SymbolicProblem:
+def checked_domain(task: Task, oracle: Oracle, proposals: int = 4, seconds: float = 30.0,
+                   banned: set[str] | None = None) -> SymbolicProblem:
     """The discovered symbols' problem without the operators the learned model refuted on this task's own
-    proposals (:func:`checked_proposal`): what ``solve.py --pddl`` writes. Where a proposal held, that
+    proposals (:func:`checked_proposal`; ``banned``: those a bilevel plan's check already refuted, its
+    ``planner["banned"]``): what ``solve.py --pddl`` writes. Where a proposal held, that
     proposal is a plan of the file (and with A*, up to ``SMALL`` objects, the cheapest plan of it costs the
     same); where none did in ``proposals`` tries, the file may have no plan left -- the symbols and the
     model agree on none."""
     ab = discover(task, oracle)
-    found = checked_proposal(task, oracle, ab, proposals, seconds)
-    return build(ab, found.banned)
+    if banned is None:
+        banned = checked_proposal(task, oracle, ab, proposals, seconds).banned
+    return build(ab, banned)
