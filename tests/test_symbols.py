@@ -9,7 +9,8 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from unified_planning.io import PDDLReader
+import unified_planning.model as upm
+from unified_planning.io import PDDLReader, PDDLWriter
 from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 from mogan_sym.oracles.sim import SimOracle
@@ -86,6 +87,23 @@ def test_every_shipped_domain_exports_a_real_pddl_that_fast_downward_solves(path
     assert len(names) == len(set(names)) and (len(names) == len(task.objects) or not task.goal.use_all)
     v = execute(task, replay(task, oracle, steps)[-1], seed=task.verify_seeds[0])
     assert v.goal_met, f"{path.stem}: Fast Downward's plan {names} in PyBullet: {v.violated}"
+
+
+def test_a_built_problem_derives_its_kind_once_and_writes_the_same_pddl(monkeypatch):
+    task = task_from_dict({"objects": ["cube", "cup_10_5", "ball_1", "ring_12", "pole"], "use_all": False,
+                           "objective": {"maximize": "height"}}, "sealed.yaml")
+    sp = build(discover(task, make_oracle(task)))
+    plain = sp.problem.clone()  # UP's own Problem: derives everything afresh
+    assert type(plain) is upm.Problem
+    assert sp.problem.kind == plain.kind
+    assert sp.problem.get_static_fluents() == plain.get_static_fluents()
+    assert sp.problem.get_unused_fluents() == plain.get_unused_fluents()
+    derived = []
+    factory = upm.Problem._kind_factory
+    monkeypatch.setattr(upm.Problem, "_kind_factory", lambda self: derived.append(self) or factory(self))
+    sealed, fresh = PDDLWriter(sp.problem), PDDLWriter(plain)
+    assert sealed.get_domain() == fresh.get_domain() and sealed.get_problem() == fresh.get_problem()
+    assert derived and all(p is plain for p in derived)  # the writer asked the plain problem, never the built one
 
 
 def _fd_order(spec: dict) -> list[str]:

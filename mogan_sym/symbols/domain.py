@@ -34,6 +34,33 @@ from mogan_sym.actions import Action, Orientation
 from mogan_sym.symbols.effects import GRID, Abstraction, Summary
 
 
+class BuiltProblem(upm.Problem):
+    """A UP problem that is not changed once :func:`build` has made it (:meth:`seal`), so that what UP
+    derives from the whole problem is derived once: UP computes ``kind`` and the static fluents afresh
+    on every access -- five times per Fast Downward call through ``OneshotPlanner`` and the PDDL writer,
+    ~0.2 s each at 255 operators, more than the planner's own run."""
+
+    _static: frozenset | None = None
+    _unused: frozenset | None = None
+    _kind: upm.ProblemKind | None = None
+
+    def seal(self) -> "BuiltProblem":
+        self._static = frozenset(super().get_static_fluents())
+        self._unused = frozenset(super().get_unused_fluents())
+        self._kind = super().kind  # from the sets above
+        return self
+
+    @property
+    def kind(self) -> upm.ProblemKind:
+        return super().kind if self._kind is None else self._kind
+
+    def get_static_fluents(self) -> set:
+        return super().get_static_fluents() if self._static is None else set(self._static)
+
+    def get_unused_fluents(self) -> set:
+        return super().get_unused_fluents() if self._unused is None else set(self._unused)
+
+
 @dataclass(frozen=True)
 class Operator:
     name: str
@@ -116,7 +143,7 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
     obj_t = UserType("obj")
     cat_t = {k: UserType(k, obj_t) for k in ab.members()}
     slot_t, level_t = UserType("slot"), UserType("level")
-    problem = upm.Problem(_ident(f"mogan_sym_{task.name}"))
+    problem = BuiltProblem(_ident(f"mogan_sym_{task.name}"))
     objs = {n: upm.Object(n, cat_t[ab.category[n]]) for n in task.objects}
     slot_names = list(dict.fromkeys(a.slot.name for a in task.actions))
     slots = {s: upm.Object(f"slot_{s}", slot_t) for s in slot_names}
@@ -312,7 +339,7 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
         for o_ in objs.values():
             problem.add_goal(decided(o_))
     problem.add_quality_metric(MinimizeActionCosts(costs, default=Int(1)))
-    return SymbolicProblem(problem, {op.name: op for op in ops}, ab, skip_cost, tuple(sorted(banned)))
+    return SymbolicProblem(problem.seal(), {op.name: op for op in ops}, ab, skip_cost, tuple(sorted(banned)))
 
 
 class _Shifts:
