@@ -75,6 +75,33 @@ def test_branch_and_bound_is_optimal_against_brute_force(seed):
         assert task.goal.accepts(r.state)
 
 
+@pytest.mark.parametrize("seed", range(12))
+def test_a_dive_keeps_the_optimum(seed):
+    rng = random.Random(seed)
+    pool = ["pole", "ring_12", "ring_9", "ring_8", "cup_10_5", "cup_7_5", "cup_6_5", "ball_1", "ball_2", "cube"]
+    objects = rng.sample(pool, rng.randint(2, 6))
+    objective = rng.choice([{"maximize": "height"}, {"minimize": "height"}, {"maximize": "occluded"}])
+    spec = {"objects": objects, "objective": objective, "use_all": rng.random() < 0.7}
+    _, _, r = run(spec)
+    _, _, d = run({**spec, "budget": {"dive": True}})
+    assert d.status == r.status and d.score == pytest.approx(r.score)
+
+
+def test_a_dive_has_a_plan_where_best_bound_first_has_none_yet():
+    """Best bound first opens ~7,700 states of this tallest task before its first plan (the optimum); a dive
+    finds one in 8 (one object a step), then proves the same optimum."""
+    spec = {"objects": ["pole", "ring_12", "ring_9", "ring_8", "cup_10_5", "cup_7_5", "ball_1", "cube"],
+            "objective": {"maximize": "height"}, "budget": {"expansions": 200, "width": 1}}
+    _, _, r = run(spec)
+    assert r.status == "no-plan"
+    task, _, d = run({**spec, "budget": {**spec["budget"], "dive": True}})
+    assert d.status == "best-within-budget" and d.stats.first_plan_expanded <= 10 and d.state.size == 8
+    assert task.goal.accepts(d.state)
+    _, _, full = run({**spec, "budget": {"width": 1, "dive": True}})
+    _, _, best = run({**spec, "budget": {"width": 1}})
+    assert full.status == best.status == "optimal" and full.score == pytest.approx(best.score) and full.score > d.score
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_a_cap_on_the_objects_placed_tightens_the_height_bound_and_keeps_it_admissible(seed, monkeypatch):
     """"Exactly k of these" (domains/five.yaml): the bound adds the largest rises of the k - placed objects that

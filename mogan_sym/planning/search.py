@@ -47,6 +47,7 @@ class Budget:
     improve_seconds: float | None = None  # once a plan is found, search this long for a better one (None: to the end)
     improve_expansions: int | None = None  # ... or expand this many more states (a budget that does not depend
                                           # on the machine's speed or load: the evaluation's)
+    dive: bool = False  # with an objective: deepest first until the first plan, then best bound first
 
 
 @dataclass
@@ -162,7 +163,13 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     # at once, then branches at least as risky as the safest plan so far are pruned one by one
     by_bound = goal.objective.quantity is not None
 
+    # budget.dive: depth first until the first plan (an incumbent to prune with and to return when the budget
+    # ends early), then best bound first; the proof of optimality is the same search either way
+    diving = budget.dive and by_bound and incumbent is None
+
     def priority(s: State, b: float) -> tuple:
+        if diving:  # no plan yet: deeper first, then the higher bound
+            return (-s.size, -b, s.risk)
         # equally safe branches (every risk 0 under the simulator): nearer to the constraints first
         return (-b, -s.size, s.risk) if by_bound else (-s.size, s.risk, goal.distance(s), -b)
 
@@ -249,6 +256,10 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                     graph.nodes[cid]["score"] = round(sc, 6)  # a plan: the drawing ranks branches by it
                     if found_at is None:
                         found_at, stats.first_plan_expanded = time.perf_counter(), stats.expanded
+                    if diving:  # the dive's plan is the incumbent: from here on, best bound first
+                        diving = False
+                        heap = [(*priority(h[-1], goal.objective.bound(h[-1], reach)), h[-2], h[-1]) for h in heap]
+                        heapq.heapify(heap)
                     choice.offer(child, sc, goal.failure_risk(child))
             if not child.left:
                 continue

@@ -22,7 +22,8 @@ constraints:                       # any number
   - {bridge: {legs: [left, right], top: center, tolerance: 0.01}}
 model: mogan                       # a model under learned/<mode>/, or a path to a model.pt
 budget: {expansions: 500000, seconds: 60, width: 64}   # improve_seconds / improve_expansions: N stops N s /
-                                   # N expanded states after the first plan
+                                   # N expanded states after the first plan; dive: true finds a first plan
+                                   # depth first (large tasks, short budgets), then searches best bound first
 seed: 0                            # the search's (simulator oracle) placement-noise seed
 verify: {seeds: [1000]}            # placement-noise seeds of the verification (never the search's)
 ```
@@ -74,6 +75,7 @@ class BudgetSpec(_Strict):
     width: int = Field(default=64, ge=1)
     improve_seconds: float | None = Field(default=None, gt=0)
     improve_expansions: int | None = Field(default=None, ge=1)
+    dive: bool = False
 
 
 class VerifySpec(_Strict):
@@ -304,8 +306,7 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
         named.update(c.names())
     info = replace(info, named=frozenset(named))
     model = model_path(spec.model, spec.mode, base)
-    budget = Budget(spec.budget.expansions, spec.budget.seconds, spec.budget.width, spec.budget.improve_seconds,
-                    spec.budget.improve_expansions)
+    budget = Budget(**spec.budget.model_dump())
     if spec.seed in spec.verify.seeds:
         raise SpecError(where, f"verify.seeds: {spec.seed} is the search's seed; verification needs seeds the search never saw")
     return Task(where, spec.task or Path(where).stem, inventory, spec.mode, tuple(spec.objects),
