@@ -53,6 +53,8 @@ def main() -> int:
     ap.add_argument("--curve-every", type=int, default=0, help="record train/val E1 by size every N epochs")
     ap.add_argument("--e1", choices=["node", "rise", "geo"], default=None,
                     help="MOGAN: E1 per node, telescoped rises, or geo (each node's place below the top as input)")
+    ap.add_argument("--geo-train", choices=["measured", "rollout", "both"], default=None,
+                    help="MOGAN with --e1 geo: train on the measured geometry (default), its own rollout, or both")
     ap.add_argument("--readout", choices=["pool", "gru"], default=None, help="MOGAN: pooling, or + a GRU")
     ap.add_argument("--position", action="store_true", help="MOGAN: nodes carry their depth and index")
     ap.add_argument("--stack-prior", action="store_true",
@@ -66,6 +68,10 @@ def main() -> int:
                                                         "on its own effect (as MOGAN's); default: the paper's one")
     ap.add_argument("--measure-batch1", action="store_true", help="also time an epoch at batch size 1")
     a = ap.parse_args()
+    if a.stack_prior and a.e1 != "rise":
+        ap.error("--stack-prior needs --e1 rise")
+    if a.geo_train is not None and a.e1 != "geo":
+        ap.error("--geo-train needs --e1 geo")
     from mogan_sym.data import load_dataset
     from mogan_sym.learning.fit import train_and_save
 
@@ -75,7 +81,7 @@ def main() -> int:
     cfg = replace(TrainConfig(), batch_size=a.batch_size, lr=a.lr, max_epochs=a.max_epochs, patience=a.patience,
                   max_seconds=a.max_seconds, seed=a.seed, regression="mse" if a.paper else a.regression,
                   schedule="step" if a.paper else a.schedule, curve_every=a.curve_every)
-    options = {"e1": a.e1, "readout": a.readout, "layers": a.layers, "hidden": a.hidden}
+    options = {"e1": a.e1, "readout": a.readout, "layers": a.layers, "hidden": a.hidden, "geo_train": a.geo_train}
     model_config = {k: v for k, v in options.items() if v is not None}
     if a.decoder:
         model_config["decoder"] = a.decoder

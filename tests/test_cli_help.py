@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import runpy
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -33,3 +35,12 @@ def test_every_option_has_help_and_the_exit_codes_are_stated(script, monkeypatch
     assert not missing, f"{script.name}: no help for {missing}"
     text = parser.format_help()
     assert "exit" in text.lower() and "130" in text, f"{script.name}: --help does not state the exit codes"
+
+
+@pytest.mark.parametrize("flags,message", [(["--stack-prior"], "--stack-prior needs --e1 rise"),
+                                           (["--e1", "rise", "--geo-train", "both"], "--geo-train needs --e1 geo")])
+def test_train_refuses_model_options_that_do_not_go_together(flags, message):
+    script = Path(__file__).resolve().parents[1] / "scripts" / "train.py"
+    r = subprocess.run([sys.executable, str(script), "--data", "nowhere", *flags], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.strip().endswith(message), r.stderr

@@ -288,6 +288,29 @@ def test_a_geo_model_answers_every_node_from_one_place_below_the_top():
     assert t.e1.shape == (1, 2) and t.e1_index.tolist() == [3]  # trained on the last node, measured places
 
 
+def test_geo_models_trained_on_their_own_rollout_answer_every_node_from_it():
+    rng = np.random.default_rng(7)
+    g = graph(4, rng)
+    g.geo = torch.tensor([[0.5, -1.5], [0.0, -1.0], [0.3, -0.6], [0.1, -0.3]])
+    for mode, rows in (("rollout", None), ("both", [3, 0, 1, 2, 3])):
+        torch.manual_seed(0)
+        model = make_model("mogan", F, e1="geo", geo_train=mode)
+        with torch.no_grad():
+            own = model.eval().compound_offsets(Batch.from_data_list([g]))
+            want = model(Batch.from_data_list([g]), offsets=own).e1  # what it predicts: on its own rollout
+            measured = model(Batch.from_data_list([g]), offsets=g.geo).e1
+            model.train()
+            t = model(Batch.from_data_list([g]))
+        if rows is None:
+            assert t.e1_index is None and torch.allclose(t.e1, want, atol=1e-5)  # every node, the measured ignored
+        else:
+            assert t.e1_index.tolist() == rows and torch.allclose(t.e1[1:], want, atol=1e-5)
+            assert torch.allclose(t.e1[0], measured[3], atol=1e-5)  # and the last node on the measured places
+    assert not torch.allclose(own, g.geo, atol=1e-3)  # the two geometries differ: the test tells them apart
+    with pytest.raises(ValueError, match="geo_train"):
+        make_model("mogan", F, e1="rise", geo_train="rollout")
+
+
 def test_the_stack_prior_puts_an_object_on_top_of_the_last_one_by_perceived_heights():
     model = make_model("mogan", F, e1="rise", stack_prior=1.0).eval()
     last = model.net_e1.decoder[-1]

@@ -20,7 +20,8 @@ added, each measured against it on the same data and budget (README, "Learning")
   the compound's geometry is known. Trained on the measured geometry before each placement;
   when predicting, the model rolls the compound out itself from the first object's perceived
   height (:func:`~mogan_sym.models.prefix.rollout`), so the test error uses no more than the
-  object features and the order; in closed loop what the camera observed replaces its own
+  object features and the order (``geo_train="rollout"`` trains on that rollout too, every node's E1
+  against its target, instead of on the measured geometry and the last node); in closed loop what the camera observed replaces its own
   places in that rollout (``known``), and the objects above build on it.
 * ``stack_prior`` (with ``e1="rise"``; the camera's height in m): the rise is predicted as a
   residual over "rests on top of the last object", (h_new, -h_last), each object's height read
@@ -44,6 +45,8 @@ from mogan_sym.models.prefix import GraphBatch, QueryRows, graph_layout, prefixe
 
 READOUTS = ("pool", "gru")
 E1_MODES = ("node", "rise", "geo")
+# geo mode's training geometry: the measured one (the last node's E1), the model's own rollout (every node's), or both
+GEO_TRAIN = ("measured", "rollout", "both")
 
 
 def node_positions(batch_vec: torch.Tensor, num_graphs: int) -> torch.Tensor:
@@ -118,19 +121,23 @@ class Mogan(ThreeNetModel):
 
     def __init__(self, feat_dim: int, hidden: int = 32, decoder: tuple[int, int] = (96, 48), layers: int = 2,
                  embed: bool = True, position: bool = False, readout: str = "pool", e1: str = "node",
-                 stack_prior: float | None = None, depth_col: int = 4, camera: float = 1.0) -> None:
+                 stack_prior: float | None = None, depth_col: int = 4, camera: float = 1.0,
+                 geo_train: str = "measured") -> None:
+        if geo_train not in GEO_TRAIN or (geo_train != "measured" and e1 != "geo"):
+            raise ValueError(f"geo_train {geo_train!r}: expected one of {GEO_TRAIN}, and not measured only with e1='geo'")
         if readout not in READOUTS or e1 not in E1_MODES or layers < 2:
             raise ValueError(f"readout {readout!r} / e1 {e1!r}: expected one of {READOUTS} / {E1_MODES}, "
                              f"and at least 2 layers")
         super().__init__(feat_dim, hidden=hidden, decoder=list(decoder), layers=layers, embed=embed,
                          position=position, readout=readout, e1=e1, stack_prior=stack_prior, depth_col=depth_col,
-                         **({"camera": camera} if e1 == "geo" else {}))
+                         **({"camera": camera} if e1 == "geo" else {}),
+                         **({"geo_train": geo_train} if geo_train != "measured" else {}))
         if stack_prior is not None and e1 != "rise":
             raise ValueError("stack_prior needs e1='rise'")
         self.stack_prior, self.depth_col, self.camera = stack_prior, depth_col, camera
         self.hidden, self.decoder = hidden, tuple(decoder)
         self.opts = {"layers": layers, "embed": embed, "position": position, "readout": readout}
-        self.e1_mode = e1
+        self.e1_mode, self.geo_train = e1, geo_train
         self.build()
 
     def make_net(self, out_dim: int) -> nn.Module:
@@ -196,13 +203,24 @@ class Mogan(ThreeNetModel):
         i's offsets. Training reads the measured places (``batch.geo``); prediction those of
         ``offsets`` (from :meth:`compound_offsets`, or given) or of the model's own rollout."""
         x, new = self.normed(batch)
-        if self.training:
+        own = self.training and self.geo_train == "rollout"
+        if own:  # trained where it predicts: on the compound as it rolls it out itself (no gradient through it)
+            with torch.no_grad():
+                offsets = self.compound_offsets(batch)
+        elif self.training:
             offsets = batch.geo
         elif offsets is None:
             offsets = self.compound_offsets(batch)
         xg = torch.cat([x, offsets], 1)
         e2, e3 = self.e2_e3(xg, new, batch, rows)
         u = self.net_e1(xg, new, batch, rows)
-        if self.training:
-            return Prediction(u + offsets[rows.last], e2[:, :4], e2[:, 4:], e3, e1_index=rows.last)
+        if self.training and not own:
+            e1, index = u + offsets[rows.last], rows.last
+            if self.geo_train == "both":  # and every node's E1 on the model's own rollout
+                with torch.no_grad():
+                    rolled = self.compound_offsets(batch)
+                ur = self.net_e1(torch.cat([x, rolled], 1), new, batch, rows)
+                e1 = torch.cat([e1, ur[rows.query] + rolled[rows.node]])
+                index = torch.cat([index, torch.arange(rolled.shape[0])])
+            return Prediction(e1, e2[:, :4], e2[:, 4:], e3, e1_index=index)
         return Prediction(u[rows.query] + offsets[rows.node], e2[:, :4], e2[:, 4:], e3, place=u)
