@@ -20,9 +20,10 @@ added, each measured against it on the same data and budget (README, "Learning")
   the compound's geometry is known. Trained on the measured geometry before each placement;
   when predicting, the model rolls the compound out itself from the first object's perceived
   height (:func:`~mogan_sym.models.prefix.rollout`), so the test error uses no more than the
-  object features and the order (``geo_train="rollout"`` trains on that rollout too, every node's E1
-  against its target, instead of on the measured geometry and the last node); in closed loop what the camera observed replaces its own
-  places in that rollout (``known``), and the objects above build on it.
+  object features and the order (``geo_train="rollout"`` trains on that rollout too, every node's
+  E1 against its target, instead of on the measured geometry and the last node; ``"both"``: the
+  two losses together); in closed loop what the camera observed replaces its own places in that
+  rollout (``known``), and the objects above build on it.
 * ``stack_prior`` (with ``e1="rise"``; the camera's height in m): the rise is predicted as a
   residual over "rests on top of the last object", (h_new, -h_last), each object's height read
   from its perceived ``depth_min`` (column ``depth_col``) as camera height - depth_min. The
@@ -124,7 +125,7 @@ class Mogan(ThreeNetModel):
                  stack_prior: float | None = None, depth_col: int = 4, camera: float = 1.0,
                  geo_train: str = "measured") -> None:
         if geo_train not in GEO_TRAIN or (geo_train != "measured" and e1 != "geo"):
-            raise ValueError(f"geo_train {geo_train!r}: expected one of {GEO_TRAIN}, and not measured only with e1='geo'")
+            raise ValueError(f"geo_train {geo_train!r}: one of {GEO_TRAIN}, other than 'measured' only with e1='geo'")
         if readout not in READOUTS or e1 not in E1_MODES or layers < 2:
             raise ValueError(f"readout {readout!r} / e1 {e1!r}: expected one of {READOUTS} / {E1_MODES}, "
                              f"and at least 2 layers")
@@ -204,19 +205,19 @@ class Mogan(ThreeNetModel):
         ``offsets`` (from :meth:`compound_offsets`, or given) or of the model's own rollout."""
         x, new = self.normed(batch)
         own = self.training and self.geo_train == "rollout"
-        if own:  # trained where it predicts: on the compound as it rolls it out itself (no gradient through it)
+        if not self.training:
+            offsets = self.compound_offsets(batch) if offsets is None else offsets
+        elif own:  # trained where it predicts: on the compound as it rolls it out itself (no gradient through it)
             with torch.no_grad():
                 offsets = self.compound_offsets(batch)
-        elif self.training:
+        else:
             offsets = batch.geo
-        elif offsets is None:
-            offsets = self.compound_offsets(batch)
         xg = torch.cat([x, offsets], 1)
         e2, e3 = self.e2_e3(xg, new, batch, rows)
         u = self.net_e1(xg, new, batch, rows)
-        if self.training and not own:
+        if self.training and not own:  # the last node on the measured places
             e1, index = u + offsets[rows.last], rows.last
-            if self.geo_train == "both":  # and every node's E1 on the model's own rollout
+            if self.geo_train == "both":  # and every node on the model's own rollout
                 with torch.no_grad():
                     rolled = self.compound_offsets(batch)
                 ur = self.net_e1(torch.cat([x, rolled], 1), new, batch, rows)
