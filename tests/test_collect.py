@@ -156,7 +156,7 @@ def test_a_repeat_replays_the_same_objects_and_order_under_other_noise():
 def test_the_floor_is_the_spread_between_repeats_of_the_same_placements():
     from types import SimpleNamespace
 
-    from mogan_sym.collection.testset import floor_by_size
+    from mogan_sym.collection.testset import _repeated, floor_by_size
 
     def point(e1, names=("pole",), e3=False):
         return SimpleNamespace(episode=0, k=len(names), names=names, new="ring_8", action=0, e3=e3,
@@ -169,6 +169,11 @@ def test_the_floor_is_the_spread_between_repeats_of_the_same_placements():
     # a repeat that collapsed, or placed other objects, is not compared
     assert floor_by_size([same, [point([[0.5, 0.5]], e3=True)]]) == {}
     assert floor_by_size([same, [point([[0.5, 0.5]], names=("cube",))]]) == {}
+    # the placements it is measured on: the first part's, by (episode, index in the episode)
+    two = [point([[0.01, 0.02]]), point([[0.01, 0.02], [0.0, 0.0]], names=("pole", "cup_10_5"))]
+    fell = [two[0], point([[0.01, 0.02], [0.0, 0.0]], names=("pole", "cup_10_5"), e3=True)]
+    assert [key for key, _ in _repeated([two, two])] == [(0, 0), (0, 1)]
+    assert [key for key, _ in _repeated([two, fell])] == [(0, 0)]
 
 
 def test_two_step_risk_prefers_a_try_that_something_can_stand_on():

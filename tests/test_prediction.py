@@ -41,6 +41,8 @@ def test_prediction_json_has_floor_beside_each_size(test_set):
     assert {"e1_dm", "e2_dm", "e3", "brier", "n", "floor_dm"} <= set(row)
     # the stand-in repeats are the same points: the floor is 0; the tall part scores no size < 9
     assert row["floor_dm"] == 0.0
+    # ... and every placement that stood is one of the floor's: the like-for-like E1 is the size's E1
+    assert all(r["e1_floor_set_dm"] == pytest.approx(r["e1_dm"]) for r in got["mogan"].values() if r["e1_dm"])
     assert sum(r["n"] for r in got["mogan"].values()) == 100  # every fixture point, once
     assert 0.0 <= row["brier"] <= row["e3"] <= 1.0
 
@@ -50,6 +52,7 @@ def test_prediction_text_names_worst_pairs_and_depth(test_set):
 
     text = ev.prediction_text(ev.prediction_details(test=test_set))
     assert "floor E1" in text and "worst below|placed pairs" in text and "E1 by depth below the top: 0:" in text
+    assert "E1 on the floor's own placements" in text
 
 
 def test_a_missing_test_set_is_one_line_naming_the_folder(tmp_path):

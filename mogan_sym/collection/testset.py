@@ -99,19 +99,36 @@ def _points_by_key(ds: Dataset) -> dict[tuple, object]:
     return out
 
 
-def floor_by_size(datasets: list[Dataset]) -> dict[int, dict[str, float]]:
-    """{size: {floor_dm, pairs}}: the E1 spread between repeats of the same ordered objects."""
+def _repeated(datasets: list[Dataset]):
+    """(key, points) for every placement of the first dataset that every repeat placed alike
+    (the same objects, new object and action) and that stood in all of them."""
     maps = [_points_by_key(d) for d in datasets]
-    acc: dict[int, list[float]] = defaultdict(list)
     for key, p0 in maps[0].items():
         same = [m.get(key) for m in maps]
-        if any(q is None or q.names != p0.names or q.new != p0.new or q.action != p0.action
-               or q.e3 for q in same):
-            continue
+        if not any(q is None or q.names != p0.names or q.new != p0.new or q.action != p0.action
+                   or q.e3 for q in same):
+            yield key, same
+
+
+def floor_by_size(datasets: list[Dataset]) -> dict[int, dict[str, float]]:
+    """{size: {floor_dm, pairs}}: the E1 spread between repeats of the same ordered objects."""
+    acc: dict[int, list[float]] = defaultdict(list)
+    for _, same in _repeated(datasets):
         e1 = np.stack([q.e1 for q in same]) * 10.0  # (repeats, k, 2) in dm
         spread = [np.abs(e1[a] - e1[b]).mean(1) / np.sqrt(2) for a in range(len(same)) for b in range(a)]
-        acc[p0.k].extend(np.mean(spread, axis=0).tolist())
+        acc[same[0].k].extend(np.mean(spread, axis=0).tolist())
     return {k: {"floor_dm": float(np.mean(v)), "nodes": len(v)} for k, v in sorted(acc.items())}
+
+
+def floor_keys(folder: str | Path, mode: str) -> dict[str, set[tuple[int, int]]]:
+    """{scored part: its placements ((episode, index in the episode)) that the floor is measured on}: those
+    that stood in every repeat -- the placements whose outcome other noise leaves less in doubt, so a
+    model's error on them is what compares like for like with the floor."""
+    out: dict[str, set[tuple[int, int]]] = {}
+    for group in FLOORS[mode]:
+        datasets = [load_part(folder, mode, p) for p in group]
+        out[group[0]] = {key for key, same in _repeated(datasets) if size_rule(mode, group[0], same[0].k)}
+    return out
 
 
 def floors(folder: str | Path, mode: str) -> dict[int, dict[str, float]]:

@@ -15,7 +15,7 @@ from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import dataset_graphs
 from mogan_sym.models.metrics import NodeErrors, by_depth, node_errors, table_from
-from mogan_sym.collection.testset import DEFAULT_TEST, floors, scored_parts, size_rule
+from mogan_sym.collection.testset import DEFAULT_TEST, floor_keys, floors, scored_parts, size_rule
 
 # the interactions that decide plans: a ring over a ball, pole or cup, a ball into a cup, a cup on a ring
 KEY_PAIRS = ("ball|ring", "pole|ring", "cup|ring", "cup|ball", "ring|cup")
@@ -29,18 +29,24 @@ class TestGraphs:
         self.ae = ae or load_autoencoder(AE_PATH)
         self.parts: dict[str, Dataset] = scored_parts(test, mode)
         self.floor = floors(test, mode)
+        self._floor_keys = floor_keys(test, mode)
         self._graphs: dict[str, tuple[list, list[str]]] = {}
+        self.on_floor: np.ndarray | None = None  # per scored graph: one of the floor's placements
 
     def graphs(self, edges: str) -> tuple[list, list[str]]:
         if edges not in self._graphs:
-            graphs, pairs = [], []
+            graphs, pairs, on_floor = [], [], []
             for part, ds in self.parts.items():
                 inv = dataset_inventory(ds)
+                keys, seen = self._floor_keys.get(part, set()), {}
                 for p, g in zip(ds, dataset_graphs(ds, self.ae, inv.actions(ds.mode), edges)):
+                    i = seen[p.episode] = seen.get(p.episode, -1) + 1
                     if size_rule(self.mode, part, p.k):
                         graphs.append(g)
                         pairs.append(f"{inv.instance(p.names[-1]).kind}|{inv.instance(p.new).kind}")
+                        on_floor.append((p.episode, i) in keys)
             self._graphs[edges] = (graphs, pairs)
+            self.on_floor = np.array(on_floor, dtype=bool)
         return self._graphs[edges]
 
 
@@ -53,15 +59,18 @@ def pair_table(err: NodeErrors, pairs: list[str]) -> dict[str, dict[str, float]]
 
 
 def score(model_path: str | Path, tg: TestGraphs, ensemble: bool = True) -> dict:
-    """{"table": {size: {e1_dm, e2_dm, e3, brier, n, floor_dm}}, "depth": ..., "pairs": ...,
+    """{"table": {size: {e1_dm, e2_dm, e3, brier, n, floor_dm, e1_floor_set_dm}}, "depth": ..., "pairs": ...,
     "calibration": {"e3": reliability, "e1_coverage": ...}} of the checkpoint (with ``ensemble``,
     of its ensemble, as the planner uses it)."""
     net, meta = load_effect_model(model_path, state_sha256(tg.ae), ensemble)
     graphs, pairs = tg.graphs(meta["edges"])
     err = node_errors(net, graphs)
     table = table_from(err)
+    like = tg.on_floor[err.graph] & ~err.collapsed  # the nodes the floor is measured on
     for k, row in table.items():
         row["floor_dm"] = tg.floor.get(k, {}).get("floor_dm")
+        m = like & (err.size == k)
+        row["e1_floor_set_dm"] = float(err.e1[m].mean()) if row["floor_dm"] is not None and m.any() else None
     return {"name": net.name, "members": len(meta.get("members", [model_path])), "table": table,
             "depth": by_depth(err), "pairs": pair_table(err, pairs), "calibration": calibration(err)}
 

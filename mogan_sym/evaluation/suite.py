@@ -58,7 +58,11 @@ def prediction_text(details: dict[str, dict[str, dict]]) -> str:
             key = ", ".join(f"{k} {s['pairs'][k]['e1_dm']:.3f}" for k in KEY_PAIRS if k in s["pairs"])
             depth = " ".join(f"{d}:{v['e1_dm']:.3f}" for d, v in s["depth"].items())
             brier = overall(s["table"])["brier"]
-            out += [f"{panel} {name}: worst below|placed pairs (E1 dm vs the object placed on): {worst}",
+            like = " ".join(f"{k}:{v['e1_floor_set_dm']:.3f}/{v['floor_dm']:.3f}" for k, v in s["table"].items()
+                            if v.get("e1_floor_set_dm") is not None)
+            out += [f"{panel} {name}: E1 on the floor's own placements (those that stood under every repeat's "
+                    f"noise) / the floor, by size: {like or '-'}",
+                    f"{panel} {name}: worst below|placed pairs (E1 dm vs the object placed on): {worst}",
                     f"{panel} {name}: plan-deciding pairs: {key or '-'}",
                     f"{panel} {name}: E1 by depth below the top: {depth}; E3 Brier {brier:.3f}",
                     f"{panel} {name}: {calibration_text(s['calibration'])}"]
