@@ -55,7 +55,8 @@ def main() -> int:
                     help="MOGAN: E1 per node, telescoped rises, or geo (each node's place below the top as input)")
     ap.add_argument("--geo-train", choices=["measured", "rollout", "both"], default=None,
                     help="MOGAN with --e1 geo: train on the measured geometry (default), its own rollout, or both")
-    ap.add_argument("--readout", choices=["pool", "gru"], default=None, help="MOGAN: pooling, or + a GRU")
+    ap.add_argument("--readout", choices=["pool", "gru", "attn"], default=None,
+                    help="MOGAN: pooling, or + a GRU, or + attention from the new object over the nodes")
     ap.add_argument("--position", action="store_true", help="MOGAN: nodes carry their depth and index")
     ap.add_argument("--stack-prior", action="store_true",
                     help="MOGAN with --e1 rise: learn the rise as a residual over 'rests on top'")

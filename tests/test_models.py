@@ -311,6 +311,25 @@ def test_geo_models_trained_on_their_own_rollout_answer_every_node_from_it():
         make_model("mogan", F, e1="rise", geo_train="rollout")
 
 
+def test_the_new_object_attends_over_its_own_compound_only():
+    from mogan_sym.models.mogan import NewObjectAttention
+    from mogan_sym.models.prefix import QueryRows
+
+    torch.manual_seed(3)
+    att = NewObjectAttention(F, 4, 5)
+    node, new = torch.randn(5, 4), torch.randn(2, F)
+    # query 0 over nodes 0-2, query 1 over nodes 3-4
+    rows = QueryRows(torch.tensor([0, 1]), torch.tensor([0, 0, 0, 1, 1]), torch.arange(5), torch.tensor([2, 4]))
+    got = att(new, node, rows)
+    for q, nodes in ((0, [0, 1, 2]), (1, [3, 4])):
+        w = torch.softmax(att.k(node[nodes]) @ att.q(new[q]) * 5 ** -0.5, 0)
+        assert torch.allclose(got[q], w @ att.v(node[nodes]), atol=1e-6)
+    moved = node.clone()
+    moved[4] += 1.0
+    again = att(new, moved, rows)
+    assert torch.allclose(again[0], got[0]) and not torch.allclose(again[1], got[1])
+
+
 def test_the_stack_prior_puts_an_object_on_top_of_the_last_one_by_perceived_heights():
     model = make_model("mogan", F, e1="rise", stack_prior=1.0).eval()
     last = model.net_e1.decoder[-1]
@@ -387,6 +406,7 @@ def test_the_split_mds_is_three_networks_each_stopped_on_its_own_effect():
 
 @pytest.mark.parametrize("name,config", [("mogan", {}), ("mogan", {"e1": "geo"}),
                                          ("mogan", {"e1": "rise", "position": True, "readout": "gru"}),
+                                         ("mogan", {"e1": "geo", "readout": "attn"}),
                                          ("mogaan", {}), ("moffan", {})])
 def test_queries_sharing_a_compound_are_answered_as_if_each_had_its_own(name, config):
     """The learned oracle's batches: the children of one state share its compound (one encoder

@@ -41,6 +41,8 @@ VARIANTS: dict[str, Variant] = {
                         note="geo trained on its own rollout of the compound, every node's E1"),
     "geo-both": Variant("mogan", {"e1": "geo", "geo_train": "both"},
                         note="geo trained on the measured geometry (last node) and on its own rollout (every node)"),
+    "geo-attn": Variant("mogan", {"e1": "geo", "readout": "attn"},
+                        note="geo + attention from the new object over the compound's nodes"),
     "geo-gru": Variant("mogan", {"e1": "geo", "position": True, "readout": "gru"},
                        note="geo + depth/index node features + bidirectional GRU readout along the compound"),
     "mds": Variant("mds", note="the paper's baseline (padded MLP)"),

@@ -11,6 +11,9 @@ added, each measured against it on the same data and budget (README, "Learning")
   the bottom (/10), so a node knows where in the compound it is.
 * ``readout="gru"``: a bidirectional GRU over the node latents in placement order beside the
   pooling; each node's decoder input then sums up everything above and below it.
+* ``readout="attn"``: beside the pooling, the new object attends over its compound's node latents
+  (query from its features, keys and values from the nodes'), so the decoder reads the node it
+  will come to rest on or slide down to, however deep -- two graph layers see two nodes down.
 * ``e1="rise"``: the E1 network predicts only the new object's rise over the compound's last
   object, and every node's E1 is the telescoped sum of rises over the compound's prefixes
   (:mod:`mogan_sym.models.prefix`); trained on the last node of every placement.
@@ -38,13 +41,13 @@ from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 from torch_geometric.data import Batch
 from torch_geometric.nn import GCNConv, global_max_pool, global_mean_pool
 from torch_geometric.nn.conv.gcn_conv import gcn_norm
-from torch_geometric.utils import to_dense_batch
+from torch_geometric.utils import scatter, softmax, to_dense_batch
 
 from mogan_sym.models.base import CompoundNet, Prediction, ThreeNetModel, mlp
 from mogan_sym.models.features import DM
 from mogan_sym.models.prefix import GraphBatch, QueryRows, graph_layout, prefixes, query_rows, rollout, telescope
 
-READOUTS = ("pool", "gru")
+READOUTS = ("pool", "gru", "attn")
 E1_MODES = ("node", "rise", "geo")
 # geo mode's training geometry: the measured one (the last node's E1), the model's own rollout (every node's), or both
 GEO_TRAIN = ("measured", "rollout", "both")
@@ -69,6 +72,22 @@ def gcn_edges(batch) -> tuple[torch.Tensor, torch.Tensor]:
     return edges
 
 
+class NewObjectAttention(nn.Module):
+    """One head of scaled dot-product attention from each query's new object over its compound's nodes."""
+
+    def __init__(self, feat_dim: int, node_dim: int, width: int) -> None:
+        super().__init__()
+        self.q, self.k, self.v = nn.Linear(feat_dim, width), nn.Linear(node_dim, width), nn.Linear(node_dim, width)
+        self.scale = width ** -0.5
+
+    def forward(self, new: torch.Tensor, node: torch.Tensor, rows: QueryRows) -> torch.Tensor:
+        """(Q, width): per query, its nodes' values weighted by softmax(q . k)."""
+        score = (self.q(new)[rows.query] * self.k(node)[rows.node]).sum(1) * self.scale
+        w = softmax(score, rows.query, num_nodes=rows.num_queries)
+        return scatter(w[:, None] * self.v(node)[rows.node], rows.query, dim=0, dim_size=rows.num_queries,
+                       reduce="sum")
+
+
 class GraphEffectNet(CompoundNet):
     """One effect network; ``conv`` builds each graph layer (GCNConv here, GATConv in MOGAAN).
 
@@ -90,8 +109,20 @@ class GraphEffectNet(CompoundNet):
         self.more = nn.ModuleList([make(hidden, hidden) for _ in range(layers - 2)])
         self.act = nn.LeakyReLU()
         self.gru = nn.GRU(hidden, hidden // 2, batch_first=True, bidirectional=True) if readout == "gru" else None
-        width = feat_dim + 3 * hidden + (hidden if readout == "gru" else 0)
+        self.attend = NewObjectAttention(feat_dim, hidden, hidden) if readout == "attn" else None
+        width = feat_dim + 3 * hidden + (hidden if readout in ("gru", "attn") else 0)
         self.decoder = mlp([width, decoder[0], decoder[1], out_dim])
+
+    def forward(self, x: torch.Tensor, new: torch.Tensor, batch: Batch, rows: QueryRows | None = None) -> torch.Tensor:
+        if self.attend is None:
+            return super().forward(x, new, batch, rows)
+        rows = query_rows(batch) if rows is None else rows
+        node, summary = self.encode(x, batch)
+        att = self.attend(new, node, rows)
+        if self.per_graph:
+            return self.decoder(torch.cat([new, summary[rows.graph], node[rows.last], att], dim=1))
+        return self.decoder(torch.cat([new[rows.query], summary[rows.graph][rows.query], node[rows.node],
+                                       att[rows.query]], dim=1))
 
     def encode(self, x: torch.Tensor, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         b, n_graphs = batch.batch, batch.num_graphs
