@@ -90,13 +90,17 @@ def size_rule(mode: str, part: str, k: int) -> bool:
     return k >= TALL if part in TALL_PARTS else k < TALL
 
 
-def _points_by_key(ds: Dataset) -> dict[tuple, object]:
-    out, count = {}, defaultdict(int)
+def placement_keys(ds: Dataset):
+    """(key, point) for every point in order; key = (episode, index of the point in its episode): the same
+    placement in a repeat of the episode has the same key."""
+    count: dict[int, int] = defaultdict(int)
     for p in ds:
-        i = count[p.episode]
+        yield (p.episode, count[p.episode]), p
         count[p.episode] += 1
-        out[(p.episode, i)] = p
-    return out
+
+
+def _points_by_key(ds: Dataset) -> dict[tuple, object]:
+    return dict(placement_keys(ds))
 
 
 def _repeated(datasets: list[Dataset]):

@@ -15,7 +15,7 @@ from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import dataset_graphs
 from mogan_sym.models.metrics import NodeErrors, by_depth, node_errors, table_from
-from mogan_sym.collection.testset import DEFAULT_TEST, floor_keys, floors, scored_parts, size_rule
+from mogan_sym.collection.testset import DEFAULT_TEST, floor_keys, floors, placement_keys, scored_parts, size_rule
 
 # the interactions that decide plans: a ring over a ball, pole or cup, a ball into a cup, a cup on a ring
 KEY_PAIRS = ("ball|ring", "pole|ring", "cup|ring", "cup|ball", "ring|cup")
@@ -38,13 +38,12 @@ class TestGraphs:
             graphs, pairs, on_floor = [], [], []
             for part, ds in self.parts.items():
                 inv = dataset_inventory(ds)
-                keys, seen = self._floor_keys.get(part, set()), {}
-                for p, g in zip(ds, dataset_graphs(ds, self.ae, inv.actions(ds.mode), edges)):
-                    i = seen[p.episode] = seen.get(p.episode, -1) + 1
+                keys = self._floor_keys.get(part, set())
+                for (key, p), g in zip(placement_keys(ds), dataset_graphs(ds, self.ae, inv.actions(ds.mode), edges)):
                     if size_rule(self.mode, part, p.k):
                         graphs.append(g)
                         pairs.append(f"{inv.instance(p.names[-1]).kind}|{inv.instance(p.new).kind}")
-                        on_floor.append((p.episode, i) in keys)
+                        on_floor.append(key in keys)
             self._graphs[edges] = (graphs, pairs)
             self.on_floor = np.array(on_floor, dtype=bool)
         return self._graphs[edges]

@@ -109,12 +109,18 @@ class CompoundNet(nn.Module):
     def encode(self, x: torch.Tensor, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:  # pragma: no cover
         raise NotImplementedError
 
+    def per_query(self, new: torch.Tensor, node: torch.Tensor, rows: QueryRows) -> tuple[torch.Tensor, ...]:
+        """More decoder inputs, one row per query, read from the new object and the node latents (none here)."""
+        return ()
+
     def forward(self, x: torch.Tensor, new: torch.Tensor, batch: Batch, rows: QueryRows | None = None) -> torch.Tensor:
         rows = query_rows(batch) if rows is None else rows
         node, summary = self.encode(x, batch)
+        more = self.per_query(new, node, rows)
         if self.per_graph:
-            return self.decoder(torch.cat([new, summary[rows.graph], node[rows.last]], dim=1))
-        return self.decoder(torch.cat([new[rows.query], summary[rows.graph][rows.query], node[rows.node]], dim=1))
+            return self.decoder(torch.cat([new, summary[rows.graph], node[rows.last], *more], dim=1))
+        return self.decoder(torch.cat([new[rows.query], summary[rows.graph][rows.query], node[rows.node],
+                                       *(m[rows.query] for m in more)], dim=1))
 
 
 def mlp(sizes: list[int]) -> nn.Sequential:

@@ -113,16 +113,8 @@ class GraphEffectNet(CompoundNet):
         width = feat_dim + 3 * hidden + (hidden if readout in ("gru", "attn") else 0)
         self.decoder = mlp([width, decoder[0], decoder[1], out_dim])
 
-    def forward(self, x: torch.Tensor, new: torch.Tensor, batch: Batch, rows: QueryRows | None = None) -> torch.Tensor:
-        if self.attend is None:
-            return super().forward(x, new, batch, rows)
-        rows = query_rows(batch) if rows is None else rows
-        node, summary = self.encode(x, batch)
-        att = self.attend(new, node, rows)
-        if self.per_graph:
-            return self.decoder(torch.cat([new, summary[rows.graph], node[rows.last], att], dim=1))
-        return self.decoder(torch.cat([new[rows.query], summary[rows.graph][rows.query], node[rows.node],
-                                       att[rows.query]], dim=1))
+    def per_query(self, new: torch.Tensor, node: torch.Tensor, rows: QueryRows) -> tuple[torch.Tensor, ...]:
+        return () if self.attend is None else (self.attend(new, node, rows),)
 
     def encode(self, x: torch.Tensor, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         b, n_graphs = batch.batch, batch.num_graphs
