@@ -33,31 +33,24 @@ def main() -> int:
     ap.add_argument("--level", type=float, default=0.9, help="E1 interval level the spread is widened to cover")
     a = ap.parse_args()
 
-    from mogan_sym.learning.fit import AE_PATH, card_folders, dataset_splits
+    from mogan_sym.learning.fit import AE_PATH, card_splits
     from mogan_sym.models import calibration as cal
     from mogan_sym.models.autoencoder import state_sha256
     from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder
-    from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model
+    from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model, noise_sha256
+    from mogan_sym.models.noise import NOISE_FILE
     from mogan_sym.models.metrics import node_errors
     from mogan_sym.evaluation.prediction import TestGraphs, calibration
 
     model = Path(a.model)
     card = json.loads(card_path(model).read_text())
     ae = load_autoencoder(AE_PATH)
-    ens, meta = load_effect_model(model, state_sha256(ae))
+    ens, meta = load_effect_model(model, state_sha256(ae), strict_calibration=False)
     if not isinstance(ens, Ensemble):
         raise ModelError(str(model), f"no ensemble members in {model.parent / ENSEMBLE_DIR}/*/model.pt")
     ens.platt, ens.e1_scale = (1.0, 0.0), 1.0  # fit on the raw ensemble
-    folders, hashes = card_folders(card)
-    data = a.data or folders
     split_seed = card["train"]["config"].get("split_seed", 42)
-    (_, val, _), sets, _ = dataset_splits(data, ae, meta["edges"], split_seed, card["data"]["points"])
-    for folder, ds, want in zip(data, sets, hashes):
-        if ds.sha256() != want:
-            raise ModelError(str(folder), f"not the dataset {model} was trained on (hash {ds.sha256()[:12]}, "
-                                          f"card {want[:12]})")
-    if len(sets) != len(hashes):
-        raise ModelError(str(model), f"trained on {len(hashes)} folders ({', '.join(folders)}), given {len(sets)}")
+    (_, val, _), sets, data = card_splits(model, card, ae, meta["edges"], a.data)
     err = node_errors(ens, val)
     platt = cal.fit_platt(err.p3, err.e3)
     scale = cal.fit_e1_scale(err.e1_ratio[~err.collapsed], a.level)
@@ -76,6 +69,7 @@ def main() -> int:
                         "val_loss": c["train"]["val_loss"]})
     out = {"members": members,
            "calibration": {"platt": list(platt), "e1_scale": scale, "e1_level": a.level,
+                           "noise_sha256": noise_sha256(model.parent / ENSEMBLE_DIR / NOISE_FILE),
                            "fitted_on": {"data": [str(f) for f in data], "sha256": [d.sha256() for d in sets],
                                          "split": "val", "split_seed": split_seed, "placements": len(val)}},
            "metrics": {"val": {"raw": val_raw, "calibrated": val_cal},

@@ -65,6 +65,22 @@ def card_folders(card: dict) -> tuple[list[str], list[str]]:
     return [r["folder"] for r in recs], [r["sha256"] for r in recs]
 
 
+def card_splits(model: str | Path, card: dict, ae: AutoEncoder, edges: str, data: list[str] | None = None):
+    """The (train, val, test) graphs of the datasets ``model``'s card names (or ``data`` in their
+    place, which must hash the same), split as it was trained, and the folders read."""
+    folders, hashes = card_folders(card)
+    data = data or folders
+    split_seed = card["train"]["config"].get("split_seed", 42)
+    parts, sets, _ = dataset_splits(data, ae, edges, split_seed, card["data"]["points"])
+    if len(sets) != len(hashes):
+        raise DatasetError(str(model), f"trained on {len(hashes)} folders ({', '.join(folders)}), given {len(sets)}")
+    for folder, ds, want in zip(data, sets, hashes):
+        if ds.sha256() != want:
+            raise DatasetError(str(folder), f"not the dataset {model} was trained on (hash {ds.sha256()[:12]}, "
+                                            f"card {want[:12]})")
+    return parts, sets, list(data)
+
+
 def train_and_save(data: Folders, model: str, out: str | Path, edges: str = "chain:prev",
                    ae_path: str | Path = AE_PATH, cfg: TrainConfig = TrainConfig(), measure_batch1: bool = False,
                    progress: bool = True, command: str | None = None, points: int | None = None,

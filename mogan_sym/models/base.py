@@ -29,6 +29,8 @@ class Prediction:
     # (B, 2) dm, geo mode: each new object's place (top_n - T, T - bottom_n) below its compound's top T;
     # an ensemble's (B, K, 2), one per member (prefix.extend: the compound's rollout one object longer)
     place: torch.Tensor | None = None
+    # (N, 2) dm: each E1 row's aleatoric standard deviation (a geo member's noise head, models/noise.py)
+    e1_noise: torch.Tensor | None = None
 
 
 class EffectModel(nn.Module):
@@ -113,14 +115,19 @@ class CompoundNet(nn.Module):
         """More decoder inputs, one row per query, read from the new object and the node latents (none here)."""
         return ()
 
-    def forward(self, x: torch.Tensor, new: torch.Tensor, batch: Batch, rows: QueryRows | None = None) -> torch.Tensor:
+    def decoder_input(self, x: torch.Tensor, new: torch.Tensor, batch: Batch,
+                      rows: QueryRows | None = None) -> torch.Tensor:
+        """What the decoder reads: one row per query (``per_graph``) or per (query, node)."""
         rows = query_rows(batch) if rows is None else rows
         node, summary = self.encode(x, batch)
         more = self.per_query(new, node, rows)
         if self.per_graph:
-            return self.decoder(torch.cat([new, summary[rows.graph], node[rows.last], *more], dim=1))
-        return self.decoder(torch.cat([new[rows.query], summary[rows.graph][rows.query], node[rows.node],
-                                       *(m[rows.query] for m in more)], dim=1))
+            return torch.cat([new, summary[rows.graph], node[rows.last], *more], dim=1)
+        return torch.cat([new[rows.query], summary[rows.graph][rows.query], node[rows.node],
+                          *(m[rows.query] for m in more)], dim=1)
+
+    def forward(self, x: torch.Tensor, new: torch.Tensor, batch: Batch, rows: QueryRows | None = None) -> torch.Tensor:
+        return self.decoder(self.decoder_input(x, new, batch, rows))
 
 
 def mlp(sizes: list[int]) -> nn.Sequential:

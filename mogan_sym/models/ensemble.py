@@ -11,6 +11,7 @@ members' E1 standard deviation is widened so that its intervals cover as often a
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -19,6 +20,7 @@ from torch import nn
 
 from mogan_sym.models.base import Prediction
 from mogan_sym.models.checkpoint import ModelError, load_model
+from mogan_sym.models.noise import NOISE_FILE, attach_heads
 from mogan_sym.models.prefix import query_rows
 
 ENSEMBLE_DIR = "ensemble"
@@ -56,11 +58,30 @@ class Ensemble(nn.Module):
         a, b = self.platt
         return Prediction(e1.mean(0), torch.stack([p.e2 for p in preds]).mean(0),
                           torch.stack([p.hit for p in preds]).mean(0), a * torch.logit(p3) + b,
-                          e1_std=e1.std(0, unbiased=False) * self.e1_scale,
+                          e1_std=self._spread(e1, preds) * self.e1_scale,
                           place=None if preds[0].place is None else torch.stack([p.place for p in preds], dim=1))
+
+    @staticmethod
+    def _spread(e1: torch.Tensor, preds: list[Prediction]) -> torch.Tensor:
+        """The members' E1 standard deviation; with noise heads (models/noise.py) that of their mixture:
+        sqrt(variance of the members' means + the mean of their noise variances)."""
+        if preds[0].e1_noise is None:
+            return e1.std(0, unbiased=False)
+        noise = torch.stack([p.e1_noise for p in preds]).pow(2).mean(0)
+        return (e1.var(0, unbiased=False) + noise).sqrt()
+
+    @property
+    def has_noise(self) -> bool:
+        return getattr(self.members[0], "noise", None) is not None
 
     def parameter_count(self) -> int:
         return sum(p.numel() for p in self.parameters())
+
+
+def noise_sha256(path: str | Path) -> str | None:
+    """The hash of an ensemble's noise heads file (None: there is none)."""
+    path = Path(path)
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.exists() else None
 
 
 def member_paths(model_path: str | Path) -> list[Path]:
@@ -75,7 +96,7 @@ def ensemble_card(model_path: str | Path) -> dict:
 
 
 def load_effect_model(model_path: str | Path, ae_sha256: str | None = None,
-                      ensemble: bool = True) -> tuple[nn.Module, dict]:
+                      ensemble: bool = True, strict_calibration: bool = True) -> tuple[nn.Module, dict]:
     """The checkpoint's model, or (``ensemble`` and members beside it) the ensemble of them with
     the calibration in its card; members must share the edge rule and actions."""
     paths = member_paths(model_path) if ensemble else [Path(model_path)]
@@ -87,7 +108,17 @@ def load_effect_model(model_path: str | Path, ae_sha256: str | None = None,
         if (mt["edges"], mt["actions"], m.name) != (meta["edges"], meta["actions"], model.name):
             raise ModelError(str(p), f"an ensemble member must be a {model.name} with the edges and actions of "
                                      f"{paths[0]}")
+    members = [m for m, _ in loaded]
+    names = [str(p.relative_to(Path(model_path).parent)) for p in paths]
+    noise = Path(model_path).parent / ENSEMBLE_DIR / NOISE_FILE
+    try:
+        attach_heads(noise, members, names)
+    except ValueError as e:
+        raise ModelError(str(model_path), str(e)) from None
     cal = ensemble_card(model_path).get("calibration", {})
-    ens = Ensemble([m for m, _ in loaded], tuple(cal.get("platt", (1.0, 0.0))), float(cal.get("e1_scale", 1.0)))
+    if strict_calibration and cal.get("noise_sha256") != noise_sha256(noise):
+        raise ModelError(str(noise.parent / "card.json"), "its calibration was fitted with other noise heads than "
+                                                          f"{noise} holds: run scripts/calibrate.py --model {model_path}")
+    ens = Ensemble(members, tuple(cal.get("platt", (1.0, 0.0))), float(cal.get("e1_scale", 1.0)))
     ens.eval()
     return ens, {**meta, "members": [str(p) for p in paths]}

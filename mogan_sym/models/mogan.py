@@ -163,6 +163,7 @@ class Mogan(ThreeNetModel):
         self.opts = {"layers": layers, "embed": embed, "position": position, "readout": readout}
         self.e1_mode, self.geo_train = e1, geo_train
         self.build()
+        self.noise: nn.Module | None = None  # a fitted noise head (models/noise.py), attached when loaded
 
     def make_net(self, out_dim: int) -> nn.Module:
         return GraphEffectNet(self.feat_dim, out_dim, self.hidden, self.decoder, type(self).conv,
@@ -237,7 +238,8 @@ class Mogan(ThreeNetModel):
             offsets = batch.geo
         xg = torch.cat([x, offsets], 1)
         e2, e3 = self.e2_e3(xg, new, batch, rows)
-        u = self.net_e1(xg, new, batch, rows)
+        inp = self.net_e1.decoder_input(xg, new, batch, rows)
+        u = self.net_e1.decoder(inp)
         if self.training and not own:  # the last node on the measured places
             e1, index = u + offsets[rows.last], rows.last
             if self.geo_train == "both":  # and every node on the model's own rollout
@@ -247,4 +249,5 @@ class Mogan(ThreeNetModel):
                 e1 = torch.cat([e1, ur[rows.query] + rolled[rows.node]])
                 index = torch.cat([index, torch.arange(rolled.shape[0])])
             return Prediction(e1, e2[:, :4], e2[:, 4:], e3, e1_index=index)
-        return Prediction(u[rows.query] + offsets[rows.node], e2[:, :4], e2[:, 4:], e3, place=u)
+        noise = None if self.noise is None or self.training else self.noise.std(inp)[rows.query]
+        return Prediction(u[rows.query] + offsets[rows.node], e2[:, :4], e2[:, 4:], e3, place=u, e1_noise=noise)
