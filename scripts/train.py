@@ -57,6 +57,9 @@ def main() -> int:
                     help="MOGAN with --e1 geo: train on the measured geometry (default), its own rollout, or both")
     ap.add_argument("--readout", choices=["pool", "gru", "attn"], default=None,
                     help="MOGAN: pooling, or + a GRU, or + attention from the new object over the nodes")
+    ap.add_argument("--e1-nll", type=float, default=None, metavar="BETA",
+                    help="MOGAN with --e1 geo: the E1 network also predicts its place's Laplace scale, trained by "
+                         "the NLL weighted by scale^BETA (0: plain NLL; 1: L1's gradient for the mean)")
     ap.add_argument("--position", action="store_true", help="MOGAN: nodes carry their depth and index")
     ap.add_argument("--stack-prior", action="store_true",
                     help="MOGAN with --e1 rise: learn the rise as a residual over 'rests on top'")
@@ -73,6 +76,8 @@ def main() -> int:
         ap.error("--stack-prior needs --e1 rise")
     if a.geo_train is not None and a.e1 != "geo":
         ap.error("--geo-train needs --e1 geo")
+    if a.e1_nll is not None and (a.e1 != "geo" or a.geo_train not in (None, "measured") or not 0 <= a.e1_nll <= 1):
+        ap.error("--e1-nll needs --e1 geo (on the measured geometry) and a beta in [0, 1]")
     from mogan_sym.data import load_dataset
     from mogan_sym.learning.fit import train_and_save
 
@@ -82,7 +87,8 @@ def main() -> int:
     cfg = replace(TrainConfig(), batch_size=a.batch_size, lr=a.lr, max_epochs=a.max_epochs, patience=a.patience,
                   max_seconds=a.max_seconds, seed=a.seed, regression="mse" if a.paper else a.regression,
                   schedule="step" if a.paper else a.schedule, curve_every=a.curve_every)
-    options = {"e1": a.e1, "readout": a.readout, "layers": a.layers, "hidden": a.hidden, "geo_train": a.geo_train}
+    options = {"e1": a.e1, "readout": a.readout, "layers": a.layers, "hidden": a.hidden, "geo_train": a.geo_train,
+               "e1_nll": a.e1_nll}
     model_config = {k: v for k, v in options.items() if v is not None}
     if a.decoder:
         model_config["decoder"] = a.decoder

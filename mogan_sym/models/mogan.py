@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import torch
 from torch import nn
+from torch.nn import functional as F
 from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 from torch_geometric.data import Batch
 from torch_geometric.nn import GCNConv, global_max_pool, global_mean_pool
@@ -45,6 +46,7 @@ from torch_geometric.utils import scatter, softmax, to_dense_batch
 
 from mogan_sym.models.base import CompoundNet, Prediction, ThreeNetModel, mlp
 from mogan_sym.models.features import DM
+from mogan_sym.models.noise import MIN_SCALE, SQRT2
 from mogan_sym.models.prefix import GraphBatch, QueryRows, graph_layout, prefixes, query_rows, rollout, telescope
 
 READOUTS = ("pool", "gru", "attn")
@@ -146,7 +148,9 @@ class Mogan(ThreeNetModel):
     def __init__(self, feat_dim: int, hidden: int = 32, decoder: tuple[int, int] = (96, 48), layers: int = 2,
                  embed: bool = True, position: bool = False, readout: str = "pool", e1: str = "node",
                  stack_prior: float | None = None, depth_col: int = 4, camera: float = 1.0,
-                 geo_train: str = "measured") -> None:
+                 geo_train: str = "measured", e1_nll: float | None = None) -> None:
+        if e1_nll is not None and (e1 != "geo" or geo_train != "measured" or not 0.0 <= e1_nll <= 1.0):
+            raise ValueError(f"e1_nll {e1_nll!r}: a beta in [0, 1], only with e1='geo' trained on the measured geometry")
         if geo_train not in GEO_TRAIN or (geo_train != "measured" and e1 != "geo"):
             raise ValueError(f"geo_train {geo_train!r}: one of {GEO_TRAIN}, other than 'measured' only with e1='geo'")
         if readout not in READOUTS or e1 not in E1_MODES or layers < 2:
@@ -155,13 +159,14 @@ class Mogan(ThreeNetModel):
         super().__init__(feat_dim, hidden=hidden, decoder=list(decoder), layers=layers, embed=embed,
                          position=position, readout=readout, e1=e1, stack_prior=stack_prior, depth_col=depth_col,
                          **({"camera": camera} if e1 == "geo" else {}),
-                         **({"geo_train": geo_train} if geo_train != "measured" else {}))
+                         **({"geo_train": geo_train} if geo_train != "measured" else {}),
+                         **({"e1_nll": e1_nll} if e1_nll is not None else {}))
         if stack_prior is not None and e1 != "rise":
             raise ValueError("stack_prior needs e1='rise'")
         self.stack_prior, self.depth_col, self.camera = stack_prior, depth_col, camera
         self.hidden, self.decoder = hidden, tuple(decoder)
         self.opts = {"layers": layers, "embed": embed, "position": position, "readout": readout}
-        self.e1_mode, self.geo_train = e1, geo_train
+        self.e1_mode, self.geo_train, self.e1_nll = e1, geo_train, e1_nll
         self.build()
         self.noise: nn.Module | None = None  # a fitted noise head (models/noise.py), attached when loaded
 
@@ -172,7 +177,8 @@ class Mogan(ThreeNetModel):
     def build(self) -> None:
         super().build()
         if self.e1_mode in ("rise", "geo"):
-            self.net_e1 = GraphEffectNet(self.feat_dim, 2, self.hidden, self.decoder, type(self).conv,
+            self.net_e1 = GraphEffectNet(self.feat_dim, 2 if self.e1_nll is None else 4, self.hidden, self.decoder,
+                                         type(self).conv,
                                          per_graph=True, extra=2 if self.e1_mode == "geo" else 0, **self.opts)
 
     def rise(self, x: torch.Tensor, new: torch.Tensor, batch, rows: QueryRows | None = None) -> torch.Tensor:
@@ -197,7 +203,7 @@ class Mogan(ThreeNetModel):
             _, first = graph_layout(batch.batch, batch.num_graphs)
             c = self.depth_col  # the first object stands on the table: its height is perceived
             height0 = (self.camera - (x[first, c] * self.x_std[c] + self.x_mean[c])) * DM
-            return rollout(lambda g, off: self.net_e1(torch.cat([g.x, off], 1), g.new, g), x, batch.edge_index,
+            return rollout(lambda g, off: self.net_e1(torch.cat([g.x, off], 1), g.new, g)[:, :2], x, batch.edge_index,
                            batch.batch, batch.num_graphs, height0, known)
         pref, g_of, j_of = prefixes(x, batch.edge_index, batch.batch, batch.num_graphs)
         rise_pref = self.rise(pref.x, pref.new, pref) if pref.num_graphs else x.new_zeros((0, 2))
@@ -239,7 +245,9 @@ class Mogan(ThreeNetModel):
         xg = torch.cat([x, offsets], 1)
         e2, e3 = self.e2_e3(xg, new, batch, rows)
         inp = self.net_e1.decoder_input(xg, new, batch, rows)
-        u = self.net_e1.decoder(inp)
+        out = self.net_e1.decoder(inp)
+        u = out[:, :2]
+        scale = None if self.e1_nll is None else F.softplus(out[:, 2:]) + MIN_SCALE  # (Q, 2) Laplace scales, dm
         if self.training and not own:  # the last node on the measured places
             e1, index = u + offsets[rows.last], rows.last
             if self.geo_train == "both":  # and every node on the model's own rollout
@@ -248,6 +256,9 @@ class Mogan(ThreeNetModel):
                 ur = self.net_e1(torch.cat([x, rolled], 1), new, batch, rows)
                 e1 = torch.cat([e1, ur[rows.query] + rolled[rows.node]])
                 index = torch.cat([index, torch.arange(rolled.shape[0])])
-            return Prediction(e1, e2[:, :4], e2[:, 4:], e3, e1_index=index)
-        noise = None if self.noise is None or self.training else self.noise.std(inp)[rows.query]
+            return Prediction(e1, e2[:, :4], e2[:, 4:], e3, e1_index=index, e1_scale=scale,
+                              e1_beta=self.e1_nll or 0.0)
+        noise = None if self.training else (
+            self.noise.std(inp)[rows.query] if self.noise is not None else
+            None if scale is None else SQRT2 * scale[rows.query])
         return Prediction(u[rows.query] + offsets[rows.node], e2[:, :4], e2[:, 4:], e3, place=u, e1_noise=noise)
