@@ -6,6 +6,7 @@ import torch
 from torch.nn import functional as F
 
 from mogan_sym.models.base import Prediction
+from mogan_sym.models.noise import laplace_nll
 
 
 def sign_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -40,9 +41,8 @@ def effect_loss(p: Prediction, batch, regression: str = "l1") -> tuple[torch.Ten
         e1, t1 = p.e1[keep], batch.e1[p.e1_index[keep]]
     if p.e1_scale is None:
         e1_fit = REGRESSION[regression](e1, t1)
-    else:  # a model that predicts its own scatter: the Laplace NLL, weighted by scale^beta (beta 1: L1's gradient)
-        b = p.e1_scale[keep]
-        e1_fit = (b.detach() ** p.e1_beta * ((e1 - t1).abs() / b + b.log())).mean()
+    else:  # a model that predicts its own scatter: the Laplace NLL, weighted by scale^beta
+        e1_fit = laplace_nll(p.e1_scale[keep], e1 - t1, p.e1_beta)
     parts = {
         "e1": e1_fit + sign_loss(e1, t1),
         "e2": REGRESSION[regression](e2, t2) + sign_loss(e2, t2),

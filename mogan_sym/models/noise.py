@@ -52,9 +52,11 @@ class PlaceNoise(nn.Module):
         return SQRT2 * self(decoder_input)
 
 
-def laplace_nll(scale: torch.Tensor, residual: torch.Tensor) -> torch.Tensor:
-    """Mean negative log likelihood (up to log 2) of ``residual`` under Laplace(0, ``scale``)."""
-    return (residual.abs() / scale + scale.log()).mean()
+def laplace_nll(scale: torch.Tensor, residual: torch.Tensor, beta: float = 0.0) -> torch.Tensor:
+    """Mean negative log likelihood (up to log 2) of ``residual`` under Laplace(0, ``scale``); ``beta``
+    weights each term by scale^beta (detached: beta-NLL; 1 gives a mean the gradient of L1)."""
+    nll = residual.abs() / scale + scale.log()
+    return (nll if beta == 0.0 else scale.detach() ** beta * nll).mean()
 
 
 @torch.no_grad()
