@@ -31,9 +31,9 @@ def main() -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--model", required=True, help="the ensemble's first member (its ensemble/ folder holds the rest)")
     ap.add_argument("--data", default=None, nargs="+", help="dataset folder(s) (default: the ones in the model's card)")
-    ap.add_argument("--epochs", type=int, default=40)
+    ap.add_argument("--epochs", type=int, default=40, help="passes over the training rows (the best by validation kept)")
     ap.add_argument("--hidden", type=int, default=64, help="the head's hidden width")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="the heads' initialisation and row order")
     a = ap.parse_args()
 
     import torch
