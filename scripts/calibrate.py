@@ -36,14 +36,14 @@ def main() -> int:
     from mogan_sym.learning.fit import AE_PATH, card_splits
     from mogan_sym.models import calibration as cal
     from mogan_sym.models.autoencoder import state_sha256
-    from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder
+    from mogan_sym.models.checkpoint import ModelError, load_autoencoder, read_card
     from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model, noise_sha256
     from mogan_sym.models.noise import NOISE_FILE
     from mogan_sym.models.metrics import node_errors
     from mogan_sym.evaluation.prediction import TestGraphs, calibration
 
     model = Path(a.model)
-    card = json.loads(card_path(model).read_text())
+    card = read_card(model)
     ae = load_autoencoder(AE_PATH)
     ens, meta = load_effect_model(model, state_sha256(ae), strict_calibration=False)
     if not isinstance(ens, Ensemble):
@@ -64,7 +64,7 @@ def main() -> int:
     test_cal = calibration(node_errors(ens, graphs)) if report else None
     members = []
     for p in meta["members"]:
-        c = json.loads(card_path(p).read_text())
+        c = read_card(p)
         members.append({"path": str(Path(p).relative_to(model.parent)), "seed": c["train"]["config"]["seed"],
                         "val_loss": c["train"]["val_loss"]})
     out = {"members": members,

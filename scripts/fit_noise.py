@@ -40,12 +40,12 @@ def main() -> int:
 
     from mogan_sym.learning.fit import AE_PATH, card_splits
     from mogan_sym.models.autoencoder import state_sha256
-    from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder
+    from mogan_sym.models.checkpoint import ModelError, load_autoencoder, read_card
     from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model, noise_sha256
     from mogan_sym.models.noise import NOISE_FILE, fit_noise, place_residuals, save_heads
 
     model = Path(a.model)
-    card = json.loads(card_path(model).read_text())
+    card = read_card(model)
     ae = load_autoencoder(AE_PATH)
     ens, meta = load_effect_model(model, state_sha256(ae), strict_calibration=False)
     if not isinstance(ens, Ensemble):

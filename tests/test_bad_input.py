@@ -69,3 +69,11 @@ def test_bad_input_is_one_line_exit_2(tmp_path, case):
     assert r.stderr.startswith(f"error: {spec}") or r.stderr.startswith(f"error: {tmp_path}"), r.stderr
     assert expected in r.stderr, r.stderr
     assert "pybullet build time" not in r.stderr + r.stdout
+
+
+@pytest.mark.parametrize("script", ["calibrate.py", "fit_noise.py"])
+def test_an_ensemble_script_given_no_checkpoint_says_so_in_one_line(tmp_path, script):
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / script), "--model", str(tmp_path / "model.pt")],
+                       capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
+    assert r.stderr.startswith(f"error: {tmp_path / 'card.json'}: no card beside"), r.stderr

@@ -38,6 +38,17 @@ def card_path(checkpoint: str | Path) -> Path:
     return Path(checkpoint).parent / "card.json"
 
 
+def read_card(checkpoint: str | Path) -> dict:
+    """The card of a checkpoint; a missing or unreadable one is a :class:`ModelError` naming it."""
+    path = card_path(checkpoint)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ModelError(str(path), f"no card beside {checkpoint} (is that a trained checkpoint?)") from None
+    except (OSError, ValueError) as e:
+        raise ModelError(str(path), f"unreadable card ({type(e).__name__})") from None
+
+
 def write_card(path: Path, card: dict) -> None:
     card_path(path).write_text(json.dumps(card, indent=1, sort_keys=True) + "\n")
 
