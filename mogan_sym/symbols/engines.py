@@ -1,10 +1,12 @@
 """Fast Downward through unified-planning, reading its plans without building a PDDL grammar each time.
 
 UP's ``PDDLPlanner`` parses every plan a planner writes with a new ``PDDLReader``, whose constructor
-builds a pyparsing grammar for whole PDDL files (~0.2-0.3 s here) that plan parsing never uses (a
-plan is read line by line with regular expressions). A bilevel task calls Fast Downward up to four
-times, so the engines here are up-fast-downward's own, with the plan read by one reader per UP
-environment. Everything else -- the PDDL they are given, the command, the search -- is unchanged.
+builds a pyparsing grammar for whole PDDL files that plan parsing never uses (a plan is read line by
+line with regular expressions). The engines here are up-fast-downward's own, with the plan read by
+one reader per UP environment. Measured (ad hoc, one process, the same 12-object problem): the first
+reader of a process costs ~0.3 s either way; after it, a Fast Downward call took ~0.45 s through
+either engine -- what the kept reader saves later is within the calls' noise (~0.02-0.03 s).
+Everything else -- the PDDL they are given, the command, the search -- is unchanged.
 """
 
 from __future__ import annotations
