@@ -33,21 +33,15 @@ def main() -> int:
     ap.add_argument("--level", type=float, default=0.9, help="E1 interval level the spread is widened to cover")
     a = ap.parse_args()
 
-    from mogan_sym.learning.fit import AE_PATH, card_splits
+    from mogan_sym.learning.fit import card_splits, fitting_ensemble
     from mogan_sym.models import calibration as cal
-    from mogan_sym.models.autoencoder import state_sha256
-    from mogan_sym.models.checkpoint import ModelError, load_autoencoder, read_card
-    from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model, noise_sha256
-    from mogan_sym.models.noise import NOISE_FILE
+    from mogan_sym.models.checkpoint import read_card
+    from mogan_sym.models.ensemble import ENSEMBLE_DIR, noise_path, noise_sha256
     from mogan_sym.models.metrics import node_errors
     from mogan_sym.evaluation.prediction import TestGraphs, calibration
 
     model = Path(a.model)
-    card = read_card(model)
-    ae = load_autoencoder(AE_PATH)
-    ens, meta = load_effect_model(model, state_sha256(ae), strict_calibration=False)
-    if not isinstance(ens, Ensemble):
-        raise ModelError(str(model), f"no ensemble members in {model.parent / ENSEMBLE_DIR}/*/model.pt")
+    ens, meta, card, ae = fitting_ensemble(model)
     ens.platt, ens.e1_scale = (1.0, 0.0), 1.0  # fit on the raw ensemble
     split_seed = card["train"]["config"].get("split_seed", 42)
     (_, val, _), sets, data = card_splits(model, card, ae, meta["edges"], a.data)
@@ -69,7 +63,7 @@ def main() -> int:
                         "val_loss": c["train"]["val_loss"]})
     out = {"members": members,
            "calibration": {"platt": list(platt), "e1_scale": scale, "e1_level": a.level,
-                           "noise_sha256": noise_sha256(model.parent / ENSEMBLE_DIR / NOISE_FILE),
+                           "noise_sha256": noise_sha256(noise_path(model)),
                            "fitted_on": {"data": [str(f) for f in data], "sha256": [d.sha256() for d in sets],
                                          "split": "val", "split_seed": split_seed, "placements": len(val)}},
            "metrics": {"val": {"raw": val_raw, "calibrated": val_cal},

@@ -38,18 +38,13 @@ def main() -> int:
 
     import torch
 
-    from mogan_sym.learning.fit import AE_PATH, card_splits
-    from mogan_sym.models.autoencoder import state_sha256
-    from mogan_sym.models.checkpoint import ModelError, load_autoencoder, read_card
-    from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model, noise_sha256
-    from mogan_sym.models.noise import NOISE_FILE, fit_noise, place_residuals, save_heads
+    from mogan_sym.learning.fit import card_splits, fitting_ensemble
+    from mogan_sym.models.checkpoint import ModelError
+    from mogan_sym.models.ensemble import noise_path, noise_sha256
+    from mogan_sym.models.noise import fit_noise, place_residuals, save_heads
 
     model = Path(a.model)
-    card = read_card(model)
-    ae = load_autoencoder(AE_PATH)
-    ens, meta = load_effect_model(model, state_sha256(ae), strict_calibration=False)
-    if not isinstance(ens, Ensemble):
-        raise ModelError(str(model), f"no ensemble members in {model.parent / ENSEMBLE_DIR}/*/model.pt")
+    ens, meta, card, ae = fitting_ensemble(model)
     if ens.e1_mode != "geo":
         raise ModelError(str(model), f"a noise head needs a geo model (this one's E1 is {ens.e1_mode!r})")
     (train, val, _), sets, data = card_splits(model, card, ae, meta["edges"], a.data)
@@ -65,7 +60,7 @@ def main() -> int:
                      "seconds": round(time.perf_counter() - t0, 1)})
         print(f"{name}: validation NLL {info['val_nll']:.4f} (one constant scale: {info['constant_nll']:.4f}), "
               f"best epoch {info['best_epoch']}, {rows[-1]['seconds']} s", flush=True)
-    path = model.parent / ENSEMBLE_DIR / NOISE_FILE
+    path = noise_path(model)
     save_heads(path, heads, names)
     out = {"members": rows, "epochs": a.epochs, "hidden": a.hidden, "seed": a.seed,
            "parameters": sum(p.numel() for h in heads for p in h.parameters()),

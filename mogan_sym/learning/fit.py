@@ -13,7 +13,8 @@ from mogan_sym.data import load_dataset
 from mogan_sym.data.format import Dataset, dataset_inventory
 from mogan_sym.errors import DatasetError
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
-from mogan_sym.models.checkpoint import card_path, load_autoencoder, load_model, save_model
+from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder, load_model, read_card, save_model
+from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
 from mogan_sym.learning.paths import AE_PATH, LEARNED  # noqa: F401 (re-exported)
@@ -63,6 +64,18 @@ def card_folders(card: dict) -> tuple[list[str], list[str]]:
     """The training folders a card names (the first, then ``data.more``) and their hashes."""
     recs = [card["data"]] + list(card["data"].get("more", []))
     return [r["folder"] for r in recs], [r["sha256"] for r in recs]
+
+
+def fitting_ensemble(model: Path) -> tuple[Ensemble, dict, dict, AutoEncoder]:
+    """(ensemble, its meta, the first member's card, the autoencoder) of the ensemble that ``model`` is
+    the first member of, as scripts that fit something for it read it: with the heads and calibration
+    it has, not checked against each other (:func:`load_effect_model`'s ``strict_calibration``)."""
+    card = read_card(model)
+    ae = load_autoencoder(AE_PATH)
+    ens, meta = load_effect_model(model, state_sha256(ae), strict_calibration=False)
+    if not isinstance(ens, Ensemble):
+        raise ModelError(str(model), f"no ensemble members in {model.parent / ENSEMBLE_DIR}/*/model.pt")
+    return ens, meta, card, ae
 
 
 def card_splits(model: str | Path, card: dict, ae: AutoEncoder, edges: str, data: list[str] | None = None):

@@ -78,6 +78,11 @@ class Ensemble(nn.Module):
         return sum(p.numel() for p in self.parameters())
 
 
+def noise_path(model_path: str | Path) -> Path:
+    """Where the noise heads of ``model_path``'s ensemble live (``ensemble/noise.pt``)."""
+    return Path(model_path).parent / ENSEMBLE_DIR / NOISE_FILE
+
+
 def noise_sha256(path: str | Path) -> str | None:
     """The hash of an ensemble's noise heads file (None: there is none)."""
     path = Path(path)
@@ -110,7 +115,7 @@ def load_effect_model(model_path: str | Path, ae_sha256: str | None = None,
                                      f"{paths[0]}")
     members = [m for m, _ in loaded]
     names = [str(p.relative_to(Path(model_path).parent)) for p in paths]
-    noise = Path(model_path).parent / ENSEMBLE_DIR / NOISE_FILE
+    noise = noise_path(model_path)
     try:
         attach_heads(noise, members, names)
     except ValueError as e:
