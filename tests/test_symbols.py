@@ -172,25 +172,3 @@ def test_solve_script_plans_bilevel_and_writes_the_pddl(tmp_path):
     assert sorted(p.name for p in (tmp_path / "pddl").iterdir()) == ["domain.pddl", "problem.pddl"]
     assert f"wrote {tmp_path / 'pddl' / 'domain.pddl'}" in out.stderr
 
-
-def test_our_fast_downward_engines_read_plans_with_one_kept_reader(monkeypatch):
-    from unified_planning.io import pddl_reader
-
-    from mogan_sym.symbols import engines
-
-    task = task_from_dict({"objects": ["cube", "cup_10_5", "ball_1"], "objective": {"maximize": "height"}},
-                          "fd.yaml")
-    problem = build(discover(task, make_oracle(task)), set()).problem
-    made = []
-    real = pddl_reader.PDDLReader.__init__
-    monkeypatch.setattr(pddl_reader.PDDLReader, "__init__", lambda self, *a, **k: (made.append(1), real(self, *a, **k))[1])
-    monkeypatch.setattr(engines, "_READERS", {})
-    get_environment().credits_stream = None
-    plans = []
-    for name in ("fast-downward-opt", "fast-downward", "fast-downward-opt"):
-        with tempfile.TemporaryDirectory() as scratch, contextlib.chdir(scratch):
-            with OneshotPlanner(name=engines.engine_name(name)) as planner:
-                plans.append(str(planner.solve(problem).plan))
-    assert len(made) == 1  # UP's own engines build a reader (a whole PDDL grammar) for every plan
-    assert plans[0] == plans[2] == str(_fd(problem))  # the same plan as up-fast-downward's own engine
-    assert plans[1] != "None"

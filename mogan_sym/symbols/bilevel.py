@@ -38,7 +38,6 @@ from mogan_sym.planning.search import Budget, SearchResult, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.symbols.domain import SymbolicProblem, build
-from mogan_sym.symbols.engines import engine_name
 from mogan_sym.symbols.effects import EPS, Abstraction, discover
 
 ENGINES = ("fast-downward-opt", "fast-downward")  # A* with LM-cut (optimal under the costs), then LAMA's first plan
@@ -100,7 +99,7 @@ def propose(ab: Abstraction, banned: set[str], seconds: float):
         # operators, UPException). Each call gets a folder of its own.
         try:
             with tempfile.TemporaryDirectory(prefix="mogan-fd-") as scratch, contextlib.chdir(scratch):
-                with OneshotPlanner(name=engine_name(engine)) as planner:
+                with OneshotPlanner(name=engine) as planner:
                     res = planner.solve(sp.problem, timeout=max(1.0, min(left / 2, cap) if optimal else left))
         except UPException:
             continue
