@@ -68,7 +68,8 @@ def test_the_ensemble_spread_is_that_of_the_members_mixture():
             m.noise = PlaceNoise(m.net_e1.decoder[0].in_features, 8).eval()
         after = plain(batch)
         one = [m(batch) for m in ms]
-    assert torch.equal(before.e1, after.e1) and torch.equal(before.e3, after.e3)  # the means do not move
+    # the means do not move (to float rounding: without heads the members run stacked, models/fused.py)
+    assert torch.allclose(before.e1, after.e1, atol=1e-6) and torch.allclose(before.e3, after.e3, atol=1e-6)
     e1s = torch.stack([p.e1 for p in one])
     noise = torch.stack([p.e1_noise for p in one])
     assert noise.shape == e1s.shape and (noise > 0).all()

@@ -20,6 +20,7 @@ from torch import nn
 
 from mogan_sym.models.base import Prediction
 from mogan_sym.models.checkpoint import ModelError, load_model
+from mogan_sym.models.fused import FusedEnsemble, fusable
 from mogan_sym.models.noise import NOISE_FILE, attach_heads
 from mogan_sym.models.prefix import query_rows
 
@@ -38,9 +39,26 @@ class Ensemble(nn.Module):
         self.shares_compounds = members[0].shares_compounds
         self.platt = platt
         self.e1_scale = e1_scale
+        self._fusable = fusable(members)
+        self._weights = list(self.state_dict(keep_vars=True).values())  # loading and training change them in place
+        self._fused: tuple[tuple[int, ...], FusedEnsemble] | None = None  # (the weights' versions, the stack)
+
+    def fused(self) -> FusedEnsemble | None:
+        """The members as one stacked network (:mod:`mogan_sym.models.fused`) where that computes what
+        they do, at inference only (no gradients, eval mode); rebuilt when any weight changed."""
+        if not self._fusable or self.training or torch.is_grad_enabled() or any(
+                getattr(m, "noise", None) is not None for m in self.members):  # heads attached after it was built
+            return None
+        version = tuple(t._version for t in self._weights)
+        if self._fused is None or self._fused[0] != version:
+            self._fused = (version, FusedEnsemble(list(self.members)))
+        return self._fused[1]
 
     def compound_offsets(self, batch, known: torch.Tensor | None = None) -> torch.Tensor:
         """(N, K, 2): each member's compound offsets (rise and geo models; see ``Mogan.compound_offsets``)."""
+        fused = self.fused()
+        if fused is not None:
+            return fused.compound_offsets(batch, known)
         return torch.stack([m.compound_offsets(batch, known) for m in self.members], dim=1)
 
     def raw(self, batch, offsets: torch.Tensor | None = None) -> list[Prediction]:
@@ -52,6 +70,9 @@ class Ensemble(nn.Module):
         return [m(batch, **kw) for m in self.members]
 
     def forward(self, batch, offsets: torch.Tensor | None = None) -> Prediction:
+        fused = self.fused()
+        if fused is not None:
+            return self._combine_fused(fused, batch, offsets)
         preds = self.raw(batch, offsets)
         e1 = torch.stack([p.e1 for p in preds])
         p3 = torch.stack([torch.sigmoid(p.e3) for p in preds]).mean(0).clamp(1e-6, 1 - 1e-6)
@@ -60,6 +81,20 @@ class Ensemble(nn.Module):
                           torch.stack([p.hit for p in preds]).mean(0), a * torch.logit(p3) + b,
                           e1_std=self._spread(e1, preds) * self.e1_scale,
                           place=None if preds[0].place is None else torch.stack([p.place for p in preds], dim=1))
+
+    def _combine_fused(self, fused: FusedEnsemble, batch, offsets: torch.Tensor | None) -> Prediction:
+        """:meth:`forward` through the stacked members (no noise heads there: the spread is the members')."""
+        if offsets is None:
+            offsets = fused.compound_offsets(batch)
+        elif offsets.dim() == 2:  # one compound for all members
+            offsets = offsets[:, None].expand(-1, len(self.members), -1)
+        raw = fused(batch, offsets, query_rows(batch))
+        p3 = torch.sigmoid(raw["e3"]).mean(0).clamp(1e-6, 1 - 1e-6)
+        a, b = self.platt
+        e1 = raw["e1"]
+        return Prediction(e1.mean(0), raw["e2"].mean(0), raw["hit"].mean(0), a * torch.logit(p3) + b,
+                          e1_std=e1.std(0, unbiased=False) * self.e1_scale,
+                          place=raw["place"].permute(1, 0, 2) if "place" in raw else None)
 
     @staticmethod
     def _spread(e1: torch.Tensor, preds: list[Prediction]) -> torch.Tensor:

@@ -122,7 +122,7 @@ def telescope(rise_new: torch.Tensor, rise_pref: torch.Tensor, g_of: torch.Tenso
 
 
 def rollout(step: Callable[[GraphBatch, torch.Tensor], torch.Tensor], x: torch.Tensor, edge_index: torch.Tensor, batch_vec: torch.Tensor, num_graphs: int,
-            height0: torch.Tensor, known: torch.Tensor | None = None) -> torch.Tensor:
+            height0: torch.Tensor, known: torch.Tensor | None = None, members: int | None = None) -> torch.Tensor:
     """(N, 2) dm: each node's (T - top_i, bottom_i - T) below its compound's top T, as the model
     itself would have built the compound (MOGAN's ``e1="geo"`` mode).
 
@@ -131,25 +131,31 @@ def rollout(step: Callable[[GraphBatch, torch.Tensor], torch.Tensor], x: torch.T
     bottom_j) for each prefix batch, fed the offsets it predicted itself for the nodes below.
     ``known`` (N, 2) dm, the (bottom, top) of nodes whose place is known (observed; NaN where
     not), replaces what the model would have built for them, and the objects above build on it.
+    ``members`` K: an ensemble's K rollouts at once (each node's features ``x`` (N, K, F), the
+    offsets (N', K, 2) and ``step``'s answers (B', K, 2), the result (N, K, 2)).
     """
     sizes, first = graph_layout(batch_vec, num_graphs)
     n = batch_vec.numel()
+    extra = () if members is None else (members,)
     local = torch.arange(n) - first[batch_vec]
-    top = torch.zeros(n, dtype=x.dtype)
-    bottom = torch.zeros(n, dtype=x.dtype)
-    top[first[sizes > 0]] = height0[sizes > 0]
+    top = torch.zeros((n, *extra), dtype=x.dtype)
+    bottom = torch.zeros((n, *extra), dtype=x.dtype)
+    h0 = height0[sizes > 0]
+    top[first[sizes > 0]] = h0 if members is None else h0[:, None].to(x.dtype)
     seen = None if known is None else ~torch.isnan(known).any(1)
 
     def force(where: torch.Tensor) -> None:
         if seen is not None:
             m = seen[where]
-            bottom[where[m]], top[where[m]] = known[where[m], 0], known[where[m], 1]
+            b, t = known[where[m], 0], known[where[m], 1]
+            bottom[where[m]], top[where[m]] = (b, t) if members is None else (b[:, None], t[:, None])
 
     force(first[sizes > 0])
 
     def offsets_of(nodes: torch.Tensor, graph_of: torch.Tensor, m: int) -> tuple[torch.Tensor, torch.Tensor]:
-        t = torch.full((m,), -1e9, dtype=x.dtype).scatter_reduce(0, graph_of, top[nodes], "amax")
-        return torch.stack([t[graph_of] - top[nodes], bottom[nodes] - t[graph_of]], dim=1), t
+        index = graph_of if members is None else graph_of[:, None].expand(-1, members)
+        t = torch.full((m, *extra), -1e9, dtype=x.dtype).scatter_reduce(0, index, top[nodes], "amax")
+        return torch.stack([t[graph_of] - top[nodes], bottom[nodes] - t[graph_of]], dim=-1), t
 
     src, dst = edge_index
     for j in range(1, int(sizes.max()) if n else 1):
@@ -164,8 +170,8 @@ def rollout(step: Callable[[GraphBatch, torch.Tensor], torch.Tensor], x: torch.T
         off, t = offsets_of(nodes, graph_of, graphs.numel())
         prefix = GraphBatch(x[nodes], x[first[graphs] + j], remap[edge_index[:, e]], graph_of, graphs.numel())
         u = step(prefix, off)
-        top[first[graphs] + j] = t + u[:, 0]
-        bottom[first[graphs] + j] = t - u[:, 1]
+        top[first[graphs] + j] = t + u[..., 0]
+        bottom[first[graphs] + j] = t - u[..., 1]
         force(first[graphs] + j)
     return offsets_of(torch.arange(n), batch_vec, num_graphs)[0]
 
