@@ -59,8 +59,12 @@ class Action(_CachedHash):
 
     __hash__ = _CachedHash.__hash__
 
-    def __str__(self) -> str:
-        return f"{self.slot.name}/{self.orientation.value}"
+    def __str__(self) -> str:  # cached: search keys spell actions (an Enum's .value is slow)
+        text = self.__dict__.get("_str")
+        if text is None:
+            text = f"{self.slot.name}/{self.orientation.value}"
+            object.__setattr__(self, "_str", text)
+        return text
 
 
 def action_grid(slots: tuple[Slot, ...], orientations: tuple[Orientation, ...]) -> tuple[Action, ...]:

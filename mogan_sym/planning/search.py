@@ -36,6 +36,7 @@ EPS = 1e-9
 # risks closer than this are ties: a learned model's float32 collapse probability for the same compound differs by
 # ~1e-8 between batch compositions, and a plan found again must not displace the same plan found before
 RISK_EPS = 1e-6
+SCORE_EPS = 1e-6  # ... and the same plan's score (a height in m) by ~1e-8: closer scores are ties too
 Status = Literal["optimal", "best-within-budget", "no-plan"]
 
 
@@ -117,7 +118,7 @@ class Choice:
         if score >= self.best_score - self.slack - EPS:
             bisect.insort(self.pool, (score, risk, s), key=lambda p: -p[0])
             self._safest = None
-            if self.chosen is None or risk < self.risk - RISK_EPS or (risk <= self.risk + RISK_EPS and score > self.score):
+            if self.chosen is None or risk < self.risk - RISK_EPS or (risk <= self.risk + RISK_EPS and score > self.score + SCORE_EPS):
                 self.score, self.risk, self.chosen = score, risk, s
 
     def out_of_reach(self, bound: float) -> bool:

@@ -12,6 +12,7 @@ the same kinds left: identical objects in swapped order are merged.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Mapping
@@ -49,7 +50,9 @@ class State:
         """The merge key of the state after placing ``name`` with ``action``."""
         rest = list(self.key[1])  # the sorted kinds left, less one of this kind (still sorted)
         rest.remove(kinds[name])
-        return self.key[0] + ((kinds[name], action),), tuple(rest)
+        # each step one string "kind<TAB>slot/orientation": the search hashes keys very often, and a tuple of
+        # strings hashes in C (strings keep their hash), where (kind, Action) pairs called Action.__hash__
+        return self.key[0] + (f"{kinds[name]}\t{action}",), tuple(rest)
 
     def successors(self, actions, kinds: Mapping[str, str]):
         """(name, action, child key) for one object of every distinct kind left and every action."""
@@ -76,9 +79,9 @@ class State:
         below = 0.0
         if self.sigma and max(self.sigma) > 0.0:  # the planner's hot path: no per-box loop
             column = (self.boxes[:, 0] < box[3]) & (box[0] < self.boxes[:, 3])
-            below = float(np.max(np.asarray(self.sigma)[column], initial=0.0))
+            below = max((sg for sg, c in zip(self.sigma, column.tolist()) if c), default=0.0)
         sigma = float(np.hypot(spread, below))
-        return State(self.names + (name,), self.actions + (action,), np.vstack([self.boxes, box[None]]),
+        return State(self.names + (name,), self.actions + (action,), np.concatenate([self.boxes, box[None]]),
                      self.e1 + (np.asarray(e1, dtype=float).reshape(-1, 2),),
                      self.e2 + (np.asarray(e2, dtype=float).reshape(-1, 4),),
                      self.hit + (np.asarray(hit, dtype=bool).reshape(-1, 4),),
@@ -95,7 +98,7 @@ class State:
     @cached_property  # the search asks for it several times per state (the state is immutable)
     def risk(self) -> float:
         """1 - prod(1 - p): the predicted chance that some placement collapses."""
-        return 1.0 - float(np.prod([1.0 - p for p in self.p_steps]))
+        return 1.0 - math.prod(1.0 - p for p in self.p_steps)
 
     @property
     def size(self) -> int:
