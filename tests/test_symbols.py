@@ -147,6 +147,20 @@ def test_without_a_held_proposal_the_search_alone_plans():
     assert r.state is not None and r.score == pytest.approx(plan(task, oracle).score, abs=1e-9)
 
 
+def test_without_a_held_proposal_the_first_plan_is_refined_for_the_refinement_budget_only():
+    """The fallback dives for a first plan and refines it as a held proposal is (refine_seconds), instead of
+    spending the whole budget on proving it optimal (12 objects: 20 s)."""
+    task = task_from_dict({"task": "tallest8", "objects": ["pole", "ring_12", "ring_9", "ring_8", "cup_10_5", "cup_7_5",
+                                                          "ball_1", "cube"],
+                           "objective": {"maximize": "height"}}, "test")  # the proof opens thousands of states
+    oracle = make_oracle(task)
+    quick = plan_bilevel(task, oracle, proposals=0, refine_seconds=0.0)
+    assert quick.planner["level"] == "search" and quick.status == "best-within-budget"
+    assert quick.stats.first_plan_expanded is not None and quick.state is not None
+    full = plan_bilevel(task, oracle, proposals=0, refine_seconds=60.0)  # room for the proof
+    assert full.status == "optimal" and full.stats.expanded > 10 * quick.stats.expanded
+
+
 def test_an_incumbent_prunes_the_search_and_is_kept_when_nothing_beats_it():
     task = load_spec("domains/tallest.yaml")
     oracle = make_oracle(task)

@@ -15,8 +15,10 @@ checks and refines, the best-first search is the fallback.
    a better order, slots, orientations under the objective -- for ``refine_seconds`` (it
    proves optimality at once when the incumbent is as good as the bound allows). Without a
    checked proposal the search runs alone with what is left of the budget (proposals take at
-   most half of it), diving for a first plan (``Budget.dive``): the tasks that get here are the large
-   ones the symbols could not solve, where proving the optimum may not fit the budget.
+   most half of it), diving for a first plan (``Budget.dive``) and refining that one for
+   ``refine_seconds`` too: the tasks that get here are the large ones the symbols could not
+   solve, where proving the optimum rarely fits the budget (12 objects: the proof ran the whole
+   20 s; the direct search, ``--planner search``, is the one that proves optima).
 
 ``result.planner`` says which level solved it: ``symbolic`` (the proposal is the plan),
 ``refined`` (the search improved on it) or ``search`` (no proposal held); ``stats.seconds``
@@ -170,7 +172,8 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
     if incumbent is not None:
         b = replace(budget, seconds=min(left, refine), improve_seconds=None)
     else:
-        b = replace(budget, seconds=left, dive=True)  # large tasks: a plan early, then the proof
+        # large tasks: a plan early (the dive), then refined as a held proposal is (the proof rarely fits)
+        b = replace(budget, seconds=left, dive=True, improve_seconds=refine)
     result = search(task.root(), task.goal, oracle, task.actions, task.info.identity, b, incumbent=incumbent)
     if incumbent is not None:
         info["level"] = "symbolic" if result.state is incumbent else "refined"
