@@ -4,9 +4,11 @@ An ensemble of K MOGANs is 3K small networks (E1, E2, E3 per member). Called one
 planner's batch (a few hundred nodes), each layer is a fraction of a millisecond of framework
 work for little arithmetic, and a search spends most of its oracle time there. Here every layer
 of the 3K networks is one batched matrix product (``torch.baddbmm`` over stacked weights), their
-graph aggregation one ``index_add_`` and their pooling one ``index_reduce_``: the same functions,
-the same weights, summed in another order (the predictions agree with the members' to float32
-rounding, ~1e-6; ``tests/test_fused.py``).
+graph aggregation one ``index_add_`` and their max pooling one segment reduction, and each decoder's
+first layer is applied where its inputs live (per query, compound, node) before the rows are
+gathered: the same functions and weights, summed in another order (the predictions agree with the
+members' to float32 rounding, ~1e-8 m; ``tests/test_fused.py``). A 10-object search's batch: 12.3
+against 4.8 ms.
 
 :func:`fusable` says which ensembles it serves (MOGANs with GCN layers, the ``pool`` readout and
 ``geo`` or ``rise`` E1, no noise heads); :class:`~mogan_sym.models.ensemble.Ensemble` uses it at
