@@ -88,11 +88,9 @@ class StackedEncoders(nn.Module):
         sizes, _ = graph_layout(b, n_graphs)
         total = h.new_zeros((h.shape[0], n_graphs, h.shape[2])).index_add_(1, b, h)
         mean = total / sizes.clamp_min(1)[None, :, None].to(h.dtype)
-        if bool((b[1:] >= b[:-1]).all()):  # nodes grouped by graph (every batch here): a segment max, ~6x faster
-            top = torch.segment_reduce(h.permute(1, 0, 2), "max", lengths=sizes, axis=0).permute(1, 0, 2)
-        else:
-            top = h.new_zeros((h.shape[0], n_graphs, h.shape[2])).scatter_reduce_(
-                1, b[None, :, None].expand_as(h), h, "amax", include_self=False)
+        # nodes are grouped by graph (graph_layout and every batch here rely on it): a segment max, ~6x faster
+        # than a scatter
+        top = torch.segment_reduce(h.permute(1, 0, 2), "max", lengths=sizes, axis=0).permute(1, 0, 2)
         return h, torch.cat([mean, top], dim=2)
 
 
