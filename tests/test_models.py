@@ -271,6 +271,17 @@ def test_a_geo_rollout_extended_by_the_predicted_place_is_the_longer_compounds_r
         assert not torch.allclose(extend(off, p.place[0] + 0.1), want, atol=1e-3)  # the place matters
 
 
+def test_extending_many_compounds_at_once_is_extending_each():
+    """What the learned oracle does for all expanded children of a round (prefix.extend_many)."""
+    from mogan_sym.models.prefix import extend, extend_many
+
+    torch.manual_seed(9)
+    offsets = [torch.randn(k, 5, 2) for k in (1, 4, 2, 7)]
+    places = torch.randn(4, 5, 2)  # some below the top (negative rise), some above
+    got = extend_many(offsets, places)
+    assert all(torch.equal(g, extend(o, p)) for g, o, p in zip(got, offsets, places))
+
+
 def test_a_geo_model_answers_every_node_from_one_place_below_the_top():
     rng = np.random.default_rng(6)
     model = make_model("mogan", F, e1="geo").eval()

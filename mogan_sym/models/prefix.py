@@ -184,7 +184,14 @@ def extend(offsets: torch.Tensor, place: torch.Tensor) -> torch.Tensor:
     :func:`rollout` of the longer compound whenever a prefix's edges are the compound's among
     its nodes (every rule, as long as adding an object leaves the boxes below as they were: a
     planner's children), so a planner extends a parent's rollout instead of repeating it."""
-    d = place[..., 0].clamp(min=0.0)
-    below = offsets + torch.stack([d, -d], dim=-1)
-    new = torch.stack([d - place[..., 0], -place[..., 1] - d], dim=-1)
-    return torch.cat([below, new.unsqueeze(0)], dim=0)
+    return extend_many([offsets], place.unsqueeze(0))[0]
+
+
+def extend_many(offsets: list[torch.Tensor], places: torch.Tensor) -> list[torch.Tensor]:
+    """:func:`extend` of many compounds at once (the learned oracle's children of a round): ``offsets`` one
+    (k_s, ..., 2) tensor per compound, ``places`` (S, ..., 2), in a few batched operations."""
+    sizes = [o.shape[0] for o in offsets]
+    d = places[..., 0].clamp(min=0.0)
+    below = torch.cat(offsets) + torch.repeat_interleave(torch.stack([d, -d], dim=-1), torch.tensor(sizes), dim=0)
+    new = torch.stack([d - places[..., 0], -places[..., 1] - d], dim=-1)
+    return [torch.cat([b, n.unsqueeze(0)]) for b, n in zip(torch.split(below, sizes), new)]

@@ -25,7 +25,7 @@ from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import DM, encode_objects, with_actions
 from mogan_sym.models.graph import compound_edges
-from mogan_sym.models.prefix import GraphBatch, extend
+from mogan_sym.models.prefix import GraphBatch, extend_many
 from mogan_sym.oracles.observe import footprints, object_crops
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.perception.crops import segment_by_mask
@@ -68,7 +68,8 @@ class LearnedOracle:
         n_a = len(ordered)
         table = [with_actions(feats, [a] * len(objects), ordered) for a in range(n_a)]
         self.table = np.stack(table, axis=1).astype(np.float32)  # (objects, actions, F)
-        self._edges: dict[tuple, np.ndarray] = {}
+        self._edges: dict[tuple | int, np.ndarray] = {}
+        self._chain = self.edges.startswith("chain:")
         self._offset_cache: dict[tuple, torch.Tensor] = {}
         # geo: each queried child's parent offsets and the place predicted for it, by (names, actions); extended
         # (prefix.extend) only when the child is expanded -- most children never are
@@ -82,7 +83,8 @@ class LearnedOracle:
         self._extended.clear()
 
     def _state_edges(self, q: Query) -> np.ndarray:
-        key = q.state.key
+        # chain rules depend on the compound's size alone; the others on its boxes, so on the state
+        key = q.state.size if self._chain else q.state.key
         e = self._edges.get(key)
         if e is None:
             e = compound_edges(q.state.size, self.edges, q.state.boxes)
@@ -98,13 +100,19 @@ class LearnedOracle:
         sizes = [q.state.size for q in queries]
         starts = np.concatenate([[0], np.cumsum(sizes)])
         todo: dict[tuple, int] = {}
+        grown: dict[tuple, tuple[torch.Tensor, torch.Tensor]] = {}
         for i, q in enumerate(queries):
-            if q.state.key not in self._offset_cache and q.state.key not in todo:
-                grown = self._extended.pop((q.state.names, q.state.actions), None)
-                if grown is not None:  # a geo model's rollout of the parent, one object longer
-                    self._offset_cache[q.state.key] = extend(*grown)
+            key = q.state.key
+            if key not in self._offset_cache and key not in todo and key not in grown:
+                parent = self._extended.pop((q.state.names, q.state.actions), None)
+                if parent is not None:  # a geo model's rollout of the parent, one object longer
+                    grown[key] = parent
                 else:
-                    todo[q.state.key] = i
+                    todo[key] = i
+        if grown:  # prefix.extend for all of them at once (the same arithmetic, element by element)
+            parents = list(grown.values())
+            longer = extend_many([p[0] for p in parents], torch.stack([p[1] for p in parents]))
+            self._offset_cache.update(zip(grown, longer))
         if todo:
             idx = list(todo.values())
             k = np.array([sizes[i] for i in idx])
