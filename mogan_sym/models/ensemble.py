@@ -71,39 +71,32 @@ class Ensemble(nn.Module):
 
     def forward(self, batch, offsets: torch.Tensor | None = None) -> Prediction:
         fused = self.fused()
-        if fused is not None:
-            return self._combine_fused(fused, batch, offsets)
-        preds = self.raw(batch, offsets)
-        e1 = torch.stack([p.e1 for p in preds])
-        p3 = torch.stack([torch.sigmoid(p.e3) for p in preds]).mean(0).clamp(1e-6, 1 - 1e-6)
+        if fused is not None:  # the members stacked into one network (no noise heads there)
+            if offsets is None:
+                offsets = fused.compound_offsets(batch)
+            elif offsets.dim() == 2:  # one compound for all members
+                offsets = offsets[:, None].expand(-1, len(self.members), -1)
+            raw = fused(batch, offsets, query_rows(batch))
+            e1, e2, hit, e3, noise = raw["e1"], raw["e2"], raw["hit"], raw["e3"], None
+            place = raw["place"].permute(1, 0, 2) if "place" in raw else None
+        else:
+            preds = self.raw(batch, offsets)
+            e1, e2, hit, e3 = (torch.stack([getattr(p, f) for p in preds]) for f in ("e1", "e2", "hit", "e3"))
+            noise = None if preds[0].e1_noise is None else torch.stack([p.e1_noise for p in preds])
+            place = None if preds[0].place is None else torch.stack([p.place for p in preds], dim=1)
+        p3 = torch.sigmoid(e3).mean(0).clamp(1e-6, 1 - 1e-6)
         a, b = self.platt
-        return Prediction(e1.mean(0), torch.stack([p.e2 for p in preds]).mean(0),
-                          torch.stack([p.hit for p in preds]).mean(0), a * torch.logit(p3) + b,
-                          e1_std=self._spread(e1, preds) * self.e1_scale,
-                          place=None if preds[0].place is None else torch.stack([p.place for p in preds], dim=1))
-
-    def _combine_fused(self, fused: FusedEnsemble, batch, offsets: torch.Tensor | None) -> Prediction:
-        """:meth:`forward` through the stacked members (no noise heads there: the spread is the members')."""
-        if offsets is None:
-            offsets = fused.compound_offsets(batch)
-        elif offsets.dim() == 2:  # one compound for all members
-            offsets = offsets[:, None].expand(-1, len(self.members), -1)
-        raw = fused(batch, offsets, query_rows(batch))
-        p3 = torch.sigmoid(raw["e3"]).mean(0).clamp(1e-6, 1 - 1e-6)
-        a, b = self.platt
-        e1 = raw["e1"]
-        return Prediction(e1.mean(0), raw["e2"].mean(0), raw["hit"].mean(0), a * torch.logit(p3) + b,
-                          e1_std=e1.std(0, unbiased=False) * self.e1_scale,
-                          place=raw["place"].permute(1, 0, 2) if "place" in raw else None)
+        return Prediction(e1.mean(0), e2.mean(0), hit.mean(0), a * torch.logit(p3) + b,
+                          e1_std=self._spread(e1, noise) * self.e1_scale, place=place)
 
     @staticmethod
-    def _spread(e1: torch.Tensor, preds: list[Prediction]) -> torch.Tensor:
-        """The members' E1 standard deviation; with noise heads (models/noise.py) that of their mixture:
-        sqrt(variance of the members' means + the mean of their noise variances)."""
-        if preds[0].e1_noise is None:
+    def _spread(e1: torch.Tensor, noise: torch.Tensor | None) -> torch.Tensor:
+        """The members' E1 standard deviation (``e1`` (K, M, 2)); with noise heads (models/noise.py, their
+        standard deviations ``noise`` (K, M, 2)) that of their mixture: sqrt(variance of the members' means + the
+        mean of their noise variances)."""
+        if noise is None:
             return e1.std(0, unbiased=False)
-        noise = torch.stack([p.e1_noise for p in preds]).pow(2).mean(0)
-        return (e1.var(0, unbiased=False) + noise).sqrt()
+        return (e1.var(0, unbiased=False) + noise.pow(2).mean(0)).sqrt()
 
     @property
     def has_noise(self) -> bool:

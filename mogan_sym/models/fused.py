@@ -21,9 +21,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from mogan_sym.models.features import DM
 from mogan_sym.models.mogan import GraphEffectNet, Mogan, gcn_edges, node_positions
-from mogan_sym.models.prefix import QueryRows, graph_layout, prefixes, rollout, telescope
+from mogan_sym.models.prefix import QueryRows, graph_layout, prefixes, query_rows, rollout, telescope
 
 SLOPE = 0.01  # nn.LeakyReLU's default, as every MOGAN layer uses it
 
@@ -136,7 +135,7 @@ class FusedEnsemble(nn.Module):
             self._norm = [(m.x_mean, m.x_std) for m in members]  # members normalise on their own statistics
         else:
             self._norm = None
-        self.camera, self.depth_col = members[0].camera, members[0].depth_col
+        self.first_member = members[0]  # its perceived height of each compound's first object starts every rollout
         e1 = [m.net_e1 for m in members]
         rest = [m.net_e2 for m in members] + [m.net_e3 for m in members]
         self.enc_all = StackedEncoders(e1 + rest)
@@ -160,22 +159,17 @@ class FusedEnsemble(nn.Module):
         """(N, K, 2): what ``Mogan.compound_offsets`` gives for each member."""
         x = self._normed(batch.x)
         if self.mode == "geo":
-            _, first = graph_layout(batch.batch, batch.num_graphs)
-            c = self.depth_col
-            height0 = (self.camera - batch.x[first, c]) * DM  # the first object stands on the table: perceived
+            height0 = self.first_member.first_heights(batch, x[0])
             xs = x.permute(1, 0, 2)  # (N, K, F): rollout indexes nodes first
 
             def step(g, off):
-                rows = _graph_rows(g)
-                new = g.new.permute(1, 0, 2)
-                return self._e1_nets(torch.cat([g.x.permute(1, 0, 2), off.permute(1, 0, 2)], 2), new, g,
-                                     rows)[..., :2].permute(1, 0, 2)
+                return self._e1_nets(torch.cat([g.x.permute(1, 0, 2), off.permute(1, 0, 2)], 2),
+                                     g.new.permute(1, 0, 2), g, query_rows(g))[..., :2].permute(1, 0, 2)
 
             return rollout(step, xs, batch.edge_index, batch.batch, batch.num_graphs, height0, known, members=self.k)
         pref, g_of, j_of = prefixes(x.permute(1, 0, 2), batch.edge_index, batch.batch, batch.num_graphs)
         if pref.num_graphs:
-            rows = _graph_rows(pref)
-            rise_pref = self._e1_nets(pref.x.permute(1, 0, 2), pref.new.permute(1, 0, 2), pref, rows)
+            rise_pref = self._e1_nets(pref.x.permute(1, 0, 2), pref.new.permute(1, 0, 2), pref, query_rows(pref))
         else:
             rise_pref = x.new_zeros((self.k, 0, 2))
         zero = x.new_zeros((batch.num_graphs, 2))
@@ -195,14 +189,9 @@ class FusedEnsemble(nn.Module):
         e3 = e3_rows.new_zeros((k, rows.num_queries)).index_add_(1, rows.query, e3_rows)
         e3 = e3 / torch.bincount(rows.query, minlength=rows.num_queries).clamp_min(1).to(e3.dtype)
         u = out1[..., :2]
-        res = {"e1": u[:, rows.query] + off[:, rows.node], "e2": out[:k, :, :4], "hit": out[:k, :, 4:8], "e3": e3}
+        res = {"e1": u.index_select(1, rows.query) + off.index_select(1, rows.node), "e2": out[:k, :, :4],
+               "hit": out[:k, :, 4:8], "e3": e3}
         if self.mode == "geo":
             res["place"] = u
         return res
 
-
-def _graph_rows(g) -> QueryRows:
-    """Rows of a batch with one query per graph whose new object is ``g.new`` (the rollout's prefixes)."""
-    sizes, first = graph_layout(g.batch, g.num_graphs)
-    n = g.num_graphs
-    return QueryRows(torch.arange(n), g.batch, torch.arange(g.batch.numel()), first + sizes - 1)

@@ -200,14 +200,18 @@ class Mogan(ThreeNetModel):
         children of one state) need it once; pass it to :meth:`forward`."""
         x, _ = self.normed(batch)
         if self.e1_mode == "geo":
-            _, first = graph_layout(batch.batch, batch.num_graphs)
-            c = self.depth_col  # the first object stands on the table: its height is perceived
-            height0 = (self.camera - (x[first, c] * self.x_std[c] + self.x_mean[c])) * DM
             return rollout(lambda g, off: self.net_e1(torch.cat([g.x, off], 1), g.new, g)[:, :2], x, batch.edge_index,
-                           batch.batch, batch.num_graphs, height0, known)
+                           batch.batch, batch.num_graphs, self.first_heights(batch, x), known)
         pref, g_of, j_of = prefixes(x, batch.edge_index, batch.batch, batch.num_graphs)
         rise_pref = self.rise(pref.x, pref.new, pref) if pref.num_graphs else x.new_zeros((0, 2))
         return telescope(x.new_zeros((batch.num_graphs, 2)), rise_pref, g_of, j_of, batch.batch, batch.num_graphs)
+
+    def first_heights(self, batch, x: torch.Tensor) -> torch.Tensor:
+        """(B,) dm: each compound's first object stands on the table, its height perceived (camera - depth_min),
+        read from the normed features ``x`` of ``batch``."""
+        _, first = graph_layout(batch.batch, batch.num_graphs)
+        c = self.depth_col
+        return (self.camera - (x[first, c] * self.x_std[c] + self.x_mean[c])) * DM
 
     def forward(self, batch: Batch, offsets: torch.Tensor | None = None, rows: QueryRows | None = None) -> Prediction:
         """Effects of each query's new object (one per graph, or ``batch.query_graph``'s); ``offsets``
