@@ -104,6 +104,19 @@ def test_a_dive_has_a_plan_where_best_bound_first_has_none_yet():
     assert full.score >= d.score - 1e-9
 
 
+def test_a_dive_places_the_hard_objects_first():
+    """Two balls and one cup among ten objects, all to be placed: under the rules a ball stands only on the table
+    or in the cup, so the cup must come right before the balls. Deepest-then-highest-bound kept the balls for
+    last, behind whatever it had put on the cup, and tried 1,966 states before its first plan; learning that
+    the balls are the placements that get cut, the dive places them as soon as it can and finds a plan with one
+    state a step (10). (That a dive keeps the optimum: the test above.)"""
+    spec = {"objects": ["ring_10_5", "ring_9_7", "cube", "ring_8", "ring_9", "pole", "cup_7_5", "ball_2", "ring_12",
+                        "ball_3"], "objective": {"maximize": "height"},
+            "budget": {"width": 1, "dive": True, "improve_expansions": 1}}
+    task, _, d = run(spec)
+    assert d.stats.first_plan_expanded <= 12 and d.state.size == 10 and task.goal.accepts(d.state)
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_a_cap_on_the_objects_placed_tightens_the_height_bound_and_keeps_it_admissible(seed, monkeypatch):
     """"Exactly k of these" (domains/five.yaml): the bound adds the largest rises of the k - placed objects that

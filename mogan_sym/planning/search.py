@@ -48,7 +48,7 @@ class Budget:
     improve_seconds: float | None = None  # once a plan is found, search this long for a better one (None: to the end)
     improve_expansions: int | None = None  # ... or expand this many more states (a budget that does not depend
                                           # on the machine's speed or load: the evaluation's)
-    dive: bool = False  # with an objective: deepest first until the first plan, then best bound first
+    dive: bool = False  # with an objective: deepest (then the hardest objects) first until the first plan, then best bound first
 
 
 @dataclass
@@ -167,10 +167,16 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     # budget.dive: depth first until the first plan (an incumbent to prune with and to return when the budget
     # ends early), then best bound first; the proof of optimality is the same search either way
     diving = budget.dive and by_bound and incumbent is None
+    # ... and, at equal depth, the hardest objects placed first ("fail first"): a kind's hardness is the share of
+    # its evaluated placements that were cut (collapse, risk limit), learnt as the search goes (with a prior of
+    # one cut in two tries), so that a dive does not spend a pole or the rings a ball needs over it and then try
+    # every order of the rest (seen: 12 objects, no plan in 18 s; with it, the first plan in under 1 s)
+    cuts: Counter[str] = Counter()
+    tries: Counter[str] = Counter()
 
     def priority(s: State, b: float) -> tuple:
-        if diving:  # no plan yet: deeper first, then the higher bound
-            return (-s.size, -b, s.risk)
+        if diving:  # no plan yet: deeper first, then the hardest placed, then the higher bound
+            return (-s.size, sum((cuts[k] + 1) / (tries[k] + 2) for k in s.key[1]), -b, s.risk)
         # equally safe branches (every risk 0 under the simulator): nearer to the constraints first
         return (-b, -s.size, s.risk) if by_bound else (-s.size, s.risk, goal.distance(s), -b)
 
@@ -241,11 +247,14 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             graph.add_node(cid, plan=plans[cid], size=child.size, height=round(child.height, 4),
                            collapsed=child.collapsed, parent=pid, risk=round(child.risk, 4))
             graph.add_edge(pid, cid, object=q.name, action=labels[q.action], p_collapse=round(o.p_collapse, 4))
+            tries[kinds[q.name]] += 1
             if child.collapsed or o.p_collapse >= goal.max_risk:
                 stats.cut_collapse += 1
+                cuts[kinds[q.name]] += 1
                 continue
             if child.risk > goal.max_plan_risk + EPS:  # risk only grows along a branch: an exact cut
                 stats.cut_risk += 1
+                cuts[kinds[q.name]] += 1
                 continue
             if goal.finished(child):
                 why = goal.violated(child)
