@@ -161,6 +161,21 @@ def test_without_a_held_proposal_the_first_plan_is_refined_for_the_refinement_bu
     assert full.status == "optimal" and full.stats.expanded > 10 * quick.stats.expanded
 
 
+def test_beyond_six_objects_fast_downward_proposes_once():
+    """Twelve objects, all to be placed: the model refutes Fast Downward's plan, and the plans it proposes after
+    each ban (asked for with ``proposals=4``: four refuted). By default a task this large gets one proposal, and
+    the fallback's dive finds the plan."""
+    task = task_from_dict({"task": "all12", "objects": ["ball_1", "ball_4", "ball_5", "cube", "cup_10_5", "cup_6_5",
+                                                       "pole", "ring_10_5", "ring_12", "ring_8", "ring_9", "ring_9_7"],
+                           "objective": {"maximize": "height"}, "budget": {"seconds": 8}}, "test")
+    oracle = make_oracle(task)
+    once = plan_bilevel(task, oracle, refine_seconds=0.0)
+    assert once.planner["proposals"] == 1 and len(once.planner["banned"]) == 1 and once.planner["level"] == "search"
+    assert once.state is not None and once.state.size == 12
+    four = plan_bilevel(task, oracle, proposals=4, refine_seconds=0.0)
+    assert four.planner["proposals"] == 4 and four.planner["level"] == "search"
+
+
 def test_an_incumbent_prunes_the_search_and_is_kept_when_nothing_beats_it():
     task = load_spec("domains/tallest.yaml")
     oracle = make_oracle(task)

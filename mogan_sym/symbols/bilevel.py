@@ -10,7 +10,7 @@ checks and refines, the best-first search is the fallback.
    plan risk limits, every constraint and target). A proposal that fails loses the operator
    of its failing step (a collapse or a risk limit), or where only the goal fails, of its first
    step whose full-model outcome contradicts the symbol (else its last), and the planner
-   proposes again.
+   proposes again (up to ``SMALL`` objects; beyond, one proposal: ``PROPOSALS``).
 4. A checked proposal is the incumbent of the best-first branch-and-bound, which refines it --
    a better order, slots, orientations under the objective -- for ``refine_seconds`` (it
    proves optimality at once when the incumbent is as good as the bound allows). Without a
@@ -46,6 +46,9 @@ ENGINES = ("fast-downward-opt", "fast-downward")  # A* with LM-cut (optimal unde
 SMALL = 6  # objects: up to this many, A* with LM-cut proves the cheapest plan within seconds (the bridge: ~10 s)
 OPTIMAL_SECONDS = (15.0, 0.0)  # how long A* may take (small tasks; larger ones: LAMA alone), at most half of what is left
 REFINE_SECONDS = 1.0
+PROPOSALS = (4, 1)  # proposals at most up to SMALL objects, and beyond: there LAMA plans the smaller problem without
+                    # the risk counter, and on the bench's sets of 10-15 objects (development seeds 2-8) no later
+                    # proposal held on any of the 45 tasks whose first failed (three more cost 1.1-1.8 s a task)
 SYMBOLIC_SHARE = 0.5  # of the budget, at most, for proposals: the rest stays for the search
 
 
@@ -156,11 +159,14 @@ def checked_proposal(task: Task, oracle: Oracle, ab: Abstraction, proposals: int
     return Proposals(None, banned, info, t_sym)
 
 
-def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, proposals: int = 4,
+def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, proposals: int | None = None,
                  refine_seconds: float | None = None) -> SearchResult:
-    """The bilevel plan of ``task`` (module docstring); ``budget`` defaults to the task's."""
+    """The bilevel plan of ``task`` (module docstring); ``budget`` defaults to the task's, ``proposals`` to
+    ``PROPOSALS`` by the number of objects."""
     t0 = time.perf_counter()
     budget = budget or task.budget
+    if proposals is None:
+        proposals = PROPOSALS[len(task.objects) > SMALL]
     refine = refine_seconds if refine_seconds is not None else (
         task.budget.improve_seconds if task.budget.improve_seconds is not None else REFINE_SECONDS)
     ab = discover(task, oracle)
