@@ -171,12 +171,13 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     # its evaluated placements that were cut (collapse, risk limit), learnt as the search goes (with a prior of
     # one cut in two tries), so that a dive does not spend a pole or the rings a ball needs over it and then try
     # every order of the rest (seen: 12 objects, no plan in 18 s; with it, the first plan in under 1 s)
-    cuts: Counter[str] = Counter()
+    # (counted only while diving: nothing else reads it)
     tries: Counter[str] = Counter()
+    passed: Counter[str] = Counter()
 
     def priority(s: State, b: float) -> tuple:
         if diving:  # no plan yet: deeper first, then the hardest placed, then the higher bound
-            return (-s.size, sum((cuts[k] + 1) / (tries[k] + 2) for k in s.key[1]), -b, s.risk)
+            return (-s.size, sum((tries[k] - passed[k] + 1) / (tries[k] + 2) for k in s.key[1]), -b, s.risk)
         # equally safe branches (every risk 0 under the simulator): nearer to the constraints first
         return (-b, -s.size, s.risk) if by_bound else (-s.size, s.risk, goal.distance(s), -b)
 
@@ -247,15 +248,16 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
             graph.add_node(cid, plan=plans[cid], size=child.size, height=round(child.height, 4),
                            collapsed=child.collapsed, parent=pid, risk=round(child.risk, 4))
             graph.add_edge(pid, cid, object=q.name, action=labels[q.action], p_collapse=round(o.p_collapse, 4))
-            tries[kinds[q.name]] += 1
+            if diving:
+                tries[kinds[q.name]] += 1
             if child.collapsed or o.p_collapse >= goal.max_risk:
                 stats.cut_collapse += 1
-                cuts[kinds[q.name]] += 1
                 continue
             if child.risk > goal.max_plan_risk + EPS:  # risk only grows along a branch: an exact cut
                 stats.cut_risk += 1
-                cuts[kinds[q.name]] += 1
                 continue
+            if diving:
+                passed[kinds[q.name]] += 1
             if goal.finished(child):
                 why = goal.violated(child)
                 if why:
