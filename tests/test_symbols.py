@@ -14,7 +14,7 @@ from unified_planning.io import PDDLReader, PDDLWriter
 from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 from mogan_sym.oracles.sim import SimOracle
-from mogan_sym.planning.search import Budget, search
+from mogan_sym.planning.search import Budget, Choice, search
 from mogan_sym.planning.spec import load_spec, task_from_dict
 from mogan_sym.solve import make_oracle, plan
 from mogan_sym.symbols.bilevel import checked_domain, plan_bilevel, replay
@@ -161,19 +161,47 @@ def test_without_a_held_proposal_the_first_plan_is_refined_for_the_refinement_bu
     assert full.status == "optimal" and full.stats.expanded > 10 * quick.stats.expanded
 
 
-def test_beyond_six_objects_fast_downward_proposes_once():
+def test_beyond_six_objects_fast_downward_proposes_once_and_not_where_every_object_must_be_placed():
     """Twelve objects, all to be placed: the model refutes Fast Downward's plan, and the plans it proposes after
-    each ban (asked for with ``proposals=4``: four refuted). By default a task this large gets one proposal, and
-    the fallback's dive finds the plan."""
-    task = task_from_dict({"task": "all12", "objects": ["ball_1", "ball_4", "ball_5", "cube", "cup_10_5", "cup_6_5",
-                                                       "pole", "ring_10_5", "ring_12", "ring_8", "ring_9", "ring_9_7"],
-                           "objective": {"maximize": "height"}, "budget": {"seconds": 8}}, "test")
+    each ban (asked for with ``proposals=4``: four refuted). By default such a task gets no proposal (the dive finds
+    the plan); with ``use_all: false`` it gets one, and that one holds."""
+    objects = ["ball_1", "ball_4", "ball_5", "cube", "cup_10_5", "cup_6_5", "pole", "ring_10_5", "ring_12", "ring_8",
+               "ring_9", "ring_9_7"]
+    raw = {"task": "all12", "objects": objects, "objective": {"maximize": "height"}, "budget": {"seconds": 8}}
+    task = task_from_dict(raw, "test")
     oracle = make_oracle(task)
-    once = plan_bilevel(task, oracle, refine_seconds=0.0)
-    assert once.planner["proposals"] == 1 and len(once.planner["banned"]) == 1 and once.planner["level"] == "search"
-    assert once.state is not None and once.state.size == 12
+    none = plan_bilevel(task, oracle, refine_seconds=0.0)
+    assert none.planner["proposals"] == 0 and none.planner["level"] == "search"
+    assert none.state is not None and none.state.size == 12
     four = plan_bilevel(task, oracle, proposals=4, refine_seconds=0.0)
-    assert four.planner["proposals"] == 4 and four.planner["level"] == "search"
+    assert four.planner["proposals"] == 4 and len(four.planner["banned"]) == 4 and four.planner["level"] == "search"
+    some = task_from_dict({**raw, "use_all": False}, "test")
+    once = plan_bilevel(some, make_oracle(some), refine_seconds=0.0)
+    assert once.planner["proposals"] == 1 and once.planner["level"] in ("symbolic", "refined")
+
+
+def test_beyond_six_objects_the_dives_plan_is_refined_by_the_hill_climb():
+    """Twelve objects, all placed, no proposal: the dive's first plan is refined by the plan-space hill climb
+    (planning/improve.py) to a local optimum, which the search's own choice prefers to the dive's plan; the search
+    graph marks the climbed plan as the chosen branch."""
+    objects = ["ball_1", "ball_4", "ball_5", "cube", "cup_10_5", "cup_6_5", "pole", "ring_10_5", "ring_12", "ring_8",
+               "ring_9", "ring_9_7"]
+    task = task_from_dict({"task": "all12", "objects": objects, "objective": {"maximize": "height"},
+                           "budget": {"seconds": 20}}, "test")
+    oracle = make_oracle(task)
+    dive = plan_bilevel(task, oracle, refine_seconds=0.0)  # no time to refine: the dive's plan
+    climbed = plan_bilevel(task, oracle, refine_seconds=10.0)
+    how = climbed.planner["local"]
+    assert how["local_optimum"] and how["improved"] >= 1 and how["neighbours"] > 100
+    choice = Choice(task.goal.objective.slack)
+    choice.offer(dive.state, dive.score, task.goal.failure_risk(dive.state))
+    choice.offer(climbed.state, climbed.score, task.goal.failure_risk(climbed.state))
+    assert choice.chosen is climbed.state and climbed.state.size == 12 and task.goal.accepts(climbed.state)
+    chosen = [n for n, d in climbed.graph.nodes(data=True) if d["chosen"]]
+    assert max(climbed.graph.nodes[n]["size"] for n in chosen) == 12
+    leaf = max(chosen, key=lambda n: climbed.graph.nodes[n]["size"])
+    assert climbed.graph.nodes[leaf]["plan"].split() == [f"{n}@{a}" for n, a in zip(climbed.state.names,
+                                                                                     climbed.state.actions)]
 
 
 def test_an_incumbent_prunes_the_search_and_is_kept_when_nothing_beats_it():

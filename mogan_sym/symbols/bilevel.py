@@ -10,7 +10,8 @@ checks and refines, the best-first search is the fallback.
    plan risk limits, every constraint and target). A proposal that fails loses the operator
    of its failing step (a collapse or a risk limit), or where only the goal fails, of its first
    step whose full-model outcome contradicts the symbol (else its last), and the planner
-   proposes again (up to ``SMALL`` objects; beyond, one proposal: ``PROPOSALS``).
+   proposes again (up to ``SMALL`` objects; beyond, one proposal, and none where every object
+   must be placed: ``PROPOSALS``).
 4. A checked proposal is the incumbent of the best-first branch-and-bound, which refines it --
    a better order, slots, orientations under the objective -- for ``refine_seconds`` (it
    proves optimality at once when the incumbent is as good as the bound allows). Without a
@@ -30,13 +31,14 @@ from __future__ import annotations
 import contextlib
 import tempfile
 import time
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 from unified_planning.exceptions import UPException
 from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 from mogan_sym.planning.oracle import Oracle, Query
-from mogan_sym.planning.search import Budget, SearchResult, search
+from mogan_sym.planning.improve import graft, improve
+from mogan_sym.planning.search import Budget, SearchResult, mark_chosen, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.symbols.domain import SymbolicProblem, build
@@ -46,9 +48,12 @@ ENGINES = ("fast-downward-opt", "fast-downward")  # A* with LM-cut (optimal unde
 SMALL = 6  # objects: up to this many, A* with LM-cut proves the cheapest plan within seconds (the bridge: ~10 s)
 OPTIMAL_SECONDS = (15.0, 0.0)  # how long A* may take (small tasks; larger ones: LAMA alone), at most half of what is left
 REFINE_SECONDS = 1.0
-PROPOSALS = (4, 1)  # proposals at most up to SMALL objects, and beyond: there LAMA plans the smaller problem without
-                    # the risk counter, and on the bench's sets of 10-15 objects (development seeds 2-8) no later
-                    # proposal held on any of the 45 tasks whose first failed (three more cost 1.1-1.8 s a task)
+PROPOSALS = (4, 1, 0)  # proposals at most: up to SMALL objects; beyond, with use_all: false; beyond, with use_all: true.
+# Beyond SMALL, LAMA plans the smaller problem without the risk counter. On the bench's sets of 10-15 objects
+# (development seeds 2-8, 126 tasks) the first proposal held on 63 of 63 tasks with use_all: false, and with
+# use_all: true none ever held (45 refuted 3-4 in a row, 18 had no symbolic plan; 1.3 s a task): the pair contexts
+# the symbols come from cannot see a tall column's risk (a pair's ~0.02 where plans of all objects sit at 0.45-0.49),
+# so there the dive starts at once.
 SYMBOLIC_SHARE = 0.5  # of the budget, at most, for proposals: the rest stays for the search
 
 
@@ -159,14 +164,21 @@ def checked_proposal(task: Task, oracle: Oracle, ab: Abstraction, proposals: int
     return Proposals(None, banned, info, t_sym)
 
 
+def default_proposals(task: Task) -> int:
+    """How many proposals ``task`` gets by default (``PROPOSALS``)."""
+    if len(task.objects) <= SMALL:
+        return PROPOSALS[0]
+    return PROPOSALS[2] if task.goal.use_all else PROPOSALS[1]
+
+
 def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, proposals: int | None = None,
                  refine_seconds: float | None = None) -> SearchResult:
     """The bilevel plan of ``task`` (module docstring); ``budget`` defaults to the task's, ``proposals`` to
-    ``PROPOSALS`` by the number of objects."""
+    :func:`default_proposals`."""
     t0 = time.perf_counter()
     budget = budget or task.budget
     if proposals is None:
-        proposals = PROPOSALS[len(task.objects) > SMALL]
+        proposals = default_proposals(task)
     refine = refine_seconds if refine_seconds is not None else (
         task.budget.improve_seconds if task.budget.improve_seconds is not None else REFINE_SECONDS)
     ab = discover(task, oracle)
@@ -175,14 +187,24 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
             "symbolic_seconds": round(found.seconds, 4)}
     incumbent = found.states[-1] if found.states else None
     left = max(0.0, budget.seconds - (time.perf_counter() - t0))
+    large = len(task.objects) > SMALL
     if incumbent is not None:
         b = replace(budget, seconds=min(left, refine), improve_seconds=None)
     else:
-        # large tasks: a plan early (the dive), then refined as a held proposal is (the proof rarely fits)
-        b = replace(budget, seconds=left, dive=True, improve_seconds=refine)
+        # a plan early (the dive), then refined: up to SMALL objects by the search, as a held proposal is;
+        # beyond, by the local hill climb (the search's frontier there is too wide to improve a plan in time)
+        b = replace(budget, seconds=left, dive=True, improve_seconds=0.0 if large else refine)
     result = search(task.root(), task.goal, oracle, task.actions, task.info.identity, b, incumbent=incumbent)
     if incumbent is not None:
         info["level"] = "symbolic" if result.state is incumbent else "refined"
+    elif large and result.state is not None:
+        left = max(0.0, budget.seconds - (time.perf_counter() - t0))
+        better, how = improve(result.state, task.root(), task.goal, oracle, task.actions, task.info.identity,
+                              min(left, refine))
+        info["local"] = asdict(how)
+        if better is not result.state:
+            result.state, result.score = better, task.goal.score(better)
+            mark_chosen(result.graph, graft(result.graph, better, {a: str(a) for a in task.actions}))
     result.planner = info
     result.stats.seconds = time.perf_counter() - t0
     return result
