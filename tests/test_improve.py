@@ -41,6 +41,9 @@ def test_the_neighbours_are_every_plan_one_change_away_once():
     names = {tuple(n for n, _ in c) for c in part}
     assert {("cup_10_5",), ("ball_1",), ("ball_2", "cup_10_5", "ball_1"), ("cup_10_5", "ball_2", "ball_1")} <= names
     assert ("cup_10_5", "ball_1", "ball_2") not in names  # = the line above, up to identical objects
+    one = {tuple(n for n, _ in c) for c in neighbours(steps[:1], ["ball_1", "ball_2"], twins.actions,
+                                                       twins.info.identity, use_all=False)}
+    assert len(one & {("ball_1",), ("ball_2",)}) == 1  # the cup exchanged for a ball (one of the two, identical)
 
 
 def test_replays_share_their_prefixes_and_stop_where_a_prefix_is_cut():

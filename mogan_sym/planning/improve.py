@@ -2,7 +2,7 @@
 
 A plan's neighbours are the plans one change away: two objects of different kinds swapped, one
 object moved to another position, one placement's action (slot, orientation) changed, and with
-``use_all: false`` one object left out or one more put in. All neighbours of a round are replayed
+``use_all: false`` one object left out, one exchanged for one left out, or one more put in. All neighbours of a round are replayed
 through the oracle together, one batch per depth, sharing the prefixes they have in common (a
 neighbour that first differs at step i costs only its steps from i on; one cut there -- a predicted
 collapse, a step or plan risk over the goal's limits -- costs nothing more). The finished ones are
@@ -77,7 +77,12 @@ def neighbours(steps: Steps, left: Sequence[str], actions: Sequence[Action], kin
     for i in range(n):
         if n > 1 and fresh(c := steps[:i] + steps[i + 1:]):
             yield c
-    for name in dict((kinds[x], x) for x in sorted(left)).values():  # one object of each kind left out
+    others = dict((kinds[x], x) for x in sorted(left)).values()  # one object of each kind left out
+    for i, (name, action) in enumerate(steps):  # one placed object exchanged for one left out
+        for other in others:
+            if kinds[other] != kinds[name] and fresh(c := steps[:i] + ((other, action),) + steps[i + 1:]):
+                yield c
+    for name in others:
         for i in range(n + 1):
             for a in actions:
                 if fresh(c := steps[:i] + ((name, a),) + steps[i:]):

@@ -188,16 +188,15 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
     incumbent = found.states[-1] if found.states else None
     left = max(0.0, budget.seconds - (time.perf_counter() - t0))
     large = len(task.objects) > SMALL
-    if incumbent is not None:
+    if incumbent is not None:  # (beyond SMALL too: there the climb from a held proposal lost to the search on 49
+        # of 63 development tasks, e.g. an occluded count 2 against 4, in half the time)
         b = replace(budget, seconds=min(left, refine), improve_seconds=None)
     else:
         # a plan early (the dive), then refined: up to SMALL objects by the search, as a held proposal is;
         # beyond, by the local hill climb (the search's frontier there is too wide to improve a plan in time)
         b = replace(budget, seconds=left, dive=True, improve_seconds=0.0 if large else refine)
     result = search(task.root(), task.goal, oracle, task.actions, task.info.identity, b, incumbent=incumbent)
-    if incumbent is not None:
-        info["level"] = "symbolic" if result.state is incumbent else "refined"
-    elif large and result.state is not None:
+    if large and result.state is not None and incumbent is None:
         left = max(0.0, budget.seconds - (time.perf_counter() - t0))
         better, how = improve(result.state, task.root(), task.goal, oracle, task.actions, task.info.identity,
                               min(left, refine))
@@ -205,6 +204,8 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         if better is not result.state:
             result.state, result.score = better, task.goal.score(better)
             mark_chosen(result.graph, graft(result.graph, better, {a: str(a) for a in task.actions}))
+    if incumbent is not None:
+        info["level"] = "symbolic" if result.state is incumbent else "refined"
     result.planner = info
     result.stats.seconds = time.perf_counter() - t0
     return result
