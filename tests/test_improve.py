@@ -30,7 +30,8 @@ def test_the_neighbours_are_every_plan_one_change_away_once():
     steps = tuple((n, a) for n in ("cube", "ring_9", "pole"))
     got = [tuple(n for n, _ in c) for c in neighbours(steps, [], task.actions, kinds, use_all=True)]
     # with three objects every other order is one swap or one move away, and none comes twice
-    assert sorted(got) == sorted(p for p in itertools.permutations(("cube", "ring_9", "pole")) if p != ("cube", "ring_9", "pole"))
+    order = ("cube", "ring_9", "pole")
+    assert sorted(got) == sorted(p for p in itertools.permutations(order) if p != order)
     twins = _task(["ball_1", "ball_2", "cup_10_5"])
     steps = tuple((n, a) for n in ("cup_10_5", "ball_1", "ball_2"))
     got = [tuple(n for n, _ in c) for c in neighbours(steps, [], twins.actions, twins.info.identity, use_all=True)]

@@ -2,12 +2,13 @@
 
 A plan's neighbours are the plans one change away: two objects of different kinds swapped, one
 object moved to another position, one placement's action (slot, orientation) changed, and with
-``use_all: false`` one object left out, one exchanged for one left out, or one more put in. All neighbours of a round are replayed
-through the oracle together, one batch per depth, sharing the prefixes they have in common (a
-neighbour that first differs at step i costs only its steps from i on; one cut there -- a predicted
-collapse, a step or plan risk over the goal's limits -- costs nothing more). The finished ones are
-offered to the search's own :class:`~mogan_sym.planning.search.Choice` (the least likely to fail
-within the objective's slack of the best score), and its choice is the next round's plan, until a
+``use_all: false`` one object left out, one exchanged for one left out, or one more put in. All
+neighbours of a round are replayed through the oracle together, one batch per depth, sharing the
+prefixes they have in common (a neighbour that first differs at step i costs only its steps from
+i on; one cut there -- a predicted collapse, a step or plan risk over the goal's limits -- costs
+nothing more). The finished ones are offered to the search's own
+:class:`~mogan_sym.planning.search.Choice` (the least likely to fail within the objective's slack
+of the best score), and its choice is the next round's plan, until a
 round changes nothing (a local optimum) or the time is up.
 
 Where the best-first search cannot improve a first plan in its time -- many objects, every one
@@ -17,6 +18,7 @@ matter are a few swaps deep in the order, which is where this looks.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Iterator, Mapping, Sequence
@@ -26,6 +28,7 @@ import networkx as nx
 from mogan_sym.actions import Action
 from mogan_sym.planning.goals import Goal
 from mogan_sym.planning.oracle import Oracle, Query
+from mogan_sym.planning.search import Choice
 from mogan_sym.planning.state import State
 
 Steps = tuple[tuple[str, Action], ...]
@@ -132,8 +135,6 @@ def improve(plan: State, root: State, goal: Goal, oracle: Oracle, actions: Seque
             kinds: Mapping[str, str], seconds: float) -> tuple[State, ImproveStats]:
     """The plan the hill climb ends at from ``plan`` (a finished plan from ``root``) within ``seconds``, and
     what it did. The result is ``plan`` itself when no neighbour is preferred to it."""
-    from mogan_sym.planning.search import Choice  # the search imports this module's user, not this module
-
     t0 = time.perf_counter()
     stats = ImproveStats()
     choice = Choice(goal.objective.slack)
@@ -175,16 +176,11 @@ def graft(graph: nx.DiGraph, plan: State, labels: Mapping[Action, str]) -> int:
             nid = graph.number_of_nodes()
             while nid in graph:
                 nid += 1
+            risk = 1.0 - math.prod(1.0 - p for p in plan.p_steps[: k + 1])
             graph.add_node(nid, plan=text, size=k + 1, height=round(float(plan.boxes[: k + 1, 5].max()), 4),
-                           collapsed=False, parent=node, risk=round(1.0 - _survive(plan.p_steps[: k + 1]), 4))
+                           collapsed=False, parent=node, risk=round(risk, 4))
             graph.add_edge(node, nid, object=name, action=labels[action], p_collapse=round(plan.p_steps[k], 4))
             by_plan[text] = nid
         node = by_plan[text]
     return node
 
-
-def _survive(ps: Sequence[float]) -> float:
-    out = 1.0
-    for p in ps:
-        out *= 1.0 - p
-    return out

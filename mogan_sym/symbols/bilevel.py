@@ -17,12 +17,17 @@ checks and refines, the best-first search is the fallback.
    proves optimality at once when the incumbent is as good as the bound allows). Without a
    checked proposal the search runs alone with what is left of the budget (proposals take at
    most half of it), diving for a first plan (``Budget.dive``) and refining that one for
-   ``refine_seconds`` too: the tasks that get here are the large ones the symbols could not
-   solve, where proving the optimum rarely fits the budget (12 objects: the proof ran the whole
-   20 s; the direct search, ``--planner search``, is the one that proves optima).
+   ``refine_seconds`` too: up to ``SMALL`` objects by the search, beyond by the plan-space hill
+   climb of :mod:`~mogan_sym.planning.improve` (there the search's frontier is thousands of states
+   whose bounds all beat the plan: on the development seeds its 1 s changed no plan of all objects,
+   the climb improved every one and ends at its local optimum in 0.1-0.9 s). The tasks that get
+   here are the large ones the symbols could not solve, where proving the optimum rarely fits
+   the budget (12 objects: the proof ran the whole 20 s; the direct search, ``--planner search``,
+   is the one that proves optima).
 
 ``result.planner`` says which level solved it: ``symbolic`` (the proposal is the plan),
-``refined`` (the search improved on it) or ``search`` (no proposal held); ``stats.seconds``
+``refined`` (the search improved on it) or ``search`` (no proposal held; ``local``: what the
+climb did, where it ran); ``stats.seconds``
 covers discovery, symbolic planning, checking and refinement together.
 """
 
@@ -48,7 +53,7 @@ ENGINES = ("fast-downward-opt", "fast-downward")  # A* with LM-cut (optimal unde
 SMALL = 6  # objects: up to this many, A* with LM-cut proves the cheapest plan within seconds (the bridge: ~10 s)
 OPTIMAL_SECONDS = (15.0, 0.0)  # how long A* may take (small tasks; larger ones: LAMA alone), at most half of what is left
 REFINE_SECONDS = 1.0
-PROPOSALS = (4, 1, 0)  # proposals at most: up to SMALL objects; beyond, with use_all: false; beyond, with use_all: true.
+PROPOSALS = (4, 1, 0)  # proposals at most: up to SMALL objects; beyond, use_all: false; beyond, use_all: true.
 # Beyond SMALL, LAMA plans the smaller problem without the risk counter. On the bench's sets of 10-15 objects
 # (development seeds 2-8, 126 tasks) the first proposal held on 63 of 63 tasks with use_all: false, and with
 # use_all: true none ever held (45 refuted 3-4 in a row, 18 had no symbolic plan; 1.3 s a task): the pair contexts
