@@ -148,8 +148,9 @@ def test_without_a_held_proposal_the_search_alone_plans():
 
 
 def test_without_a_held_proposal_the_first_plan_is_refined_for_the_refinement_budget_only():
-    """The fallback dives for a first plan and refines it as a held proposal is (refine_seconds), instead of
-    spending the whole budget on proving it optimal (12 objects: 20 s)."""
+    """The fallback dives for a first plan and refines it for refine_seconds only, instead of spending the whole
+    budget on proving it optimal (12 objects: 20 s); beyond six objects by the hill climb, and with more time asked
+    for, by the search after it, which here proves the plan optimal."""
     task = task_from_dict({"task": "tallest8", "objects": ["pole", "ring_12", "ring_9", "ring_8", "cup_10_5", "cup_7_5",
                                                           "ball_1", "cube"],
                            "objective": {"maximize": "height"}}, "test")  # the proof opens thousands of states
@@ -159,6 +160,7 @@ def test_without_a_held_proposal_the_first_plan_is_refined_for_the_refinement_bu
     assert quick.stats.first_plan_expanded is not None and quick.state is not None
     full = plan_bilevel(task, oracle, proposals=0, refine_seconds=60.0)  # room for the proof
     assert full.status == "optimal" and full.stats.expanded > 10 * quick.stats.expanded
+    assert full.planner["local"]["local_optimum"] and full.stats.first_plan_expanded == quick.stats.first_plan_expanded
 
 
 def test_beyond_six_objects_fast_downward_proposes_once_and_not_where_every_object_must_be_placed():

@@ -20,7 +20,9 @@ checks and refines, the best-first search is the fallback.
    ``refine_seconds`` too: up to ``SMALL`` objects by the search, beyond by the plan-space hill
    climb of :mod:`~mogan_sym.planning.improve` (there the search's frontier is thousands of states
    whose bounds all beat the plan: on the development seeds its 1 s changed no plan of all objects,
-   the climb improved every one and ends at its local optimum in 0.1-0.9 s). The tasks that get
+   the climb improved every one and ends at its local optimum in 0.1-0.9 s; where the refinement
+   time is asked for, ``refine_seconds`` or the spec's ``improve_seconds``, the search goes on from
+   the climbed plan for what is left of it). The tasks that get
    here are the large ones the symbols could not solve, where proving the optimum rarely fits
    the budget (12 objects: the proof ran the whole 20 s; the direct search, ``--planner search``,
    is the one that proves optima).
@@ -186,6 +188,7 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         proposals = default_proposals(task)
     refine = refine_seconds if refine_seconds is not None else (
         task.budget.improve_seconds if task.budget.improve_seconds is not None else REFINE_SECONDS)
+    asked = refine_seconds is not None or task.budget.improve_seconds is not None  # (not the default)
     ab = discover(task, oracle)
     found = checked_proposal(task, oracle, ab, proposals, SYMBOLIC_SHARE * budget.seconds - (time.perf_counter() - t0))
     info = {**found.info, "level": "search", "categories": len(ab.members()),
@@ -202,17 +205,36 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         b = replace(budget, seconds=left, dive=True, improve_seconds=0.0 if large else refine)
     result = search(task.root(), task.goal, oracle, task.actions, task.info.identity, b, incumbent=incumbent)
     if large and result.state is not None and incumbent is None:
-        left = max(0.0, budget.seconds - (time.perf_counter() - t0))
-        better, how = improve(result.state, task.root(), task.goal, oracle, task.actions, task.info.identity,
-                              min(left, refine))
-        info["local"] = asdict(how)
-        if better is not result.state:
-            result.state, result.score = better, task.goal.score(better)
-            mark_chosen(result.graph, graft(result.graph, better, {a: str(a) for a in task.actions}))
+        result = _climb(task, oracle, budget, result, info, min(max(0.0, budget.seconds - (time.perf_counter() - t0)),
+                                                              refine), asked)
     if incumbent is not None:
         info["level"] = "symbolic" if result.state is incumbent else "refined"
     result.planner = info
     result.stats.seconds = time.perf_counter() - t0
+    return result
+
+
+def _climb(task: Task, oracle: Oracle, budget: Budget, dive: SearchResult, info: dict, seconds: float,
+           asked: bool) -> SearchResult:
+    """The dive's plan refined within ``seconds``: by the hill climb to its local optimum, and where the refinement
+    time was asked for (``refine_seconds``, the spec's ``improve_seconds``) and some is left, by the search from the
+    climbed plan after it (which may prove it optimal). By default the climb alone: on the development seeds the
+    search's 1 s after a dive of 10-12 objects changed no plan."""
+    better, how = improve(dive.state, task.root(), task.goal, oracle, task.actions, task.info.identity, seconds)
+    info["local"] = asdict(how)
+    result = dive
+    if better is not dive.state:
+        dive.state, dive.score = better, task.goal.score(better)
+        mark_chosen(dive.graph, graft(dive.graph, better, {a: str(a) for a in task.actions}))
+    rest = seconds - how.seconds
+    if asked and rest > 0:
+        result = search(task.root(), task.goal, oracle, task.actions, task.info.identity,
+                        replace(budget, seconds=rest, improve_seconds=None), incumbent=better)
+        result.stats.first_plan_expanded = dive.stats.first_plan_expanded
+        for f in ("expanded", "generated", "oracle_calls", "merged", "cut_collapse", "cut_risk", "pruned_bound",
+                  "pruned_constraint", "finished_rejected", "oracle_seconds"):
+            setattr(result.stats, f, getattr(result.stats, f) + getattr(dive.stats, f))
+        mark_chosen(result.graph, graft(result.graph, result.state, {a: str(a) for a in task.actions}))
     return result
 
 
