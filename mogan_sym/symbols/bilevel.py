@@ -225,7 +225,9 @@ def _climb(task: Task, oracle: Oracle, budget: Budget, dive: SearchResult, info:
     result = dive
     if better is not dive.state:
         dive.state, dive.score = better, task.goal.score(better)
-        mark_chosen(dive.graph, graft(dive.graph, better, {a: str(a) for a in task.actions}))
+        leaf = graft(dive.graph, better, {a: str(a) for a in task.actions})
+        dive.graph.nodes[leaf]["score"] = round(dive.score, 6)  # a plan: the drawing ranks branches by it
+        mark_chosen(dive.graph, leaf)
     rest = seconds - how.seconds
     if asked and rest > 0:
         result = search(task.root(), task.goal, oracle, task.actions, task.info.identity,
