@@ -420,6 +420,11 @@ class Goal:
         r = self.info.reach(exact)
         return replace(r, most=min(caps)) if caps else r
 
+    def cut(self, s: State) -> bool:
+        """Whether the search cuts ``s`` at its last placement: a predicted collapse, that placement's risk at
+        ``max_risk`` or the plan's over ``max_plan_risk`` (a replayed plan is judged as the search judges it)."""
+        return s.collapsed or s.p_steps[-1] >= self.max_risk or s.risk > self.max_plan_risk + 1e-9
+
     def finished(self, s: State) -> bool:
         """Whether ``s`` may end a plan (everything placed, or anything when not ``use_all``)."""
         return s.size > 0 and (not self.use_all or not s.left)

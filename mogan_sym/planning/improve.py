@@ -32,7 +32,6 @@ from mogan_sym.planning.search import Choice
 from mogan_sym.planning.state import State
 
 Steps = tuple[tuple[str, Action], ...]
-EPS = 1e-9
 
 
 @dataclass
@@ -46,11 +45,13 @@ class ImproveStats:
 
 
 def neighbours(steps: Steps, left: Sequence[str], actions: Sequence[Action], kinds: Mapping[str, str],
-               use_all: bool) -> Iterator[Steps]:
+               use_all: bool, seen: set[tuple] | None = None) -> Iterator[Steps]:
     """The plans one change away from ``steps`` (see the module docstring); ``left``: the objects it leaves out.
-    Plans equal up to identical objects in swapped order come once."""
+    Plans equal up to identical objects in swapped order come once, and none whose key (kinds and actions) is
+    in ``seen``, which gets the keys of those yielded."""
     n = len(steps)
-    seen = {_kind_key(steps, kinds)}
+    seen = set() if seen is None else seen
+    seen.add(_kind_key(steps, kinds))
 
     def fresh(cand: Steps) -> bool:
         k = _kind_key(cand, kinds)
@@ -105,10 +106,6 @@ class Replayer:
         self.cache: dict[Steps, State | None] = {(): root}  # None: cut
         self.predictions = 0
 
-    def cut(self, s: State) -> bool:
-        g = self.goal
-        return s.collapsed or s.p_steps[-1] >= g.max_risk or s.risk > g.max_plan_risk + EPS
-
     def run(self, plans: Sequence[Steps]) -> list[State | None]:
         """The final state of each plan (None: cut on the way)."""
         depth = 0
@@ -126,7 +123,7 @@ class Replayer:
                 self.predictions += len(outs)
                 for pre, q, o in zip(need, need.values(), outs):
                     child = q.state.then(q.name, q.action, o, self.kinds)
-                    self.cache[pre] = None if self.cut(child) else child
+                    self.cache[pre] = None if self.goal.cut(child) else child
             alive = [p for p in alive if len(p) > depth and self.cache[p[:depth]] is not None]
         return [self.cache.get(p) for p in plans]  # absent: a prefix of it was cut
 
@@ -145,8 +142,7 @@ def improve(plan: State, root: State, goal: Goal, oracle: Oracle, actions: Seque
     while time.perf_counter() - t0 < seconds:
         steps = tuple(zip(current.names, current.actions))
         left = [n for n in root.left if n not in current.names]
-        cands = [c for c in neighbours(steps, left, actions, kinds, goal.use_all) if _kind_key(c, kinds) not in tried]
-        tried.update(_kind_key(c, kinds) for c in cands)
+        cands = list(neighbours(steps, left, actions, kinds, goal.use_all, seen=tried))
         if not cands:
             stats.local_optimum = True
             break

@@ -77,7 +77,7 @@ def check(task: Task, states: list[State]) -> tuple[bool, int | None]:
     """Whether the replayed plan is one the search would accept, and the first failing step."""
     goal = task.goal
     for j, s in enumerate(states):
-        if s.collapsed or s.p_steps[-1] >= goal.max_risk or s.risk > goal.max_plan_risk + 1e-9:
+        if goal.cut(s):
             return False, j
     final = states[-1] if states else None
     if final is None or not goal.finished(final) or goal.violated(final):
