@@ -5,7 +5,10 @@ The planner side sees only the depth image and the boxes it believes in
 (:func:`mogan_sym.perception.compound.observe_tops`): each object is observed right after its
 placement; one hidden from the camera then (or cut off at the image edge) keeps its predicted
 box. The scene is the world being acted on; it judges the result at the end exactly as
-:func:`mogan_sym.verify.execute` does (the promise: the last plan's prediction).
+:func:`mogan_sym.verify.execute` does. The promise is the first plan's prediction (what the user
+was told); the last re-plan's prediction, with the executed steps as observed, is judged beside it
+("as re-planned"), so an oracle that is wrong on every placement cannot keep its promise by
+being corrected step by step.
 """
 
 from __future__ import annotations
@@ -108,6 +111,7 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
                     sim.resume()
 
         plan = first if first is not None else replan(belief)
+        promised = plan  # what the user was promised: judged against, whatever the re-plans make of it
         framing = None if plan is None else view_box(plan)  # the first plan's compound frames every side view
         while plan is not None and belief.size < plan.size:
             j = belief.size
@@ -140,7 +144,7 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
         if sim is not None:
             sim.close()
     final = plan if plan is not None else belief
-    v = judge_measured(task, final, measured, vsteps, frame, seed)
+    v = judge_measured(task, final, measured, vsteps, frame, seed, promised=promised)
     v.pictures = Pictures(frame, sides) if pictures else None
     return ClosedLoopRun(v, steps, replans, changes, time.perf_counter() - t0, final)
 

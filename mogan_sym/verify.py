@@ -4,9 +4,11 @@ measured state with the same predicates the planner used on its predictions."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Iterator, Sequence
 
 import numpy as np
 
+from mogan_sym.actions import Action
 from mogan_sym.perception.crops import segment_by_mask
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
@@ -48,6 +50,9 @@ class Verification:
     state: State = field(repr=False)
     constraints: list[dict] = field(default_factory=list)  # per constraint: holds, measured and predicted value
     pictures: object = field(default=None, repr=False)  # reporting.pictures.Pictures, when asked for
+    # closed loop: the promise is the first plan's prediction; the last re-plan's (its steps as observed) beside it
+    replanned: float | None = None
+    replanned_kept: bool | None = None
 
     @property
     def success(self) -> bool:
@@ -58,7 +63,9 @@ class Verification:
         return {"seed": self.seed, "success": self.success, "goal_met": self.goal_met,
                 "promise_kept": self.promise_kept, "value": r(self.value), "predicted": r(self.predicted),
                 "violated": self.violated, "visible": self.visible, "height": round(self.state.height, 4),
-                "constraints": self.constraints, "steps": [s.to_dict() for s in self.steps]}
+                "constraints": self.constraints, "steps": [s.to_dict() for s in self.steps],
+                **({"as_replanned": {"predicted": r(self.replanned), "promise_kept": self.replanned_kept}}
+                   if self.replanned_kept is not None else {})}
 
 
 def execute(task: Task, plan: State, seed: int, pictures: bool = False) -> Verification:
@@ -66,23 +73,45 @@ def execute(task: Task, plan: State, seed: int, pictures: bool = False) -> Verif
     ``pictures``, keep the top frame and a side view after every placement)."""
     from mogan_sym.reporting.pictures import Pictures, view_box
 
-    kinds = task.info.identity
     measured = task.root()
     steps: list[Step] = []
     sides = []
     with Scene(task.inventory, list(task.objects), seed=seed) as scene:
-        for j, (name, action) in enumerate(zip(plan.names, plan.actions)):
-            pl = scene.place(name, action)
-            measured = measured_child(measured, name, action, pl, kinds)
+        for j, measured in placed(scene, task, plan.names, plan.actions):
             steps.append(step_of(plan, j, measured))
             if pictures:
                 sides.append(scene.render_side(view_box(plan)))
-            if pl.e3:
-                break
         frame = scene.render()
     v = judge_measured(task, plan, measured, steps, frame, seed)
     v.pictures = Pictures(frame, sides) if pictures else None
     return v
+
+
+def placed(scene: Scene, task: Task, names: Sequence[str], actions: Sequence[Action]) -> Iterator[tuple[int, State]]:
+    """Place ``names`` with ``actions`` in ``scene`` one by one, yielding (step, the measured state
+    after it); the execution stops after a placement that collapsed.
+
+    This is the one execution path of verification and of the robust protocol's enumeration
+    (:mod:`mogan_sym.evaluation.draws`): a fresh scene of the same objects and seed gives the
+    same measurements bit for bit, so an order's draws are the same wherever it is executed."""
+    kinds = task.info.identity
+    measured = task.root()
+    for j, (name, action) in enumerate(zip(names, actions)):
+        pl = scene.place(name, action)
+        measured = measured_child(measured, name, action, pl, kinds)
+        yield j, measured
+        if pl.e3:
+            return
+
+
+def measure(task: Task, names: Sequence[str], actions: Sequence[Action], seed: int) -> State:
+    """The measured state after executing ``names`` with ``actions`` in a fresh scene seeded
+    ``seed`` (what :func:`execute` judges, without its pictures and top-camera frame)."""
+    measured = task.root()
+    with Scene(task.inventory, list(task.objects), seed=seed) as scene:
+        for _, measured in placed(scene, task, names, actions):
+            pass
+    return measured
 
 
 def measured_child(measured: State, name: str, action, placement, kinds) -> State:
@@ -98,9 +127,13 @@ def step_of(plan: State, j: int, measured: State) -> Step:
                 float(plan.boxes[j, 2]), float(measured.boxes[j, 2]), err, plan.p_steps[j], measured.collapsed)
 
 
-def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], frame, seed: int) -> Verification:
+def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], frame, seed: int,
+                   promised: State | None = None) -> Verification:
     """The verdicts on a built compound: the goal on the measured state, the promise against the
-    plan's prediction, the top camera's view of it (``frame``, after the last placement)."""
+    plan's prediction, the top camera's view of it (``frame``, after the last placement).
+
+    ``promised`` (closed loop): the plan first promised, before any re-plan; the promise is then
+    judged against it, and against ``plan`` (the last re-plan, its executed steps as observed) beside it."""
     segments = segment_by_mask(frame)
     seen = {n for n, m in segments.items() if m.sum() >= VISIBLE_PIXELS}
     visible = sum(n in seen for n in measured.names)
@@ -108,7 +141,8 @@ def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], 
     complete = measured.size == plan.size and not measured.collapsed  # execution stops at a collapse
     violated = goal.violated(measured) if complete else ["collapse"]
     value = obj.measure(measured) if complete else None
-    predicted = obj.measure(plan)
+    replanned = obj.measure(plan)
+    predicted = replanned if promised is None else obj.measure(promised)
     kept = obj.promise_kept(predicted, value)
     met = not violated
     if kept is False and complete:
@@ -119,4 +153,7 @@ def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], 
         m, p = (c.measure(measured) if complete else None), c.measure(plan)
         checks.append({"constraint": c.describe(), "holds": bool(complete and c.holds(measured)),
                        "measured": None if m is None else round(m, 4), "predicted": None if p is None else round(p, 4)})
-    return Verification(seed, met, kept, value, predicted, violated, steps, visible, measured, checks)
+    v = Verification(seed, met, kept, value, predicted, violated, steps, visible, measured, checks)
+    if promised is not None:
+        v.replanned, v.replanned_kept = replanned, obj.promise_kept(replanned, value)
+    return v

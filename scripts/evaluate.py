@@ -2,26 +2,35 @@
 """Evaluate the shipped models, judged in simulation.
 
     python scripts/evaluate.py prediction [--test data/test] [--json] [--plot results/prediction.png]
-    python scripts/evaluate.py plans [--models mogan,mds] [--sizes 2-5] [--configs 10] [--seed S] [--json]
-        [--closed-loop]
-    python scripts/evaluate.py bridge [--json] [--closed-loop] [--bridge-models mogan,mogaan,moffan]
-    python scripts/evaluate.py all [--quick]          # -> results/REPORT.md
+    python scripts/evaluate.py plans [--protocol robust|one-draw] [--tier paper|large] [--models mogan,mds]
+        [--seed S[,S...]] [--draws 8] [--closed-loop] [--json]
+    python scripts/evaluate.py bridge [--protocol robust|one-draw] [--sets N] [--bridge-models mogan,mogaan,moffan]
+        [--closed-loop] [--json]
+    python scripts/evaluate.py all [--quick]          # -> docs/results.md with its plots
 
 ``prediction``: error per tower size on the fixed test sets (paper Table IV; collect them once
 with scripts/collect_testset.py) beside the data's floor, then the worst (object below, object
 placed) kind pairs and the error by depth below the top. ``plans``: plan success per task and
 size (paper Table III) with a random-plan row. ``bridge``: the ablation (paper Table V).
-``--closed-loop`` executes each learned model's plan one placement at a time, observing the
-compound with the depth camera and re-planning the rest (same tables, cell by cell comparable).
-A model name ``NAME-single`` is the first member of NAME's ensemble alone; ``sim`` plans with the
-simulator oracle (seeded by the protocol, not by the verification seeds; closed loop:
-re-planning over the executed scene itself); ``optimum`` is no planner but the enumeration's own
-best robust order, executed like every plan: what the protocol lets an open-loop plan reach.
-Cells split failures into ``goal_not_met`` and ``short_of_optimum``; ``plans`` also writes every
-plan's outcome to <out>/plan_tasks.json (model, task, size, set, success, goal met, value, optimum).
-``all`` runs everything into results/REPORT.md; ``--quick`` (fixed seed, 54 tasks at sizes
-2-4, 3 bridges) exits 1 if MOGAN's plan success is below the gate (evaluation.QUICK) or not
-ahead of random orders.
+
+Two protocols judge the same tasks and plans. ``robust`` (the default): every order of a set
+executed under the same ``--draws`` fresh-scene noise draws as the plans; a plan succeeds when it
+meets the goal in at least half of them with its median within tolerance of the best such median
+(tasks no order meets in half the draws have no reference and are counted apart). ``one-draw``:
+the paper-continuity protocol, a plan executed under one noise seed against the best three-draw
+median. Every total carries its Wilson 95 % interval; every pair of models gets an exact McNemar
+test on the same tasks; ``--seed 11,12`` pools seeds (tasks paired within each seed).
+
+Tiers (``--tier``): ``paper`` (sizes 2-5, 10 sets), ``large`` (sizes 6-8, 10 sets, a best-found
+reference). ``--closed-loop`` executes each learned model's plan one placement at a time,
+observing the compound with the depth camera and re-planning the rest. A model name
+``NAME-single`` is the first member of NAME's ensemble alone; ``sim`` plans with the simulator
+oracle (seeded by the protocol, never by the verification's draws; closed loop: re-planning over
+the executed scene itself); ``optimum`` is no planner but the one-draw enumeration's best robust
+order, executed like every plan. ``plans`` also writes every plan's outcome to <out>/plan_tasks.json.
+``all`` runs everything into docs/results.md; ``--quick`` (a fixed seed, 54 tasks at sizes 2-4 under
+the robust protocol with 4 draws, 3 bridges) exits 1 if MOGAN's plan success is below the gate
+(evaluation.suite.QUICK) or not ahead of random orders.
 """
 
 from __future__ import annotations
@@ -42,33 +51,50 @@ def loop_line(r: dict, a: argparse.Namespace) -> None:
               file=sys.stderr if a.json else sys.stdout)
 
 
+def seed_list(text: str) -> list[int]:
+    """``"11,12"`` -> [11, 12] (argparse type for --seed)."""
+    return [int(t) for t in text.split(",") if t.strip()]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["prediction", "plans", "bridge", "all"], help='prediction error, plan success, the bridge ablation, or all of them with REPORT.md')
+    ap.add_argument("what", choices=["prediction", "plans", "bridge", "all"], help='prediction error, plan success, the bridge ablation, or all of them into docs/results.md')
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--plot", default=None, help="where to write the plot (default results/<what>.png)")
+    ap.add_argument("--plot", default=None, help="where to write the plot (default <out>/<what>.png)")
+    ap.add_argument("--protocol", choices=("robust", "one-draw"), default="robust",
+                    help="plans/bridge: judged on --draws fresh noise draws against the best majority median "
+                         "(robust), or on one draw against the best three-draw median (one-draw, the paper's)")
+    ap.add_argument("--draws", type=int, default=8, help="robust protocol: noise draws per plan (default 8)")
+    ap.add_argument("--tier", choices=("paper", "large"), default="paper",
+                    help="plans: sizes 2-5 enumerated (paper) or sizes 6-8 with a best-found reference (large)")
     ap.add_argument("--models", default="mogan,mds", help='comma-separated models to plan with (plans; sim: the simulator oracle; optimum: the '
                          "enumerated best order itself)")
-    ap.add_argument("--sizes", type=size_range, default=[2, 3, 4, 5], help='compound sizes, e.g. 2-5')
-    ap.add_argument("--configs", type=int, default=10, help="object sets per size")
-    ap.add_argument("--seed", type=int, default=0, help="the protocol's seed (object sets, spawn places, noise)")
+    ap.add_argument("--sizes", type=size_range, default=None, help="compound sizes, e.g. 2-5 (default: the tier's)")
+    ap.add_argument("--configs", type=int, default=None, help="object sets per size (default: the tier's, 10)")
+    ap.add_argument("--seed", type=seed_list, default=None, help="the protocol's seed (object sets, spawn places, "
+                    "search noise); a list 11,12 runs each and pools them (default 0; all: 11,12, the report seeds)")
     ap.add_argument("--no-random", action="store_true", help="leave out the random-plan row")
     ap.add_argument("--quick", action="store_true", help="CI's small run; exit 1 below its threshold or not ahead of random orders")
-    ap.add_argument("--out", default="results", help='folder for JSON, REPORT.md and plots')
+    ap.add_argument("--out", default="results", help='folder for JSON, plots and plan_tasks.json (all: docs/)')
+    ap.add_argument("--cache", default="data/cache/draws",
+                    help="robust protocol: a folder keeping each set's executions under each draw (they do not "
+                         "depend on the model); 'none' keeps nothing")
     ap.add_argument("--test", default="data/test", help="the fixed test sets (scripts/collect_testset.py)")
     ap.add_argument("--closed-loop", action="store_true",
                     help="plans/bridge: execute each learned model's plan closed loop (observe, re-plan after "
                          "every placement); same layout as open loop")
     ap.add_argument("--planner", choices=("search", "bilevel"), default="search",
                     help="plans: the planner (bilevel: Fast Downward over the learned symbols, checked and refined)")
+    ap.add_argument("--sets", type=int, default=None,
+                    help="bridge: how many bridge tasks (default 30 under the robust protocol, 10 under one-draw)")
     ap.add_argument("--bridge-models", default="mogan,mogaan,moffan",
-                    help="bridge: the models compared (sim: the simulator oracle's own plans, 300 s a search)")
+                    help="bridge: the models compared (random: random orders and actions; sim: the simulator "
+                         "oracle's own plans, 300 s a search)")
     ap.add_argument("--improve-expansions", type=int, default=None,
                     help="bridge: how many more states each search expands once it has a plan (default 13000; "
                          "the protocol's budget does not depend on the machine)")
     ap.add_argument("--budget", type=float, default=None,
-                    help="bridge: instead, seconds each search goes on improving a plan once it has one (the "
-                         "protocol until 2026-12-15: 10)")
+                    help="bridge: instead, seconds each search goes on improving a plan once it has one")
     ap.add_argument("--constraint-doubt", action="store_true",
                     help="bridge: the specs' constraint_doubt (a plan's risk counts the chance that its legs "
                          "come out uneven under the model's spread)")
@@ -81,13 +107,20 @@ def main() -> int:
     a = ap.parse_args()
     if a.confidence is not None and not 0.5 <= a.confidence < 1:
         ap.error(f"--confidence: {a.confidence:g} is not in [0.5, 1)")
+    if a.draws < 1:
+        ap.error(f"--draws: {a.draws} must be at least 1")
     use_backend(a)
+    if a.what != "all":
+        a.seed = a.seed or [0]
     from mogan_sym.evaluation import suite as ev
-    from mogan_sym.evaluation.plan_report import bridge_text, plan_text, plot_plans, robust_text
-    from mogan_sym.evaluation.plan_runs import run_bridges, run_plans
+    from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
+    from mogan_sym.evaluation.plan_report import bridge_text, paired_text, plan_text, plot_plans, robust_text
+    from mogan_sym.evaluation.plan_runs import PlanRun, json_results, pooled, run_plans
     from mogan_sym.evaluation.prediction_report import plot_tables
+    from mogan_sym.evaluation.tiers import BRIDGE_SETS, TIERS
 
     out = Path(a.out)
+    cache = None if a.cache == "none" else Path(a.cache)
     if a.what == "prediction":
         details = ev.prediction_details(test=a.test)
         result = ev.prediction(details=details)
@@ -100,33 +133,50 @@ def main() -> int:
         plot_tables(a.plot or out / "prediction.png", result)
         return 0
     if a.what == "plans":
-        models = [m for m in a.models.split(",") if m] + ([] if a.no_random else ["random"])
-        r = run_plans(models, a.sizes, a.configs, a.seed, closed_loop=a.closed_loop, max_plan_risk=a.max_plan_risk,
-                      planner=a.planner, confidence=a.confidence)
+        tier = TIERS[a.tier]
+        models = tuple(m for m in a.models.split(",") if m) + (() if a.no_random else ("random",))
+        runs = [run_plans(PlanRun(models, tuple(a.sizes or tier.sizes), a.configs or tier.configs, seed,
+                                  protocol=a.protocol, draws=a.draws, exhaustive=tier.exhaustive,
+                                  closed_loop=a.closed_loop, planner=a.planner, max_plan_risk=a.max_plan_risk,
+                                  confidence=a.confidence, cache=cache))
+                for seed in a.seed]
+        r = runs[0] if len(runs) == 1 else pooled(runs)
         plot_plans(a.plot or out / "plans.png", r["results"])
         out.mkdir(parents=True, exist_ok=True)  # every plan's outcome, for comparing models task by task
         (out / "plan_tasks.json").write_text(json.dumps(r["plans"]))
         loop_line(r, a)
         if a.json:
-            print(json.dumps(r["results"]))
+            print(json.dumps(json_results(r)))
         else:
             loop = " (closed loop)" if a.closed_loop else ""
-            print(plan_text(r["results"], f"Plan success (paper Table III layout), judged in PyBullet{loop}"))
-            print(robust_text(r["results"]))
+            seeds = ",".join(map(str, a.seed))
+            what = (f"robust protocol, {r['draws']} draws" if a.protocol == "robust" else "one-draw protocol")
+            print(plan_text(r["results"], f"Plan success (paper Table III layout), {what}, tier {tier.name}, "
+                                          f"seed {seeds}, judged in PyBullet{loop}"))
+            print(paired_text(r["stats"]))
+            if a.protocol == "one-draw":
+                print(robust_text(r["results"]))
         return 0
     if a.what == "bridge":
-        r = run_bridges([m for m in a.bridge_models.split(",") if m], 10, a.seed, closed_loop=a.closed_loop,
-                        budget_seconds=a.budget, improve_expansions=a.improve_expansions,
-                        constraint_doubt=a.constraint_doubt)
+        sets = a.sets or BRIDGE_SETS[a.protocol]
+        runs = [run_bridges(BridgeRun(tuple(m for m in a.bridge_models.split(",") if m), sets, seed,
+                                      protocol=a.protocol, draws=a.draws, closed_loop=a.closed_loop,
+                                      budget_seconds=a.budget, improve_expansions=a.improve_expansions,
+                                      constraint_doubt=a.constraint_doubt))
+                for seed in a.seed]
+        r = runs[0] if len(runs) == 1 else pooled_bridges(runs)
         loop_line(r, a)
         if a.json:
-            print(json.dumps({m: {k: v for k, v in c.items() if k != "seconds"} for m, c in r["results"].items()}))
+            print(json.dumps(json_results(r)))
         else:
-            print(bridge_text(r["results"]) + (" (closed loop)" if a.closed_loop else ""))
+            print(bridge_text(r["results"], r["stats"]) + (" (closed loop)" if a.closed_loop else ""))
+            print(paired_text(r["stats"]))
         return 0
-    numbers = ev.report(out, quick=a.quick, seed=a.seed, configs=a.configs)
+    seeds = tuple(a.seed or (11, 12))
+    numbers = ev.report(Path("docs") if a.out == "results" and not a.quick else out, quick=a.quick, seeds=seeds,
+                        cache=cache, draws=a.draws)
     rate, chance = numbers["mogan_success"], numbers["random_success"]
-    print(f"wrote {out / 'REPORT.md'}: MOGAN plan success {rate:.1%}, random orders {chance:.1%} "
+    print(f"wrote {numbers['path']}: MOGAN plan success {rate:.1%}, random orders {chance:.1%} "
           f"({numbers['seconds']} s)")
     if a.quick and rate < ev.QUICK["threshold"]:
         print(f"error: MOGAN plan success {rate:.1%} is below {ev.QUICK['threshold']:.0%}", flush=True)
@@ -135,6 +185,23 @@ def main() -> int:
         print(f"error: MOGAN plan success {rate:.1%} is not ahead of random orders ({chance:.1%})", flush=True)
         return 1
     return 0
+
+
+def pooled_bridges(runs: list[dict]) -> dict:
+    """Several seeds' bridge runs as one (cells summed, plans joined, statistics anew)."""
+    from mogan_sym.evaluation.plan_runs import statistics
+
+    results: dict = {}
+    for r in runs:
+        for m, c in r["results"].items():
+            into = results.setdefault(m, {})
+            for k, v in c.items():
+                into[k] = into.get(k, 0) + v
+    plans = [p for r in runs for p in r["plans"]]
+    return {**runs[0], "seed": [r["seed"] for r in runs], "results": results, "plans": plans,
+            "stats": statistics(plans, list(results)),
+            "execution": {k: (all(r["execution"][k] for r in runs) if k == "closed_loop"
+                              else sum(r["execution"].get(k, 0) for r in runs)) for k in runs[0]["execution"]}}
 
 
 if __name__ == "__main__":

@@ -23,3 +23,10 @@ def kill_after_chunks(cmd: list[str], out: Path, chunks: int = 2, timeout: float
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     return json.loads((out / "manifest.json").read_text())["chunks"]
+
+
+def chunk_files(out: Path, chunks: dict) -> dict[str, tuple[int, int]]:
+    """(inode, modification time) of each finished chunk's file: a resumed collection must leave them as
+    written (recomputing a finished chunk writes a new file)."""
+    out = Path(out)
+    return {c["file"]: ((out / c["file"]).stat().st_ino, (out / c["file"]).stat().st_mtime_ns) for c in chunks.values()}

@@ -11,7 +11,7 @@ import pytest
 from mogan_sym import backends
 from mogan_sym.collection.exploration import collect
 from mogan_sym.errors import MoganError
-from tests.collect_helpers import kill_after_chunks
+from tests.collect_helpers import chunk_files, kill_after_chunks
 
 ray = pytest.importorskip("ray")  # the optional extra: pip install -e '.[ray]' (CI installs it)
 
@@ -47,6 +47,7 @@ def test_a_killed_ray_collection_resumes_to_the_same_hash(local_ref, tmp_path):
            f"collect({str(out)!r}, {POINTS}, seed=9, workers=2, chunk_episodes=2, progress=False)"]
     have = kill_after_chunks(cmd, out, timeout=120.0)
     assert len(have) >= 2 and sum(c["points"] for c in have.values()) < POINTS  # killed mid-way
+    files = chunk_files(out, have)
     backends.configure("ray")
     try:
         r = collect(out, POINTS, seed=9, workers=2, chunk_episodes=2, progress=False)
@@ -54,16 +55,17 @@ def test_a_killed_ray_collection_resumes_to_the_same_hash(local_ref, tmp_path):
         backends.configure("local")
         ray.shutdown()
     assert (r.points, r.sha256) == (local_ref.points, local_ref.sha256)
+    assert chunk_files(out, have) == files  # the finished chunks kept, not computed again
 
 
 @pytest.mark.ray
 def test_plan_evaluation_on_ray_equals_local():
-    from mogan_sym.evaluation.plan_runs import run_plans
+    from mogan_sym.evaluation.plan_runs import PlanRun, run_plans
 
-    local = run_plans(["mds", "random"], [2], 1, seed=5, workers=2)
+    local = run_plans(PlanRun(("mds", "random"), (2,), 1, seed=5, workers=2))
     backends.configure("ray")
     try:
-        on_ray = run_plans(["mds", "random"], [2], 1, seed=5, workers=2)
+        on_ray = run_plans(PlanRun(("mds", "random"), (2,), 1, seed=5, workers=2))
     finally:
         backends.configure("local")
         ray.shutdown()

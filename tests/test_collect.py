@@ -13,7 +13,7 @@ from mogan_sym.collection.exploration import collect, run_episode
 from mogan_sym.data import load_dataset
 from mogan_sym.data.stats import dataset_stats
 from mogan_sym.errors import DatasetError
-from tests.collect_helpers import kill_after_chunks
+from tests.collect_helpers import chunk_files, kill_after_chunks
 
 ROOT = Path(__file__).resolve().parent.parent
 POINTS = 40
@@ -69,8 +69,10 @@ def test_resume_after_sigkill(reference, tmp_path):
            f"collect({str(out)!r}, {POINTS}, seed=7, workers=1, chunk_episodes=2, progress=False)"]
     have = kill_after_chunks(cmd, out)
     assert len(have) >= 2 and sum(c["points"] for c in have.values()) < POINTS  # killed mid-way
+    files = chunk_files(out, have)
     r = collect(out, POINTS, seed=7, workers=2, chunk_episodes=2, progress=False)
     assert (r.points, r.sha256) == (ref.points, ref.sha256)
+    assert {f: chunk_files(out, have)[f] for f in files} == files  # the finished chunks kept, not computed again
 
 
 def test_more_points_extend_and_fewer_points_are_a_prefix(reference, tmp_path):

@@ -8,7 +8,8 @@ from mogan_sym.inventory import load_inventory
 from mogan_sym.evaluation.plan_protocol import (VERIFY_SEEDS, ObjectSet, _enumerate_job, best_order, enumerate_set, judged,
                                  optimum, plan_state, task_specs, tolerance)
 from mogan_sym.evaluation.plan_report import plan_rows
-from mogan_sym.evaluation.plan_runs import run_plans
+from mogan_sym.evaluation.plan_runs import OPTIMUM
+from mogan_sym.evaluation.plan_runs import PlanRun, json_results, pooled, run_plans
 from mogan_sym.planning.spec import task_from_dict
 
 
@@ -40,7 +41,7 @@ def test_optimum_judge_and_tolerances():
 
 
 def test_run_plans_counts_every_task_once():
-    r = run_plans(["mogan", "random"], [2], 1, seed=3, workers=1)
+    r = run_plans(PlanRun(("mogan", "random"), (2,), 1, seed=3, workers=1))
     for model in ("mogan", "random"):
         cells = [c["2"] for c in r["results"][model].values()]
         assert len(cells) == 6 and all(c["total"] == 1 for c in cells)
@@ -55,8 +56,8 @@ def test_run_plans_counts_every_task_once():
 
 
 def test_closed_loop_rows_have_the_open_loop_layout():
-    opened = run_plans(["mogan", "random"], [2], 1, seed=3, workers=1)
-    closed = run_plans(["mogan", "random"], [2], 1, seed=3, workers=1, closed_loop=True)
+    opened = run_plans(PlanRun(("mogan", "random"), (2,), 1, seed=3, workers=1))
+    closed = run_plans(PlanRun(("mogan", "random"), (2,), 1, seed=3, workers=1, closed_loop=True))
     assert closed["execution"]["closed_loop"] and closed["execution"]["runs"] == 6 * len(VERIFY_SEEDS)
     assert closed["execution"]["replans"] >= 6  # one re-plan after the first of two placements, per run
     for model in ("mogan", "random"):
@@ -69,8 +70,8 @@ def test_closed_loop_rows_have_the_open_loop_layout():
 def test_the_simulator_row_open_and_closed_loop():
     """``sim`` plans with the simulator oracle (the protocol's seed, apart from the verification
     seeds); closed loop it is the ceiling, re-planning over the executed scene."""
-    opened = run_plans(["sim"], [2], 1, seed=3, workers=1)
-    closed = run_plans(["sim"], [2], 1, seed=3, workers=1, closed_loop=True)
+    opened = run_plans(PlanRun(("sim",), (2,), 1, seed=3, workers=1))
+    closed = run_plans(PlanRun(("sim",), (2,), 1, seed=3, workers=1, closed_loop=True))
     for r in (opened, closed):
         cells = [c["2"] for c in r["results"]["sim"].values()]
         assert len(cells) == 6 and sum(c["success"] for c in cells) >= 5
@@ -87,18 +88,18 @@ def test_the_optimum_row_executes_the_enumerated_best_order():
     assert best_order(tall, orders)[0][0].names == ("ring_9", "pole")  # the pole stands on the ring
     assert best_order(short, orders)[0][0].names == ("pole", "ring_9")  # the ring slides over the pole
     assert best_order(tall, []) is None
-    r = run_plans(["optimum", "random"], [2], 2, seed=3, workers=1)
+    r = run_plans(PlanRun(("optimum", "random"), (2,), 2, seed=3, workers=1))
     cells = [c["2"] for c in r["results"]["optimum"].values()]
     assert sum(c["success"] for c in cells) >= 11 and sum(c["no_plan"] for c in cells) == 0
     for per in r["results"].values():
         for c in per.values():
             assert c["2"]["failure"] == c["2"]["goal_not_met"] + c["2"]["short_of_optimum"]
     with pytest.raises(ValueError, match="optimum"):
-        run_plans(["optimum"], [2], 1, seed=3, workers=1, exhaustive=False)
+        PlanRun(("optimum",), (2,), 1, seed=3, workers=1, exhaustive=False)
 
 
 def test_the_bridge_protocol_budget_counts_states_not_seconds():
-    from mogan_sym.evaluation.plan_runs import bridge_specs
+    from mogan_sym.evaluation.bridge_runs import bridge_specs
 
     new, old = bridge_specs(3, 0), bridge_specs(3, 0, budget_seconds=10.0)
     assert [s["objects"] for s in new] == [s["objects"] for s in old]  # the same ten tasks as before
@@ -113,9 +114,9 @@ def test_the_bridge_protocol_budget_counts_states_not_seconds():
 def test_the_simulator_row_of_the_bridge_ablation():
     """``sim`` in the bridge ablation plans with the simulator oracle (its first plan is as safe as
     any: risks are 0 or 1) and is judged like every model; seed 1's first bridge it finds at once."""
-    from mogan_sym.evaluation.plan_runs import run_bridges
+    from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
 
-    r = run_bridges(["sim"], 1, seed=1, workers=1)
+    r = run_bridges(BridgeRun(("sim",), 1, seed=1, workers=1))
     assert r["results"]["sim"]["success"] == 1 and r["results"]["sim"]["total"] == 1
     (p,) = r["plans"]
     assert len(p["plan"]) == 6 and p["expanded"] < 100
@@ -134,3 +135,34 @@ def test_an_evaluation_run_sets_the_risk_limit_and_confidence_of_every_task():
         assert goal.max_plan_risk == 0.3 and goal.objective.confidence == 0.9
         assert goal.objective.z > 1.28
     assert "confidence" not in specs["tallest"]["objective"]  # the protocol's own specs are left as they are
+
+
+def test_the_robust_protocol_judges_every_plan_on_the_same_draws(tmp_path):
+    """Robust protocol on one set of two objects, 4 draws: the tasks' references come from every
+    order's draws, the open-loop plans reuse them (nothing executed again), the optimum order and
+    MOGAN succeed, and the layout carries the intervals and the paired tests; a second run reads the
+    enumeration from the cache and gives the same table."""
+    run = PlanRun(("mogan", OPTIMUM, "random"), (2,), 1, seed=3, protocol="robust", draws=4, workers=1,
+                  cache=tmp_path)
+    r = run_plans(run)
+    assert r["protocol"] == "robust" and r["draws"] == 4
+    cells = {m: [c["2"] for c in r["results"][m].values()] for m in ("mogan", OPTIMUM, "random")}
+    for m, cs in cells.items():
+        assert all(c["total"] + c["no_reference"] == 1 for c in cs)
+        assert all(c["failure"] == c["goal_not_met"] + c["short_of_reference"] for c in cs)
+    assert sum(c["success"] for c in cells[OPTIMUM]) >= 5 and sum(c["success"] for c in cells["mogan"]) >= 5
+    assert r["seconds"]["verify"] < 5  # every plan is an enumerated order: looked up, not executed
+    wins = [p["wins"] for p in r["plans"] if p["wins"] is not None]
+    assert wins and all(0 <= w <= 4 for w in wins)
+    j = json_results(r)
+    assert set(j["mogan"]["wilson"]) >= {"low", "high", "successes", "total"}
+    assert {(p["a"], p["b"]) for p in j["mogan"]["mcnemar"]} == {("mogan", OPTIMUM), ("mogan", "random")}
+    assert any(tmp_path.glob("draw-*.pkl")) and any(tmp_path.glob("sets-*.pkl"))
+    again = run_plans(run)
+    timeless = lambda res: {m: {t: {k: {f: v for f, v in c.items() if f != "seconds"} for k, c in cs.items()}  # noqa: E731
+                                for t, cs in per.items()} for m, per in res["results"].items()}
+    assert timeless(again) == timeless(r) and again["seconds"]["enumerate"] < r["seconds"]["enumerate"]
+    other = {**again, "seed": 4, "plans": [{**p, "seed": 4} for p in again["plans"]]}  # as if another seed's
+    both = pooled([r, other])
+    assert both["results"]["mogan"]["tallest"]["2"]["total"] == 2 * r["results"]["mogan"]["tallest"]["2"]["total"]
+    assert both["stats"]["wilson"]["mogan"]["total"] == 2 * r["stats"]["wilson"]["mogan"]["total"]

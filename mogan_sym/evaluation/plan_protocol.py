@@ -27,18 +27,19 @@ from __future__ import annotations
 import random
 from collections import defaultdict
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Iterable
 
 import numpy as np
 
 from mogan_sym.backends import executor
+from mogan_sym.evaluation.cache import cached
 from mogan_sym.inventory import Inventory, load_inventory
 from mogan_sym.oracles.sim import SimOracle
 from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.spec import Task, task_from_dict
 from mogan_sym.planning.state import State
 from mogan_sym.solve import plan
-from mogan_sym.verify import execute
 
 TASKS = ("tallest", "shortest", "occluded", "occluding", "height", "pair")
 METRE_TOL = 0.01
@@ -93,8 +94,9 @@ def enumerate_set(inv: Inventory, objects: tuple[str, ...], seed: int) -> tuple[
 
 
 def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
-                progress=None) -> list[ObjectSet]:
-    """``configs`` object sets per size that have at least one collapse-free order, enumerated."""
+                progress=None, cache: Path | None = None) -> list[ObjectSet]:
+    """``configs`` object sets per size that have at least one collapse-free order, enumerated
+    (``cache``: a folder keeping each set's enumeration, :func:`mogan_sym.evaluation.cache.cached`)."""
     inv = load_inventory()
     pool = [i.name for i in inv.instances(inv.mode("linear").set)]
     out: list[ObjectSet] = []
@@ -106,7 +108,7 @@ def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
             while len(kept) < configs:
                 cands = [tuple(sorted(rng.sample(pool, size))) for _ in range(configs - len(kept))]
                 tried += len(cands)
-                for objs, (fin, n) in zip(cands, ex.map(_enumerate_job, cands, [seed] * len(cands))):
+                for objs, (fin, n) in zip(cands, ex.map(_enumerate_job, cands, [seed] * len(cands), [cache] * len(cands))):
                     if fin and len(kept) < configs:
                         kept.append(ObjectSet(size, len(kept), objs, fin, True, n))
                         if progress is not None:
@@ -117,9 +119,13 @@ def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
     return out
 
 
-def _enumerate_job(objects: tuple[str, ...], seed: int) -> tuple[list[list[State]], int]:
+def _enumerate_job(objects: tuple[str, ...], seed: int, cache: Path | None = None) -> tuple[list[list[State]], int]:
     """The orders of ``objects`` that stand under every one of ``ENUM_SEEDS`` noise draws."""
     inv = load_inventory()
+    return cached(cache, "sets", [list(objects), seed, ENUM_SEEDS, inv.digest], lambda: _enumerated(inv, objects, seed))
+
+
+def _enumerated(inv: Inventory, objects: tuple[str, ...], seed: int) -> tuple[list[list[State]], int]:
     draws, placements = [], 0
     for i in range(ENUM_SEEDS):
         fin, n = enumerate_set(inv, objects, 100 + seed + i)
@@ -191,14 +197,6 @@ def judged(task: Task, measured: float | None, ok: bool, opt: float | None) -> b
     return measured >= opt - tol - 1e-9 if obj.sense == "maximize" else measured <= opt + tol + 1e-9
 
 
-def verify_all(task: Task, state: State, seeds: Iterable[int]) -> list[tuple[bool, float | None]]:
-    out = []
-    for sd in seeds:
-        v = execute(task, state, sd)
-        out.append((v.goal_met, v.value))  # the protocol judges the goal against the optimum, not a promise
-    return out
-
-
 def random_plan(task: Task, rng: random.Random) -> State:
     """A random order of the task's objects with random actions (its 'predicted' geometry is unused)."""
     names = list(task.objects)
@@ -225,20 +223,3 @@ def plan_state(task: Task, steps: list[tuple[str, str]]) -> State:
         s = s.child(name, acts[a], np.zeros(6), np.zeros((s.size, 2)), np.zeros((s.size, 4)),
                     np.zeros((s.size, 4), bool), False, 0.0, task.info.identity)
     return s
-
-
-def _verify_job(job: tuple[dict, list[tuple[str, str]], tuple[int, ...]]) -> list[tuple[bool, float | None]]:
-    spec, steps, seeds = job
-    task = task_from_dict(spec, f"eval:{spec.get('task', '')}")
-    return verify_all(task, plan_state(task, steps), seeds)
-
-
-def verify_many(jobs: list, workers: int, progress=None) -> list[list[tuple[bool, float | None]]]:
-    """Verification of many plans on ``workers`` processes (PyBullet only: no model there)."""
-    out = []
-    with executor(workers) as ex:
-        for r in ex.map(_verify_job, jobs, chunksize=4):
-            out.append(r)
-            if progress is not None:
-                progress.update(1)
-    return out

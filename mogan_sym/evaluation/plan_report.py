@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from mogan_sym.evaluation.plan_protocol import PAPER, PAPER_BRIDGE, TASKS
+from mogan_sym.evaluation.stats import ALPHA, wilson
 
 
 def _sum(cells: list[dict], key: str) -> int:
@@ -26,12 +27,14 @@ def plan_rows(results: dict) -> list[list[str]]:
                 if not cells:
                     row.append("-")
                     continue
-                unp = _sum(cells, "unproven")
+                unp = sum(int(c.get("unproven", 0)) for c in cells)
                 extra = f" ({unp} unproven; {_sum(cells, 'meets_best_found')} meet the best found)" if unp else ""
+                nref = sum(int(c.get("no_reference", 0)) for c in cells)
+                extra += f" ({nref} without reference)" if nref else ""
                 row.append(f"{_sum(cells, 'success')}/{_sum(cells, 'total')} [{_sum(cells, 'no_plan')},"
                            f"{_sum(cells, 'failure')}]" + extra)
             s, n = _sum(cells_all, "success"), _sum(cells_all, "total")
-            row.append(f"{s}/{n} = {100 * s / max(n, 1):.1f}%")
+            row.append(wilson(s, n).text())
             row.append(f"{sum(float(c['seconds']) for c in cells_all) / max(n, 1):.3f}")
             paper = PAPER.get(model, {})
             if size == "all":
@@ -49,7 +52,7 @@ HEAD = ["model", "size", *TASKS, "all", "search s/task", "paper"]
 def plan_text(results: dict, title: str) -> str:
     rows = [HEAD] + plan_rows(results)
     widths = [max(len(r[i]) for r in rows) for i in range(len(HEAD))]
-    lines = [title, "cells: successes/tasks [no plan, failure]"]
+    lines = [title, "cells: successes/tasks [no plan, failure]; all: successes/tasks = rate [Wilson 95 % interval]"]
     lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
     return "\n".join(lines)
 
@@ -61,10 +64,23 @@ def plan_markdown(results: dict) -> str:
     return "\n".join(out)
 
 
+def paired_text(stats: dict) -> str:
+    """The exact McNemar test of every pair of methods, one line each, significant ones marked."""
+    lines = [f"paired tests on the same tasks (exact McNemar; * significant at {ALPHA:g}):"]
+    for p in stats["mcnemar"]:
+        mark = "*" if p["significant"] else " "
+        lines.append(f" {mark} {p['a']} vs {p['b']}: {p['only_a']} only {p['a']}, {p['only_b']} only {p['b']} "
+                     f"of {p['tasks']} tasks, p = {p['p_value']:.3g}")
+    return "\n".join(lines)
+
+
 def robust_text(results: dict) -> str:
+    """One-draw protocol: how many of the first model's successes hold under all five verification seeds."""
     lines = []
     for model, per_task in results.items():
         cells = [c for t in TASKS for c in per_task[t].values()]
+        if not cells or "robust" not in cells[0]:
+            continue
         planned = _sum(cells, "success") + _sum(cells, "failure")
         rob = _sum(cells, "robust")
         if rob or model == next(iter(results)):
@@ -72,11 +88,13 @@ def robust_text(results: dict) -> str:
     return "\n".join(lines)
 
 
-def bridge_text(results: dict) -> str:
-    lines = ["model    success  no plan  failure  total   paper (success/no plan/failure)  search s"]
+def bridge_text(results: dict, stats: dict | None = None) -> str:
+    """The bridge table: per model success, no plan, failure, total, its Wilson interval, the paper's row."""
+    lines = ["model    success  no plan  failure  total   success rate [Wilson 95 %]      paper (success/no plan/failure)  search s"]
     for m, r in results.items():
         p = PAPER_BRIDGE.get(m)
-        lines.append(f"{m:<8} {r['success']:>7}  {r['no_plan']:>7}  {r['failure']:>7}  {r['total']:>5}   "
+        rate = wilson(int(r["success"]), int(r["total"])).text()
+        lines.append(f"{m:<8} {r['success']:>7}  {r['no_plan']:>7}  {r['failure']:>7}  {r['total']:>5}   {rate:<31} "
                      f"{'/'.join(map(str, p)) if p else '':<33} {r['seconds']:.2f}")
     return "\n".join(lines)
 

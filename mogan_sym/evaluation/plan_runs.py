@@ -1,11 +1,17 @@
-"""Running the plan-success protocol: sample and enumerate sets, plan with each model, verify, count.
+"""Running the plan-success protocols: sample and enumerate sets, plan with each model, execute, judge, count.
 
-Planning (torch) runs in this process; enumeration and verification (PyBullet only) run on
-worker processes. Results: ``{model: {task: {size: {"success", "no_plan", "failure", "total",
-"robust", "unproven", "meets_best_found", "seconds"}}}}`` with ``robust`` = plans that succeeded
-under all five verification seeds (the first model), ``unproven`` = tasks whose simulator optimum
-was not proven (never counted as successes), ``meets_best_found`` = plans at least as good as
-the best the simulator found, proven or not; ``plans`` lists every task's outcome per model.
+Two protocols judge the same tasks and the same plans:
+
+* ``one-draw`` (the paper's table, :mod:`~mogan_sym.evaluation.plan_protocol`): each set enumerated
+  by the simulator oracle under three noise draws; a plan is executed under one verification seed
+  and judged against the best three-draw median;
+* ``robust`` (:mod:`~mogan_sym.evaluation.draws`): every order executed under the same ``n`` fresh
+  draws as the plans; a plan must meet the goal in the majority of them with its median within
+  tolerance of the best majority median.
+
+Planning (torch) runs in this process; enumeration and execution (PyBullet) on worker processes.
+Results: ``{model: {task: {size: cell}}}``; ``plans`` lists every task's outcome per model (keyed by
+seed, size, set and task, so that methods and seeds can be paired and pooled).
 """
 
 from __future__ import annotations
@@ -13,85 +19,97 @@ from __future__ import annotations
 import random
 import time
 from collections import defaultdict
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 from tqdm import tqdm
 
 from mogan_sym.backends import executor
-from mogan_sym.oracles.learned import LearnedOracle
-from mogan_sym.oracles.observe import photograph
+from mogan_sym.closed_loop import SIM
+from mogan_sym.evaluation import draws as dr
+from mogan_sym.evaluation.executions import Job, Runs, learned_oracle, run_jobs
 from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, best_order, judged,
-                                 random_plan, sample_sets, sim_optimum, task_specs, verify_many)
-from mogan_sym.planning.spec import model_path, task_from_dict
-from mogan_sym.closed_loop import SIM, run_closed_loop
+                                                random_plan, sample_sets, sim_optimum, task_specs, tolerance)
+from mogan_sym.evaluation.stats import all_pairs, wilson
+from mogan_sym.oracles.observe import photograph
+from mogan_sym.planning.spec import Task, task_from_dict
+from mogan_sym.planning.state import State
 from mogan_sym.solve import plan, sim_oracle
 from mogan_sym.verify import execute
 
-OPTIMUM = "optimum"  # not a planner: the enumeration's own best robust order, executed like every plan
+ONE_DRAW, ROBUST = "one-draw", "robust"
+PROTOCOLS = (ROBUST, ONE_DRAW)
+OPTIMUM = "optimum"  # not a planner: the one-draw enumeration's best robust order, executed like every plan
 FIXED_ORDERS = ("random", OPTIMUM)  # rows whose order is fixed before execution (never closed loop)
 
 
-def _cell() -> dict:
+@dataclass(frozen=True)
+class PlanRun:
+    """What one run of the plan-success protocol evaluates, and how.
+
+    ``exhaustive``: the sets are enumerated (sizes 2-5); otherwise (sizes 6-8) the one-draw
+    protocol takes the simulator oracle's budgeted optimum (``sim_seconds``; unproven ones are
+    never successes) and the robust protocol the best-found reference among every method's plans
+    and the simulator oracle's. ``closed_loop``: each planner's plan is executed closed loop;
+    ``planner``: the search or ``bilevel``; ``max_plan_risk`` / ``confidence``: set in every task.
+    """
+
+    models: tuple[str, ...]
+    sizes: tuple[int, ...] = (2, 3, 4, 5)
+    configs: int = 10
+    seed: int = 0
+    protocol: str = ONE_DRAW
+    draws: int = dr.DRAWS
+    exhaustive: bool = True
+    closed_loop: bool = False
+    planner: str = "search"
+    max_plan_risk: float | None = None
+    confidence: float | None = None
+    sim_seconds: float = 12.0
+    budget_seconds: float = 30.0
+    workers: int = 2
+    cache: Path | None = None  # a folder keeping the robust protocol's enumerations (model-independent)
+
+    def __post_init__(self) -> None:
+        if self.protocol not in PROTOCOLS:
+            raise ValueError(f"unknown protocol {self.protocol!r} (known: {', '.join(PROTOCOLS)})")
+        if OPTIMUM in self.models and not self.exhaustive:
+            raise ValueError(f"model {OPTIMUM!r} needs exhaustive enumeration (sizes that are enumerated)")
+
+    @property
+    def seeds(self) -> tuple[int, ...]:
+        """The noise seeds plans are executed under (the robust protocol's draws)."""
+        return dr.draw_seeds(self.draws) if self.protocol == ROBUST else VERIFY_SEEDS
+
+
+@dataclass
+class Planned:
+    """One model's plan for one task (``steps`` None: no plan)."""
+
+    model: str
+    obj_set: ObjectSet
+    task_name: str
+    spec: dict
+    steps: tuple[tuple[str, str], ...] | None
+    seconds: float = 0.0
+    extra: dict = field(default_factory=dict)  # planner counts: within_budget, symbolic, proposal_held
+    reference_only: bool = False  # a candidate of the best-found reference, not a reported row
+
+    @property
+    def key(self) -> tuple[int, int, str]:
+        return self.obj_set.size, self.obj_set.index, self.task_name
+
+
+def _cell(protocol: str) -> dict:
+    if protocol == ROBUST:
+        return {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "no_reference": 0, "goal_not_met": 0,
+                "short_of_reference": 0, "wins": 0, "draws": 0, "seconds": 0.0}
     return {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "robust": 0, "unproven": 0, "meets_best_found": 0,
             "goal_not_met": 0, "short_of_optimum": 0, "seconds": 0.0}
 
 
-def _steps(state) -> list[tuple[str, str]]:
-    return [(n, str(a)) for n, a in zip(state.names, state.actions)]
-
-
-def learned_oracle(m: str, task, frame) -> LearnedOracle:
-    """The learned oracle of model name ``m`` (under learned/<mode>/; ``NAME-single``: its first
-    ensemble member alone)."""
-    name = m.removesuffix("-single")
-    return LearnedOracle(model_path(name, task.mode), task.inventory, task.objects, task.actions, frame,
-                         ensemble=name == m)
-
-
-_WORKER_ORACLES: dict[tuple, LearnedOracle] = {}
-
-
-def _closed_loop_job(job: tuple[dict, str, tuple[int, ...], float]) -> list[tuple[bool, float | None, int, int]]:
-    """(goal met, measured value, re-plans, plan changes) of a closed-loop run per seed, in a worker."""
-    import torch
-
-    torch.set_num_threads(1)
-    spec, m, seeds, seconds = job
-    task = task_from_dict(spec, f"eval:{spec.get('task', '')}")
-    task = replace(task, budget=replace(task.budget, seconds=seconds))
-    key = (m, task.objects, task.actions, task.seed)
-    if key not in _WORKER_ORACLES and m != SIM:
-        if len(_WORKER_ORACLES) >= 8:
-            _WORKER_ORACLES.clear()
-        _WORKER_ORACLES[key] = learned_oracle(m, task, photograph(task.inventory, task.objects, task.seed))
-    out = []
-    for sd in seeds:
-        run = run_closed_loop(task, SIM if m == SIM else _WORKER_ORACLES[key], sd)
-        out.append((run.verification.goal_met, run.verification.value, run.replans, run.plan_changes))
-    return out
-
-
-def execute_many(jobs: list, closed: list, workers: int, progress=None) -> tuple[list, dict]:
-    """Open-loop verification of ``jobs`` (spec, steps, seeds); where ``closed[i]`` names a model,
-    job i runs closed loop with it instead. Returns each job's (goal met, value) per seed, and the
-    closed loop's re-plan counts."""
-    open_idx = [i for i, c in enumerate(closed) if c is None]
-    out: list = [None] * len(jobs)
-    for i, r in zip(open_idx, verify_many([jobs[i] for i in open_idx], workers, progress)):
-        out[i] = r
-    loop_idx = [i for i, c in enumerate(closed) if c is not None]
-    counts = {"runs": 0, "replans": 0, "plan_changes": 0}
-    if loop_idx:
-        with executor(workers) as ex:
-            for i, r in zip(loop_idx, ex.map(_closed_loop_job, [(jobs[i][0], closed[i][0], jobs[i][2], closed[i][1])
-                                                                for i in loop_idx], chunksize=2)):
-                out[i] = [(met, value) for met, value, _, _ in r]
-                counts["runs"] += len(r)
-                counts["replans"] += sum(x[2] for x in r)
-                counts["plan_changes"] += sum(x[3] for x in r)
-                if progress is not None:
-                    progress.update(1)
-    return out, counts
+def _steps(state: State) -> tuple[tuple[str, str], ...]:
+    return tuple((n, str(a)) for n, a in zip(state.names, state.actions))
 
 
 def overridden(specs: dict[str, dict], max_plan_risk: float | None = None,
@@ -108,136 +126,21 @@ def overridden(specs: dict[str, dict], max_plan_risk: float | None = None,
     return out
 
 
-def run_plans(models: list[str], sizes: list[int], configs: int, seed: int, workers: int = 2,
-              exhaustive: bool = True, sim_seconds: float = 12.0, budget_seconds: float = 30.0,
-              closed_loop: bool = False, max_plan_risk: float | None = None, planner: str = "search",
-              confidence: float | None = None) -> dict:
-    """The plan-success table for ``models`` (names under learned/linear/, plus ``random``, and
-    ``sim``: the simulator oracle's own plans, searched with the protocol's seed, which the
-    verification seeds are apart from; ``optimum``: the enumeration's best robust order itself,
-    what the protocol lets an open-loop plan reach); with ``closed_loop`` every model's plan is
-    executed closed loop (random and optimum orders stay open; ``sim`` re-plans over the executed
-    scene); failures are split into ``goal_not_met`` (a collapse, a broken constraint or a missed
-    target under the first verification seed) and ``short_of_optimum`` (the goal met, the value not as good as
-    the optimum allows);
-    ``max_plan_risk`` sets the planner's plan-risk limit in every task (default: the spec default),
-    ``confidence`` every objective's confidence (the planner optimises that one-sided bound of the value);
-    ``planner="bilevel"`` plans through the learned symbols (cells then count ``symbolic``: plans
-    whose proposal held unchanged, and ``proposal_held``: tasks with a proposal that passed the check)."""
-    if OPTIMUM in models and not exhaustive:
-        raise ValueError(f"model {OPTIMUM!r} needs exhaustive enumeration (sizes that are enumerated)")
-    t0 = time.perf_counter()
-    bar = tqdm(total=len(sizes) * configs, desc="enumerate sets in simulation", unit="set")
-    if exhaustive:
-        sets = sample_sets(sizes, configs, seed, workers, bar)
-    else:
-        sets = _sets_without_enumeration(sizes, configs, seed)
+# ---------------------------------------------------------------------------------------------- sets
+
+def _sets(run: PlanRun) -> list[ObjectSet]:
+    bar = tqdm(total=len(run.sizes) * run.configs, desc="enumerate sets in simulation", unit="set")
+    try:
+        if run.exhaustive:
+            return sample_sets(run.sizes, run.configs, run.seed, run.workers, bar, run.cache)
+        sets = sets_without_enumeration(list(run.sizes), run.configs, run.seed)
         bar.update(len(sets))
-    bar.close()
-    t_enum = time.perf_counter() - t0
-    jobs, meta, closed, no_plans = [], [], [], []
-    results: dict = {m: {t: defaultdict(_cell) for t in TASKS} for m in models}
-    optima: dict[tuple[int, int, str], tuple[float | None, bool]] = {}
-    if not exhaustive:  # the simulator's budgeted branch-and-bound, on the worker processes
-        keys = [(s.size, s.index, tn) for s in sets for tn in TASKS]
-        specs_of = {(s.size, s.index): task_specs(s, seed) for s in sets}
-        obar = tqdm(total=len(keys), desc="simulator optimum (budgeted)", unit="task")
-        with executor(workers) as ex:
-            for key, (val, status) in zip(keys, ex.map(_sim_optimum_job, [specs_of[k[:2]][k[2]] for k in keys],
-                                                       [sim_seconds] * len(keys))):
-                optima[key] = (val, status == "optimal")
-                obar.update(1)
-        obar.close()
-    plan_bar = tqdm(total=len(sets) * len(TASKS) * len(models), desc="plan", unit="task")
-    rng = random.Random(seed)
-    for obj_set in sets:
-        specs = task_specs(obj_set, seed)
-        specs = overridden(specs, max_plan_risk, confidence)
-        frame = None
-        oracles = {}
-        for tname, spec in specs.items():
-            task = task_from_dict(spec, f"eval:{tname}")
-            task = replace(task, budget=replace(task.budget, seconds=budget_seconds))
-            best = best_order(task, obj_set.orders) if exhaustive else None
-            if exhaustive:
-                opt, proven = (None if best is None else best[1]), True
-            else:
-                opt, proven = optima[(obj_set.size, obj_set.index, tname)]
-            for m in models:
-                cell = results[m][tname][obj_set.size]
-                cell["total"] += 1
-                if not proven:
-                    cell["unproven"] += 1
-                if m == "random":
-                    state, secs = random_plan(task, rng), 0.0
-                elif m == OPTIMUM:
-                    state, secs = (None if best is None else best[0][0]), 0.0
-                elif m == SIM:
-                    if m not in oracles:
-                        oracles[m] = sim_oracle(task)  # one per set: its answers hold for every task of it
-                    r = plan(task, oracles[m])
-                    state, secs = r.state, r.stats.seconds
-                    cell["within_budget"] = cell.get("within_budget", 0) + (r.status == "best-within-budget")
-                else:
-                    if m not in oracles:
-                        frame = frame if frame is not None else photograph(task.inventory, task.objects, task.seed)
-                        oracles[m] = learned_oracle(m, task, frame)
-                    r = plan(task, oracles[m], planner)
-                    state, secs = r.state, r.stats.seconds
-                    if r.planner is not None:
-                        cell["symbolic"] = cell.get("symbolic", 0) + (r.planner["level"] == "symbolic")
-                        cell["proposal_held"] = cell.get("proposal_held", 0) + (r.planner["level"] != "search")
-                cell["seconds"] += secs
-                plan_bar.update(1)
-                if state is None:
-                    cell["no_plan"] += 1
-                    no_plans.append({"model": m, "task": tname, "size": obj_set.size, "set": obj_set.index,
-                                     "success": False, "goal_met": None, "value": None, "optimum": opt})
-                    continue
-                seeds = VERIFY_SEEDS if m == models[0] else VERIFY_SEEDS[:1]
-                jobs.append((spec, _steps(state), seeds))
-                closed.append((m, budget_seconds) if closed_loop and m not in FIXED_ORDERS else None)
-                meta.append((m, tname, obj_set.size, opt, proven, task, obj_set.index))
-        if SIM in oracles:
-            oracles[SIM].close()
-    plan_bar.close()
-    t_plan = time.perf_counter() - t0 - t_enum
-    vbar = tqdm(total=len(jobs), desc="execute in PyBullet" + (" (closed loop)" if closed_loop else ""), unit="plan")
-    outcomes, loops = execute_many(jobs, closed, workers, vbar)
-    vbar.close()
-    plans = list(no_plans)
-    for (m, tname, size, opt, proven, task, index), runs in zip(meta, outcomes):
-        cell = results[m][tname][size]
-        meets = [judged(task, value, success, opt) for success, value in runs]
-        ok = [proven and m_ for m_ in meets]
-        plans.append({"model": m, "task": tname, "size": size, "set": index, "success": ok[0],
-                      "goal_met": runs[0][0], "value": runs[0][1], "optimum": opt})
-        cell["meets_best_found"] += int(meets[0])
-        if ok[0]:
-            cell["success"] += 1
-        else:
-            cell["failure"] += 1
-            if not runs[0][0]:
-                cell["goal_not_met"] += 1
-            elif proven:
-                cell["short_of_optimum"] += 1
-        if len(runs) > 1 and all(ok):
-            cell["robust"] += 1
-    out = {m: {t: {str(k): v for k, v in sorted(cells.items())} for t, cells in per.items()}
-           for m, per in results.items()}
-    return {"results": out, "sets": [{"size": s.size, "objects": list(s.objects), "orders": len(s.orders),
-                                      "placements": s.placements} for s in sets],
-            "plans": plans,
-            "seconds": {"enumerate": round(t_enum, 1), "plan": round(t_plan, 1),
-                        "verify": round(time.perf_counter() - t0 - t_enum - t_plan, 1)},
-            "execution": {"closed_loop": closed_loop, **loops}}
+        return sets
+    finally:
+        bar.close()
 
 
-def _sim_optimum_job(spec: dict, seconds: float) -> tuple[float | None, str]:
-    return sim_optimum(task_from_dict(spec, f"eval:{spec.get('task', '')}"), seconds)
-
-
-def _sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: int = 30) -> list[ObjectSet]:
+def sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: int = 30) -> list[ObjectSet]:
     """Sets too large to enumerate: kept when a random order of them stands under every noise
     draw (that order's heights give the specific-height task its target)."""
     from mogan_sym.inventory import load_inventory
@@ -254,74 +157,321 @@ def _sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: 
             objs = tuple(sorted(rng.sample(pool, size)))
             task = task_from_dict({"objects": list(objs), "objective": {"maximize": "height"}}, "probe")
             order = random_plan(task, rng)
-            draws = [execute(task, order, 100 + seed + i).state for i in range(ENUM_SEEDS)]
-            if all(d.size == size and not d.collapsed for d in draws):
-                out.append(ObjectSet(size, kept, objs, [draws], False, size * ENUM_SEEDS))
+            drawn = [execute(task, order, 100 + seed + i).state for i in range(ENUM_SEEDS)]
+            if all(d.size == size and not d.collapsed for d in drawn):
+                out.append(ObjectSet(size, kept, objs, [drawn], False, size * ENUM_SEEDS))
                 kept += 1
     return out
 
 
-# A bridge search rarely proves its safest plan, so it goes on for a while after its first. Until 2026-12-15
-# that was 10 s (as domains/bridge.yaml), which made the result depend on the machine's speed and load (and
-# gave the ensemble half the expansions of a single model). Since then the protocol counts expanded states:
-# 13,000 after the first plan (the median the three models reached in those 10 s on this machine) and at
-# most 150,000 in all (every first plan of that run came within 85,000); the seconds are only a safety net.
-BRIDGE_BUDGET = {"improve_expansions": 13_000, "expansions": 150_000, "seconds": 600.0}
-SIM_BRIDGE_SECONDS = 300.0  # the simulator oracle's search (~30 states/s) would take hours to expand as many
+def _enumeration_task(objects: tuple[str, ...]) -> Task:
+    return task_from_dict({"objects": list(objects), "objective": {"maximize": "height"}}, "enumerate")
 
 
-def bridge_specs(n: int, seed: int, budget_seconds: float | None = None,
-                 improve_expansions: int | None = None, constraint_doubt: bool = False) -> list[dict]:
-    """The ablation's ``n`` bridge specs for ``seed`` with their search budget (see :func:`run_bridges`)."""
-    from mogan_sym.inventory import load_inventory
-
-    inv = load_inventory()
-    pool = [i.name for i in inv.instances(inv.mode("nonlinear").set)]
-    rng = random.Random(f"bridges-{seed}")
-    budget = ({"improve_seconds": budget_seconds} if budget_seconds is not None
-              else {**BRIDGE_BUDGET, **({} if improve_expansions is None else {"improve_expansions": improve_expansions})})
-    return [{"task": f"bridge_{i}", "mode": "nonlinear", "objects": sorted(rng.sample(pool, 6)), "seed": seed,
-             "constraints": [{"bridge": {"legs": ["left", "right"], "top": "center", "tolerance": 0.01}}],
-             "budget": budget, **({"constraint_doubt": True} if constraint_doubt else {})} for i in range(n)]
+def _draw_job(objects: tuple[str, ...], seed: int, cache: Path | None) -> tuple[dict, int]:
+    return dr.cached_enumeration(_enumeration_task(objects), seed, cache)
 
 
-def run_bridges(models: list[str], n: int = 10, seed: int = 0, workers: int = 2, closed_loop: bool = False,
-                budget_seconds: float | None = None, improve_expansions: int | None = None,
-                constraint_doubt: bool = False) -> dict:
-    """The bridge ablation: ``n`` six-object tasks from the bridge set, 3 slots x 2 orientations
-    (``closed_loop``: executed closed loop; model ``sim``: the simulator oracle's own plans, searched
-    with the protocol's seed, apart from the verification seed, within ``SIM_BRIDGE_SECONDS``). Each search's budget is :data:`BRIDGE_BUDGET`, or
-    ``improve_expansions`` more states after its first plan, or (``budget_seconds``, the protocol
-    until 2026-12-15) that many seconds after it within the spec's default budget;
-    ``constraint_doubt``: the specs' key of that name (count the legs' doubt in a plan's risk)."""
-    specs = bridge_specs(n, seed, budget_seconds, improve_expansions, constraint_doubt)
-    results = {m: {"success": 0, "no_plan": 0, "failure": 0, "total": 0, "seconds": 0.0} for m in models}
-    jobs, meta, closed = [], [], []
-    for spec in tqdm(specs, desc="plan bridges", unit="task"):
-        task = task_from_dict(spec, spec["task"])
-        frame = photograph(task.inventory, task.objects, task.seed)
-        for m in models:
-            if m == SIM:  # risks are 0 or 1 under it: its first plan is as safe as any, and it stops there
-                oracle = sim_oracle(task)
-                try:
-                    r = plan(replace(task, budget=replace(task.budget, seconds=SIM_BRIDGE_SECONDS)), oracle)
-                finally:
-                    oracle.close()
-            else:
-                r = plan(task, learned_oracle(m, task, frame))
-            results[m]["total"] += 1
-            results[m]["seconds"] += r.stats.seconds
-            if r.state is None:
-                results[m]["no_plan"] += 1
-                continue
-            jobs.append((spec, _steps(r.state), VERIFY_SEEDS[:1]))
-            closed.append((m, task.budget.seconds) if closed_loop else None)
-            meta.append((m, spec["task"], _steps(r.state), r.stats))
-    outcomes, loops = execute_many(jobs, closed, workers)
+def draw_tables(sets: list[ObjectSet], seeds: tuple[int, ...], workers: int,
+                cache: Path | None = None) -> dict[tuple[int, int], dr.DrawTable]:
+    """Every set's orders executed under every draw seed (one job per set and seed; ``cache``: a
+    folder that keeps each job's result, :func:`~mogan_sym.evaluation.draws.cached_enumeration`)."""
+    jobs = [(s, sd) for s in sets for sd in seeds]
+    per: dict[tuple[int, int], dict[int, tuple[dict, int]]] = defaultdict(dict)
+    bar = tqdm(total=len(jobs), desc=f"execute every order under {len(seeds)} draws", unit="draw")
+    with executor(workers) as ex:
+        for (s, sd), out in zip(jobs, ex.map(_draw_job, [s.objects for s, _ in jobs], [sd for _, sd in jobs],
+                                             [cache] * len(jobs))):
+            per[(s.size, s.index)][sd] = out
+            bar.update(1)
+    bar.close()
+    return {k: dr.table(_enumeration_task(next(s.objects for s in sets if (s.size, s.index) == k)), v)
+            for k, v in per.items()}
+
+
+def _sim_optimum_job(spec: dict, seconds: float) -> tuple[float | None, str]:
+    return sim_optimum(task_from_dict(spec, f"eval:{spec.get('task', '')}"), seconds)
+
+
+def _sim_optima(sets: list[ObjectSet], run: PlanRun) -> dict[tuple[int, int, str], tuple[float | None, bool]]:
+    """The simulator's budgeted branch-and-bound optimum of every task (one-draw, sizes past enumeration)."""
+    keys = [(s.size, s.index, tn) for s in sets for tn in TASKS]
+    specs_of = {(s.size, s.index): task_specs(s, run.seed) for s in sets}
+    out = {}
+    bar = tqdm(total=len(keys), desc="simulator optimum (budgeted)", unit="task")
+    with executor(run.workers) as ex:
+        for key, (val, status) in zip(keys, ex.map(_sim_optimum_job, [specs_of[k[:2]][k[2]] for k in keys],
+                                                   [run.sim_seconds] * len(keys))):
+            out[key] = (val, status == "optimal")
+            bar.update(1)
+    bar.close()
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- planning
+
+def _plan_all(sets: list[ObjectSet], run: PlanRun) -> list[Planned]:
+    """Every model's plan for every task of every set (the planners run in this process)."""
+    models = list(run.models)
+    with_reference_sim = run.protocol == ROBUST and not run.exhaustive and SIM not in models
+    rows = models + ([SIM] if with_reference_sim else [])
+    bar = tqdm(total=len(sets) * len(TASKS) * len(rows), desc="plan", unit="task")
+    rng = random.Random(run.seed)
+    out: list[Planned] = []
+    for obj_set in sets:
+        specs = overridden(task_specs(obj_set, run.seed), run.max_plan_risk, run.confidence)
+        frame, oracles = None, {}
+        for tname, spec in specs.items():
+            task = task_from_dict(spec, f"eval:{tname}")
+            task = replace(task, budget=replace(task.budget, seconds=run.budget_seconds))
+            best = best_order(task, obj_set.orders) if run.exhaustive else None
+            for m in rows:
+                item = Planned(m, obj_set, tname, spec, None, reference_only=m not in models)
+                if m == "random":
+                    item.steps = _steps(random_plan(task, rng))
+                elif m == OPTIMUM:
+                    item.steps = None if best is None else _steps(best[0][0])
+                elif m == SIM:
+                    if m not in oracles:
+                        oracles[m] = sim_oracle(task)  # one per set: its answers hold for every task of it
+                    sim_task = task if run.exhaustive else replace(task, budget=replace(task.budget,
+                                                                                        seconds=run.sim_seconds))
+                    r = plan(sim_task, oracles[m])
+                    item.steps = None if r.state is None else _steps(r.state)
+                    item.seconds = r.stats.seconds
+                    item.extra["within_budget"] = int(r.status == "best-within-budget")
+                else:
+                    if m not in oracles:
+                        frame = frame if frame is not None else photograph(task.inventory, task.objects, task.seed)
+                        oracles[m] = learned_oracle(m, task, frame)
+                    r = plan(task, oracles[m], run.planner)
+                    item.steps = None if r.state is None else _steps(r.state)
+                    item.seconds = r.stats.seconds
+                    if r.planner is not None:
+                        item.extra["symbolic"] = int(r.planner["level"] == "symbolic")
+                        item.extra["proposal_held"] = int(r.planner["level"] != "search")
+                out.append(item)
+                bar.update(1)
+        if SIM in oracles:
+            oracles[SIM].close()
+    bar.close()
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- execution
+
+def _jobs(planned: list[Planned], run: PlanRun, tables: dict) -> tuple[list[int], list[Job]]:
+    """The executions the judge needs: (index into ``planned``, job). A robust open-loop plan of an
+    enumerated set reuses the table's draws and needs none."""
+    idx, jobs = [], []
+    first = run.models[0] if run.models else None
+    for i, item in enumerate(planned):
+        if item.steps is None:
+            continue
+        closed = run.closed_loop and item.model not in FIXED_ORDERS
+        if run.protocol == ROBUST:
+            if not closed and run.exhaustive:
+                continue  # every use_all plan is an enumerated order
+            seeds = run.seeds
+        else:
+            seeds = VERIFY_SEEDS if item.model == first else VERIFY_SEEDS[:1]
+        idx.append(i)
+        jobs.append(Job(item.spec, item.steps, seeds, item.model if closed else None, run.budget_seconds))
+    return idx, jobs
+
+
+def _execute(planned: list[Planned], run: PlanRun, tables: dict) -> tuple[dict[int, tuple[State, ...]], dict]:
+    idx, jobs = _jobs(planned, run, tables)
+    loop = " (closed loop)" if run.closed_loop else ""
+    bar = tqdm(total=len(jobs), desc=f"execute in PyBullet{loop}", unit="plan")
+    results = run_jobs(jobs, run.workers, bar)
+    bar.close()
+    runs: dict[int, tuple[State, ...]] = {i: r.states for i, r in zip(idx, results)}
+    closed = [r for r, j in zip(results, jobs) if j.closed_loop]
+    counts = {"runs": sum(len(r.states) for r in closed), "replans": sum(r.replans for r in closed),
+              "plan_changes": sum(r.plan_changes for r in closed)}
+    if run.protocol == ROBUST and run.exhaustive:  # the rest from the tables
+        for i, item in enumerate(planned):
+            if item.steps is not None and i not in runs:
+                tab = tables[(item.obj_set.size, item.obj_set.index)]
+                names, acts = zip(*item.steps)
+                found = tab.draws_of(names, acts)
+                if found is None:  # not an enumerated order (a plan of fewer objects): execute it
+                    r = run_jobs([Job(item.spec, item.steps, run.seeds)], 1)[0]
+                    found = r.states
+                runs[i] = found
+    return runs, counts
+
+
+# ---------------------------------------------------------------------------------------------- judging
+
+def _count_one_draw(planned, runs, run: PlanRun, optima) -> tuple[dict, list[dict]]:
+    results = {m: {t: defaultdict(lambda: _cell(ONE_DRAW)) for t in TASKS} for m in run.models}
     plans = []
-    for (m, name, steps, stats), runs in zip(meta, outcomes):
-        ok = runs[0][0]
-        results[m]["success" if ok else "failure"] += 1
-        plans.append({"model": m, "task": name, "plan": steps, "success": ok, "expanded": stats.expanded,
-                      "first_plan_expanded": stats.first_plan_expanded})
-    return {"results": results, "tasks": specs, "plans": plans, "execution": {"closed_loop": closed_loop, **loops}}
+    tasks: dict[tuple, Task] = {}
+    for i, item in enumerate(planned):
+        if item.key not in tasks:
+            tasks[item.key] = task_from_dict(item.spec, f"eval:{item.task_name}")
+        task = tasks[item.key]
+        if run.exhaustive:
+            best = best_order(task, item.obj_set.orders)
+            opt, proven = (None if best is None else best[1]), True
+        else:
+            opt, proven = optima[item.key]
+        cell = results[item.model][item.task_name][item.obj_set.size]
+        cell["total"] += 1
+        cell["seconds"] += item.seconds
+        for k, v in item.extra.items():
+            cell[k] = cell.get(k, 0) + v
+        if not proven:
+            cell["unproven"] += 1
+        row = {"model": item.model, "task": item.task_name, "size": item.obj_set.size, "set": item.obj_set.index,
+               "seed": run.seed, "plan": item.steps, "optimum": opt}
+        if item.steps is None:
+            cell["no_plan"] += 1
+            plans.append({**row, "success": False, "goal_met": None, "value": None})
+            continue
+        j = dr.judge(task, runs[i], len(item.steps))
+        meets = [judged(task, v, m, opt) for m, v in zip(j.met, j.values)]
+        ok = [proven and m for m in meets]
+        plans.append({**row, "success": ok[0], "goal_met": j.met[0], "value": j.values[0]})
+        cell["meets_best_found"] += int(meets[0])
+        if ok[0]:
+            cell["success"] += 1
+        else:
+            cell["failure"] += 1
+            if not j.met[0]:
+                cell["goal_not_met"] += 1
+            elif proven:
+                cell["short_of_optimum"] += 1
+        if len(ok) > 1 and all(ok):
+            cell["robust"] += 1
+    return results, plans
+
+
+def _count_robust(planned, runs, run: PlanRun, tables) -> tuple[dict, list[dict]]:
+    results = {m: {t: defaultdict(lambda: _cell(ROBUST)) for t in TASKS} for m in run.models}
+    judged_of: dict[int, dr.Judged] = {}
+    tasks: dict[tuple, Task] = {}
+    for i, item in enumerate(planned):
+        if item.key not in tasks:
+            tasks[item.key] = task_from_dict(item.spec, f"eval:{item.task_name}")
+        if item.steps is not None:
+            judged_of[i] = dr.judge(tasks[item.key], runs[i], len(item.steps))
+    refs: dict[tuple, tuple[float | None, bool]] = {}  # task -> (reference, whether the task has one)
+    for key, task in tasks.items():
+        if run.exhaustive:
+            cands = list(dr.order_judgements(task, tables[key[:2]]).values())
+        else:
+            cands = [judged_of[i] for i, it in enumerate(planned) if it.key == key and i in judged_of]
+        ref = dr.reference(task, cands)
+        has = ref is not None if dr.needs_reference(task) else any(c.robust for c in cands)
+        refs[key] = (ref, has)
+    plans = []
+    for i, item in enumerate(planned):
+        if item.reference_only:
+            continue
+        task = tasks[item.key]
+        ref, has = refs[item.key]
+        cell = results[item.model][item.task_name][item.obj_set.size]
+        row = {"model": item.model, "task": item.task_name, "size": item.obj_set.size, "set": item.obj_set.index,
+               "seed": run.seed, "plan": item.steps, "reference": ref, "has_reference": has}
+        cell["seconds"] += item.seconds
+        for k, v in item.extra.items():
+            cell[k] = cell.get(k, 0) + v
+        if not has:
+            cell["no_reference"] += 1
+            plans.append({**row, "success": None, "wins": None, "median": None})
+            continue
+        cell["total"] += 1
+        if item.steps is None:
+            cell["no_plan"] += 1
+            plans.append({**row, "success": False, "wins": None, "median": None})
+            continue
+        j = judged_of[i]
+        ok = dr.succeeds(task, j, ref, tolerance(task))
+        cell["wins"] += j.wins
+        cell["draws"] += j.n
+        cell["success" if ok else "failure"] += 1
+        if not ok:
+            cell["goal_not_met" if not j.robust else "short_of_reference"] += 1
+        plans.append({**row, "success": ok, "wins": j.wins, "median": j.median})
+    return results, plans
+
+
+def task_outcomes(plans: list[dict]) -> dict[str, dict[tuple, bool]]:
+    """{model: {(seed, size, set, task): success}} over the tasks that count (those with a reference)."""
+    out: dict[str, dict[tuple, bool]] = defaultdict(dict)
+    for p in plans:
+        if p.get("success") is None:
+            continue
+        out[p["model"]][(p.get("seed", 0), p["size"], p["set"], p["task"])] = bool(p["success"])
+    return dict(out)
+
+
+def statistics(plans: list[dict], models: list[str]) -> dict:
+    """Per model its Wilson interval on the total, and the exact McNemar test of every pair of models
+    (each against ``optimum`` among them) over the tasks in ``plans`` (any number of seeds pooled)."""
+    outcomes = task_outcomes(plans)
+    order = [m for m in models if m in outcomes]
+    intervals = {m: wilson(sum(outcomes[m].values()), len(outcomes[m])) for m in order}
+    pairs = all_pairs({m: outcomes[m] for m in order})
+    return {"wilson": {m: iv.to_dict() for m, iv in intervals.items()},
+            "mcnemar": [p.to_dict() for p in pairs]}
+
+
+def run_plans(run: PlanRun) -> dict:
+    """The plan-success table of ``run`` (see :class:`PlanRun`): results per model, task and size,
+    every task's outcome, the statistics, and the seconds each stage took."""
+    t0 = time.perf_counter()
+    sets = _sets(run)
+    t_sets = time.perf_counter() - t0
+    tables = draw_tables(sets, run.seeds, run.workers, run.cache) if run.protocol == ROBUST and run.exhaustive else {}
+    optima = _sim_optima(sets, run) if run.protocol == ONE_DRAW and not run.exhaustive else {}
+    t_enum = time.perf_counter() - t0
+    planned = _plan_all(sets, run)
+    t_plan = time.perf_counter() - t0 - t_enum
+    runs, loops = _execute(planned, run, tables)
+    count = _count_robust if run.protocol == ROBUST else _count_one_draw
+    results, plans = count(planned, runs, run, tables if run.protocol == ROBUST else optima)
+    out = {m: {t: {str(k): v for k, v in sorted(cells.items())} for t, cells in per.items()}
+           for m, per in results.items()}
+    return {"protocol": run.protocol, "draws": len(run.seeds) if run.protocol == ROBUST else 1,
+            "seed": run.seed, "results": out, "plans": plans, "stats": statistics(plans, list(run.models)),
+            "sets": [{"size": s.size, "objects": list(s.objects), "orders": len(s.orders),
+                      "placements": s.placements + (tables[(s.size, s.index)].placements if tables else 0)}
+                     for s in sets],
+            "seconds": {"sets": round(t_sets, 1), "enumerate": round(t_enum, 1), "plan": round(t_plan, 1),
+                        "verify": round(time.perf_counter() - t0 - t_enum - t_plan, 1)},
+            "execution": {"closed_loop": run.closed_loop, **loops}}
+
+
+def pooled(runs: list[dict]) -> dict:
+    """Several seeds' runs of the same models as one: cells summed, plans joined, statistics anew."""
+    first = runs[0]
+    results: dict = {}
+    for r in runs:
+        for m, per in r["results"].items():
+            for t, cells in per.items():
+                for size, c in cells.items():
+                    into = results.setdefault(m, {}).setdefault(t, {}).setdefault(size, {})
+                    for k, v in c.items():
+                        into[k] = into.get(k, 0) + v
+    plans = [p for r in runs for p in r["plans"]]
+    models = list(first["results"])
+    return {"protocol": first["protocol"], "draws": first["draws"], "seed": [r["seed"] for r in runs],
+            "results": results, "plans": plans, "stats": statistics(plans, models),
+            "seconds": {k: round(sum(r["seconds"][k] for r in runs), 1) for k in first["seconds"]},
+            "execution": {k: (all(r["execution"][k] for r in runs) if k == "closed_loop"
+                              else sum(r["execution"].get(k, 0) for r in runs)) for k in first["execution"]}}
+
+
+def json_results(r: dict) -> dict:
+    """The ``--json`` layout: {model: {task: {size: cell}}, plus per model ``wilson`` (its total's
+    interval) and ``mcnemar`` (its paired tests against every other model)."""
+    out = {}
+    for m, per in r["results"].items():
+        out[m] = dict(per)
+        out[m]["wilson"] = r["stats"]["wilson"].get(m)
+        out[m]["mcnemar"] = [p for p in r["stats"]["mcnemar"] if m in (p["a"], p["b"])]
+    return out
