@@ -32,7 +32,8 @@ def main() -> int:
     a = ap.parse_args()
     import torch
 
-    from mogan_sym.learning.fit import AE_PATH, dataset_splits
+    from mogan_sym.learning.fit import dataset_splits
+    from mogan_sym.models.paths import AE_PATH
     from mogan_sym.models.checkpoint import load_autoencoder
     from mogan_sym.models.features import feature_dim
     from mogan_sym.models.metrics import errors_by_size

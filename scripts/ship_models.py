@@ -35,7 +35,8 @@ def main() -> int:
         import torch
 
         torch.set_num_threads(a.threads)
-    from mogan_sym.learning.fit import LEARNED, record_fixture, record_testset, train_and_save
+    from mogan_sym.learning.fit import record_fixture, record_testset, train_and_save
+    from mogan_sym.models.paths import LEARNED
     from mogan_sym.evaluation.prediction_report import plot_training
     from mogan_sym.learning.shipped import SHIPPED
 

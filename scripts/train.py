@@ -12,7 +12,7 @@ import argparse
 from dataclasses import replace
 
 from mogan_sym.cli import EXIT_CODES, run_main
-from mogan_sym.learning.paths import AE_PATH
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.config import MODEL_NAMES, TrainConfig
 
 

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 
 from mogan_sym.cli import EXIT_CODES, run_main
-from mogan_sym.learning.paths import AE_PATH
+from mogan_sym.models.paths import AE_PATH
 
 
 def main() -> int:

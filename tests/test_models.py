@@ -365,7 +365,8 @@ def test_training_on_two_folders_keeps_each_folders_own_split(tmp_path):
     from dataclasses import replace
     from pathlib import Path
 
-    from mogan_sym.learning.fit import AE_PATH, card_folders, dataset_splits, train_and_save
+    from mogan_sym.learning.fit import card_folders, dataset_splits, train_and_save
+    from mogan_sym.models.paths import AE_PATH
     from mogan_sym.models.checkpoint import load_autoencoder
     from mogan_sym.models.train import TrainConfig
 

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from mogan_sym.learning.fit import AE_PATH, LEARNED, fixture_metrics
+from mogan_sym.learning.fit import fixture_metrics
+from mogan_sym.models.paths import AE_PATH, LEARNED
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder, load_model
 

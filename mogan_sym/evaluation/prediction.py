@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from mogan_sym.data.format import Dataset, dataset_inventory
-from mogan_sym.learning.fit import AE_PATH
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.calibration import coverage, reliability
 from mogan_sym.models.checkpoint import load_autoencoder

@@ -8,7 +8,7 @@ import json
 import time
 from pathlib import Path
 
-from mogan_sym.learning.fit import LEARNED
+from mogan_sym.models.paths import LEARNED
 from mogan_sym.models.metrics import overall
 from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
 from mogan_sym.collection.testset import DEFAULT_TEST

@@ -17,7 +17,7 @@ from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder,
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
-from mogan_sym.learning.paths import AE_PATH, LEARNED  # noqa: F401 (re-exported)
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
 
 

@@ -19,7 +19,7 @@ import torch
 from mogan_sym.actions import Action
 from mogan_sym.errors import MoganError
 from mogan_sym.inventory import Inventory
-from mogan_sym.learning.fit import AE_PATH
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.autoencoder import state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
