@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import html
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol, Sequence
 
 import networkx as nx
 
@@ -14,7 +14,23 @@ from mogan_sym.reporting.pictures import side_view, top_view
 from mogan_sym.reporting.search_graph import draw_best_branches
 
 if TYPE_CHECKING:
-    from mogan_sym.solve import Report
+    from mogan_sym.planning.search import SearchResult
+    from mogan_sym.planning.spec import Task
+
+
+class Report(Protocol):
+    """What the page reads of a solve (:class:`mogan_sym.solve.Report` is one; this layer sits
+    below the solve, so it names the fields instead of importing it)."""
+
+    @property
+    def task(self) -> Task: ...
+    @property
+    def result(self) -> SearchResult: ...
+    @property
+    def verifications(self) -> Sequence[Any]: ...  # mogan_sym.verify.Verification
+    @property
+    def against_sim(self) -> dict | None: ...
+    def to_dict(self) -> dict: ...
 
 STYLE = ("body{font-family:sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse}"
          "td,th{border:1px solid #ccc;padding:4px 8px;text-align:left;vertical-align:top}"
