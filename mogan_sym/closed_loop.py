@@ -99,7 +99,7 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
         def replan(root: State) -> State | None:
             if sim is not None:
                 sim.rebase(root.names, root.actions)
-            elif root.size and hasattr(planner, "forget"):
+            elif root.size:
                 planner.forget()  # the believed boxes changed: nothing cached for them holds
             try:
                 return search(root, task.goal, planner, task.actions, kinds, task.budget).state

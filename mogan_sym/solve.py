@@ -180,9 +180,7 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     # closed loop with the simulator: the ceiling, its re-plans over the executed scene itself
     judge(report, verify, render is not None or report_dir is not None, against_sim,
           (SIM if oracle_kind == SIM else oracle) if closed_loop else None)
-    close = getattr(oracle, "close", None)
-    if close is not None:
-        close()
+    oracle.close()
     report.seconds = time.perf_counter() - t0
     first = report.verifications[0] if report.verifications else None
     if render is not None and first is not None:

@@ -13,11 +13,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from mogan_sym.planning.oracle import Outcome, Query
+from mogan_sym.planning.oracle import Oracle, Outcome, Query
 from mogan_sym.planning.state import State
 
 
-class RuleOracle:
+class RuleOracle(Oracle):
     name = "rules"
     boxes_keep_height = True  # every box is its object's height, resting at most on the top
 

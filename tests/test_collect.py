@@ -181,14 +181,14 @@ def test_two_step_risk_prefers_a_try_that_something_can_stand_on():
     steering risk counts the safest next placement too."""
     from mogan_sym.actions import Action, Orientation, Slot
     from mogan_sym.collection.steering import two_step_risk
-    from mogan_sym.planning.oracle import Outcome
+    from mogan_sym.planning.oracle import Oracle, Outcome
     from mogan_sym.planning.state import State
 
     # p(collapse) of placing the second name on the first (None: the empty table)
     p = {("cube", "ball"): 0.05, ("cube", "ring"): 0.2, ("ball", "ring"): 0.9, ("ball", "cup"): 0.9,
          ("ring", "cup"): 0.1, ("ring", "ball"): 0.6}
 
-    class Table:
+    class Table(Oracle):
         name = "table"
 
         def predict(self, queries):

@@ -8,6 +8,7 @@ from dataclasses import replace
 import pytest
 
 from mogan_sym.planning import predicates as pr
+from mogan_sym.planning.oracle import Oracle
 from mogan_sym.planning.search import Budget, search
 from mogan_sym.planning.spec import task_from_dict
 from tests.planning_helpers import RuleOracle, brute_force
@@ -206,7 +207,7 @@ def test_the_time_budget_holds_inside_a_round_for_a_slow_oracle():
 
     from mogan_sym.planning.search import Budget
 
-    class Slow:
+    class Slow(Oracle):
         name, chunk = "slow", 2
 
         def __init__(self, inner):

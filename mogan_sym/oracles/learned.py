@@ -30,15 +30,14 @@ from mogan_sym.oracles.observe import footprints, object_crops
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.perception.crops import segment_by_mask
 from mogan_sym.planning.geometry import Footprint, boxes_from_e1, first_box
-from mogan_sym.planning.oracle import Outcome, Query
+from mogan_sym.planning.oracle import Oracle, Outcome, Query
 from mogan_sym.planning.state import State
 
 CHUNK = 8192  # graphs per forward pass
 
 
-class LearnedOracle:
-    # each box keeps its object's perceived height and rests at most on the compound's top
-    boxes_keep_height = True
+class LearnedOracle(Oracle):
+    boxes_keep_height = True  # each box keeps its object's perceived height, resting at most on the top
 
     def __init__(self, model_path: str | Path, inventory: Inventory, objects: Sequence[str],
                  actions: Sequence[Action], frame: DepthFrame, segments: dict[str, np.ndarray] | None = None,

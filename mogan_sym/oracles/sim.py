@@ -15,7 +15,7 @@ import numpy as np
 
 from mogan_sym.actions import Action
 from mogan_sym.inventory import Inventory
-from mogan_sym.planning.oracle import Outcome, Query
+from mogan_sym.planning.oracle import Oracle, Outcome, Query
 from mogan_sym.world.scene import SavedScene, Scene
 
 
@@ -28,7 +28,7 @@ def noise_rng(seed: int, path: str) -> np.random.Generator:
     return np.random.default_rng([seed, zlib.crc32(path.encode())])
 
 
-class SimOracle:
+class SimOracle(Oracle):
     name = "sim"
     width = 2  # states per search round: placements cost ~70 ms each, batching gains nothing
     chunk = 8  # queries per call, so that the search's time budget is checked within a round
@@ -121,7 +121,7 @@ def _answer_all(jobs: list[tuple]) -> list[Outcome]:
     return [_WORKER.answer(*job) for job in jobs]  # type: ignore[union-attr]
 
 
-class ParallelSimOracle:
+class ParallelSimOracle(Oracle):
     """The simulator oracle on several processes, each with its own scene. A state's children are
     placed by the process that placed the state (it holds the state saved; the root's children are
     spread over all), so each process answers a fixed sequence of queries: the same search gives

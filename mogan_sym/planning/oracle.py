@@ -8,8 +8,9 @@ search asks once per round for all the children it generates.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -38,10 +39,32 @@ class Outcome:
         return self.p_collapse >= 0.5
 
 
-class Oracle(Protocol):
-    """Anything with a batched ``predict``; ``name`` says which model or simulator it is."""
+class Oracle(ABC):
+    """Anything with a batched ``predict``; ``name`` says which model or simulator it is.
+
+    An oracle declares what it can do on these attributes and methods; the defaults are those of
+    an oracle that promises nothing beyond ``predict``, so a new model needs ``name`` and
+    ``predict`` only.
+    """
 
     name: str
+    # Each predicted box keeps its object's height and rests at most on the compound's top, so a
+    # goal may bound what a state can still reach by exact heights (Goal.reach).
+    boxes_keep_height: bool = False
+    # States per search round at most (None: the search's own width): an oracle whose queries
+    # cost the same one by one (the simulator) gains nothing from wide rounds.
+    width: int | None = None
+    # Queries per predict call at most (None: a whole round at once), so that a time budget is
+    # checked within a round of slow queries.
+    chunk: int | None = None
 
+    @abstractmethod
     def predict(self, queries: Sequence[Query]) -> list[Outcome]:
-        ...
+        """One outcome per query, in order."""
+
+    def forget(self) -> None:
+        """Drop what is cached per search state: after an observation moved boxes, a state's key
+        no longer names the same geometry."""
+
+    def close(self) -> None:
+        """Release what the oracle holds (processes, scenes); it is not asked again."""

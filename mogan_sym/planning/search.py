@@ -147,12 +147,12 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
     t0 = time.perf_counter()
     # how far a placement can move the compound's top: exact for oracles whose boxes keep each
     # object's height (the learned one says so), else what any non-collapsing tilt allows
-    reach = goal.reach(bool(getattr(oracle, "boxes_keep_height", False)))
+    reach = goal.reach(oracle.boxes_keep_height)
     stats = SearchStats()
     # a slow oracle (the simulator) says how many states it wants per round: a wide round of it
     # would spend the budget on one level of the tree
-    width = min(budget.width, getattr(oracle, "width", budget.width))
-    chunk = getattr(oracle, "chunk", None)  # ... and in how many queries at a time
+    width = budget.width if oracle.width is None else min(budget.width, oracle.width)
+    chunk = oracle.chunk  # ... and in how many queries at a time
     graph = nx.DiGraph()
     ids: dict[tuple, int] = {root.key: 0}
     labels = {a: str(a) for a in actions}
