@@ -17,7 +17,7 @@ import numpy as np
 
 from mogan_sym.perception.compound import observe_tops, with_observed_tops
 from mogan_sym.planning.oracle import Oracle
-from mogan_sym.planning.search import search
+from mogan_sym.planning.search import SearchProblem, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.verify import Verification, judge_measured, measured_child, step_of
@@ -102,7 +102,7 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
             elif root.size:
                 planner.forget()  # the believed boxes changed: nothing cached for them holds
             try:
-                return search(root, task.goal, planner, task.actions, kinds, task.budget).state
+                return search(SearchProblem.of(task, planner, root=root)).state
             finally:
                 if sim is not None:
                     sim.resume()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -12,29 +11,13 @@ import networkx as nx
 from tqdm import tqdm
 
 from mogan_sym.closed_loop import SIM, run_closed_loop
-from mogan_sym.oracles.learned import LearnedOracle
-from mogan_sym.oracles.observe import photograph
-from mogan_sym.oracles.sim import ParallelSimOracle, SimOracle
+from mogan_sym.oracles.registry import make_oracle, sim_oracle
+from mogan_sym.planners import planner as registered_planner
 from mogan_sym.planning.oracle import Oracle
-from mogan_sym.planning.search import SearchResult, SearchStats, search
+from mogan_sym.planning.search import SearchResult, SearchStats
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.verify import Verification, execute
-
-
-def make_oracle(task: Task, kind: str = "learned") -> Oracle:
-    """The learned oracle (the spec's model, fed by a photograph of the table) or the simulator."""
-    if kind == "sim":
-        return sim_oracle(task)
-    frame = photograph(task.inventory, task.objects, seed=task.seed)
-    return LearnedOracle(task.model, task.inventory, task.objects, task.actions, frame)
-
-
-def sim_oracle(task: Task) -> Oracle:
-    """The simulator oracle of ``task``, on both cores where there are two."""
-    if (os.cpu_count() or 1) > 1:
-        return ParallelSimOracle(task.inventory, task.objects, seed=task.seed, workers=2)
-    return SimOracle(task.inventory, task.objects, seed=task.seed)
 
 
 class SearchProgress:
@@ -52,22 +35,13 @@ class SearchProgress:
         self.bar.close()
 
 
-PLANNERS = ("search", "bilevel")
-
-
 def plan(task: Task, oracle: Oracle, planner: str = "search") -> SearchResult:
-    """The search of ``task`` under ``oracle`` (with a status line on a terminal), or with
-    ``planner="bilevel"`` Fast Downward's proposals over the learned symbols, checked and
-    refined by the search (:mod:`mogan_sym.symbols.bilevel`)."""
-    if planner not in PLANNERS:
-        raise ValueError(f"unknown planner {planner!r} (known: {', '.join(PLANNERS)})")
-    if planner == "bilevel":
-        from mogan_sym.symbols.bilevel import plan_bilevel  # unified-planning loads only when asked
-
-        return plan_bilevel(task, oracle)
-    progress = SearchProgress(f"search ({oracle.name})")
+    """The plan of ``task`` under ``oracle`` by the planner registered as ``planner``
+    (:mod:`mogan_sym.planners`), with a status line on a terminal."""
+    how = registered_planner(planner)
+    progress = SearchProgress(f"{planner} ({oracle.name})")
     try:
-        return search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget, progress)
+        return how(task, oracle, progress)
     finally:
         progress.close()
 

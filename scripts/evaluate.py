@@ -32,6 +32,7 @@ import sys
 from pathlib import Path
 
 from mogan_sym.cli import EXIT_CODES, add_backend_args, run_main, size_range, use_backend
+from mogan_sym.planners import PLANNERS
 
 
 def loop_line(r: dict, a: argparse.Namespace) -> None:
@@ -59,7 +60,7 @@ def main() -> int:
     ap.add_argument("--closed-loop", action="store_true",
                     help="plans/bridge: execute each learned model's plan closed loop (observe, re-plan after "
                          "every placement); same layout as open loop")
-    ap.add_argument("--planner", choices=("search", "bilevel"), default="search",
+    ap.add_argument("--planner", choices=sorted(PLANNERS), default="search",
                     help="plans: the planner (bilevel: Fast Downward over the learned symbols, checked and refined)")
     ap.add_argument("--bridge-models", default="mogan,mogaan,moffan",
                     help="bridge: the models compared (sim: the simulator oracle's own plans, 300 s a search)")

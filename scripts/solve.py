@@ -21,6 +21,8 @@ import json
 import sys
 
 from mogan_sym.cli import run_main
+from mogan_sym.oracles.registry import ORACLES
+from mogan_sym.planners import PLANNERS
 
 
 def main() -> int:
@@ -29,7 +31,7 @@ def main() -> int:
     ap.add_argument("spec", help="a goal spec (YAML), e.g. domains/bridge.yaml")
     ap.add_argument("--plugin", action="append", default=[], metavar="FILE.py|MODULE",
                     help="load user goal types (quantities, constraints) first; repeatable")
-    ap.add_argument("--oracle", choices=("learned", "sim"), default="learned", help="the spec's learned model, or the simulator (ground truth, slow)")
+    ap.add_argument("--oracle", choices=sorted(ORACLES), default="learned", help="the spec's learned model, or the simulator (ground truth, slow)")
     ap.add_argument("--seed", type=int, default=None, help="the search's seed (default: the spec's)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--render", metavar="PNG", help="write the built compound: the top camera's view at PNG and a "
@@ -43,7 +45,7 @@ def main() -> int:
     ap.add_argument("--pddl", metavar="DIR", help="write DIR/domain.pddl and DIR/problem.pddl: the symbols learned from "
                                                   "the model as a deterministic PDDL task (STRIPS, action costs), without the "
                                                   "operators the full model refuted on this task's proposals")
-    ap.add_argument("--planner", choices=("search", "bilevel"), default="search",
+    ap.add_argument("--planner", choices=sorted(PLANNERS), default="search",
                     help="search: best-first branch-and-bound over the oracle; bilevel: Fast Downward proposes over "
                          "the learned symbols, the model checks, the search refines (and is the fallback)")
     ap.add_argument("--closed-loop", action="store_true",

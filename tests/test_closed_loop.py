@@ -67,7 +67,7 @@ def test_closed_loop_replans_from_what_it_saw(monkeypatch):
 
     task = load_spec(ROOT / "domains" / "height.yaml")
     oracle = make_oracle(task)
-    first = cl.search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget).state
+    first = cl.search(cl.SearchProblem.of(task, oracle)).state
     boxes = first.boxes.copy()
     boxes[0, [2, 5]] += 0.05
     from dataclasses import replace
@@ -75,7 +75,7 @@ def test_closed_loop_replans_from_what_it_saw(monkeypatch):
     wrong = replace(first, boxes=boxes, top=float(boxes[:, 5].max()))
     roots = []
     real = cl.search
-    monkeypatch.setattr(cl, "search", lambda root, *a: roots.append(root) or real(root, *a))
+    monkeypatch.setattr(cl, "search", lambda problem, *a: roots.append(problem.root) or real(problem, *a))
     run = cl.run_closed_loop(task, oracle, seed=1000, first=wrong)
     assert roots[0].boxes[0, 5] == pytest.approx(run.steps[0].measured_top, abs=0.003)
     assert roots[0].seen == (True,)  # marked as seen: a geo model builds on it, not on its own place

@@ -17,7 +17,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("learning",),                    # making learned/: fit, then score on the fixed test sets
     ("evaluation",),                  # the protocols and benchmarks behind scripts/evaluate.py
     ("solve",),                       # spec -> plan -> verdict, behind scripts/solve.py
-    ("closed_loop", "collection"),    # acting in the world with a planner or a model in the loop
+    ("closed_loop", "collection", "planners"),  # a planner or a model in the loop; the planners by name
     ("oracles", "verify", "up", "symbols"),  # the joints
     ("reporting",),                   # pictures and pages of a scene and a plan
     ("planning", "models", "world"),  # the three bodies

@@ -9,7 +9,7 @@ import pytest
 
 from mogan_sym.planning import predicates as pr
 from mogan_sym.planning.oracle import Oracle
-from mogan_sym.planning.search import Budget, search
+from mogan_sym.planning.search import Budget, SearchProblem, search
 from mogan_sym.planning.spec import task_from_dict
 from tests.planning_helpers import RuleOracle, brute_force
 
@@ -25,7 +25,7 @@ def run(spec: dict, budget: Budget | None = None):
     if budget is not None:
         task = replace(task, budget=budget)
     oracle = rule_oracle(task)
-    return task, oracle, search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
+    return task, oracle, search(SearchProblem.of(task, oracle))
 
 
 def test_tallest_stacks_rings_under_the_pole_and_shortest_passes_them_over():
@@ -136,7 +136,7 @@ def test_a_cap_on_the_objects_placed_tightens_the_height_bound_and_keeps_it_admi
     rises = sorted((reach.rise[n] for n in objects), reverse=True)
     assert task.goal.objective.bound(root, reach) == pytest.approx(sum(rises[:3]))
     monkeypatch.setattr(type(task.goal), "reach", lambda goal, exact: goal.info.reach(exact))  # no cap
-    loose = search(root, task.goal, rule_oracle(task), task.actions, task.info.identity, task.budget)
+    loose = search(SearchProblem.of(task, rule_oracle(task), root=root))
     assert loose.score == pytest.approx(best) and loose.stats.expanded > r.stats.expanded
 
 
@@ -220,8 +220,7 @@ def test_the_time_budget_holds_inside_a_round_for_a_slow_oracle():
     task = task_from_dict({"objects": ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5"],
                            "objective": {"maximize": "height"}}, "t.yaml")
     t0 = time.perf_counter()
-    r = search(task.root(), task.goal, Slow(rule_oracle(task)), task.actions, task.info.identity,
-               Budget(seconds=0.3, width=64))
+    r = search(SearchProblem.of(task, Slow(rule_oracle(task)), Budget(seconds=0.3, width=64)))
     assert time.perf_counter() - t0 < 0.3 + 0.2  # one chunk past the budget at most
     assert r.status in ("best-within-budget", "no-plan") and r.stats.oracle_calls > 1
 
@@ -231,7 +230,7 @@ def test_progress_is_reported_every_round():
     task = task_from_dict({"objects": ["pole", "ring_12", "ring_9", "cup_10_5"], "objective": {"maximize": "height"},
                            "budget": {"width": 2}}, "progress.yaml")
     oracle = rule_oracle(task)
-    r = search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget,
+    r = search(SearchProblem.of(task, oracle),
                progress=lambda stats, best: calls.append((stats.expanded, best)))
     assert len(calls) >= 3 and [c[0] for c in calls] == sorted(c[0] for c in calls)
     assert calls[0][1] is None and calls[-1][1] == pytest.approx(r.score)
@@ -243,11 +242,11 @@ def test_bridge_heuristic_steers_an_oracle_without_risks(monkeypatch):
     spec = {"mode": "nonlinear", "objects": ["cube_6_1", "cube_8_1", "cube_8_2", "cube_6_2", "cube"],
             "actions": {"orientations": ["up"]}, "constraints": [{"bridge": {}}], "budget": {"width": 2}}
     task = task_from_dict(spec, "bridge.yaml")
-    steered = search(task.root(), task.goal, rule_oracle(task), task.actions, task.info.identity, task.budget)
+    steered = search(SearchProblem.of(task, rule_oracle(task)))
     assert steered.status == "optimal" and task.goal.accepts(steered.state)
     from mogan_sym.planning.goals import Bridge
 
     monkeypatch.setattr(Bridge, "distance", lambda self, s: 0.0)
-    blind = search(task.root(), task.goal, rule_oracle(task), task.actions, task.info.identity, task.budget)
+    blind = search(SearchProblem.of(task, rule_oracle(task)))
     assert blind.status == "optimal"
     assert steered.stats.expanded * 3 < blind.stats.expanded, (steered.stats.expanded, blind.stats.expanded)

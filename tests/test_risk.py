@@ -10,7 +10,7 @@ from statistics import NormalDist
 
 import pytest
 
-from mogan_sym.planning.search import search
+from mogan_sym.planning.search import SearchProblem, search
 from mogan_sym.planning.spec import task_from_dict
 from mogan_sym.symbols.bilevel import replay
 from tests.planning_helpers import RiskyRuleOracle, brute_force, every_plan
@@ -31,7 +31,7 @@ def risky(task, rng: random.Random | None = None, risk=None, spread=None) -> Ris
 def run(spec: dict, oracle_of):
     task = task_from_dict(spec, "risk.yaml")
     oracle = oracle_of(task)
-    return task, oracle, search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
+    return task, oracle, search(SearchProblem.of(task, oracle))
 
 
 @pytest.mark.parametrize("seed", range(10))
@@ -92,9 +92,8 @@ def test_improve_seconds_ends_the_search_soon_after_the_first_plan():
     spec = {"objects": ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5"]}
     task = task_from_dict(spec, "risk.yaml")
     oracle = risky(task, rng)
-    full = search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
-    quick = search(task.root(), task.goal, oracle, task.actions, task.info.identity,
-                   Budget(improve_seconds=1e-9, width=1))
+    full = search(SearchProblem.of(task, oracle))
+    quick = search(SearchProblem.of(task, oracle, Budget(improve_seconds=1e-9, width=1)))
     assert full.status == "optimal" and quick.status == "best-within-budget"
     assert quick.stats.expanded < full.stats.expanded and quick.score <= full.score
 
@@ -105,8 +104,7 @@ def test_improve_expansions_ends_the_search_a_fixed_number_of_states_after_the_f
     rng = random.Random(5)
     task = task_from_dict({"objects": ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5"]}, "risk.yaml")
     oracle = risky(task, rng)
-    runs = [search(task.root(), task.goal, oracle, task.actions, task.info.identity,
-                   Budget(improve_expansions=n, width=1)) for n in (1, 5, 5)]
+    runs = [search(SearchProblem.of(task, oracle, Budget(improve_expansions=n, width=1))) for n in (1, 5, 5)]
     assert all(r.status == "best-within-budget" for r in runs)
     assert runs[1].stats.expanded - runs[0].stats.expanded == 4  # counted from the first plan, not the start
     assert runs[0].stats.expanded == runs[0].stats.first_plan_expanded + 1

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from mogan_sym.planning.search import search
+from mogan_sym.planning.search import SearchProblem, search
 from mogan_sym.planning.spec import SpecError, load_spec, task_from_dict
 from tests.planning_helpers import brute_force
 from tests.test_risk import risky
@@ -22,7 +22,7 @@ POOL = ["pole", "ring_12", "ring_9", "cup_10_5", "cup_7_5", "ball_1", "ball_2", 
 def run(spec: dict):
     task = task_from_dict(spec, "lang.yaml")
     oracle = risky(task)
-    return task, oracle, search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
+    return task, oracle, search(SearchProblem.of(task, oracle))
 
 
 def _random_goal(rng: random.Random, objects: list[str]) -> dict:

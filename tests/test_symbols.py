@@ -14,7 +14,7 @@ from unified_planning.io import PDDLReader, PDDLWriter
 from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 from mogan_sym.oracles.sim import SimOracle
-from mogan_sym.planning.search import Budget, Choice, search
+from mogan_sym.planning.search import Budget, Choice, SearchProblem, search
 from mogan_sym.planning.spec import load_spec, task_from_dict
 from mogan_sym.solve import make_oracle, plan
 from mogan_sym.symbols.bilevel import checked_domain, plan_bilevel, replay
@@ -210,10 +210,10 @@ def test_an_incumbent_prunes_the_search_and_is_kept_when_nothing_beats_it():
     task = load_spec("domains/tallest.yaml")
     oracle = make_oracle(task)
     best = plan(task, oracle)
-    again = search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget, incumbent=best.state)
+    again = search(SearchProblem.of(task, oracle), incumbent=best.state)
     assert again.state is best.state and again.status == "optimal"
     assert again.stats.generated < best.stats.generated
-    frozen = search(task.root(), task.goal, oracle, task.actions, task.info.identity, Budget(expansions=0),
+    frozen = search(SearchProblem.of(task, oracle, Budget(expansions=0)),
                     incumbent=best.state)
     assert frozen.state is best.state and frozen.status == "best-within-budget"
 

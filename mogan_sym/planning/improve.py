@@ -44,17 +44,17 @@ class ImproveStats:
     seconds: float = 0.0
 
 
-def neighbours(steps: Steps, left: Sequence[str], actions: Sequence[Action], kinds: Mapping[str, str],
+def neighbours(steps: Steps, left: Sequence[str], actions: Sequence[Action], identities: Mapping[str, str],
                use_all: bool, seen: set[tuple] | None = None) -> Iterator[Steps]:
     """The plans one change away from ``steps`` (see the module docstring); ``left``: the objects it leaves out.
-    Plans equal up to identical objects in swapped order come once, and none whose key (kinds and actions) is
+    Plans equal up to identical objects in swapped order come once, and none whose key (identities and actions) is
     in ``seen``, which gets the keys of those yielded."""
     n = len(steps)
     seen = set() if seen is None else seen
-    seen.add(_kind_key(steps, kinds))
+    seen.add(_kind_key(steps, identities))
 
     def fresh(cand: Steps) -> bool:
-        k = _kind_key(cand, kinds)
+        k = _kind_key(cand, identities)
         if k in seen:
             return False
         seen.add(k)
@@ -62,7 +62,7 @@ def neighbours(steps: Steps, left: Sequence[str], actions: Sequence[Action], kin
 
     for i in range(n):
         for j in range(i + 1, n):
-            if kinds[steps[i][0]] != kinds[steps[j][0]]:
+            if identities[steps[i][0]] != identities[steps[j][0]]:
                 cand = list(steps)
                 cand[i], cand[j] = cand[j], cand[i]
                 if fresh(c := tuple(cand)):
@@ -81,10 +81,10 @@ def neighbours(steps: Steps, left: Sequence[str], actions: Sequence[Action], kin
     for i in range(n):
         if n > 1 and fresh(c := steps[:i] + steps[i + 1:]):
             yield c
-    others = dict((kinds[x], x) for x in sorted(left)).values()  # one object of each kind left out
+    others = dict((identities[x], x) for x in sorted(left)).values()  # one object of each kind left out
     for i, (name, action) in enumerate(steps):  # one placed object exchanged for one left out
         for other in others:
-            if kinds[other] != kinds[name] and fresh(c := steps[:i] + ((other, action),) + steps[i + 1:]):
+            if identities[other] != identities[name] and fresh(c := steps[:i] + ((other, action),) + steps[i + 1:]):
                 yield c
     for name in others:
         for i in range(n + 1):
@@ -93,16 +93,16 @@ def neighbours(steps: Steps, left: Sequence[str], actions: Sequence[Action], kin
                     yield c
 
 
-def _kind_key(steps: Steps, kinds: Mapping[str, str]) -> tuple:
-    return tuple((kinds[n], a) for n, a in steps)
+def _kind_key(steps: Steps, identities: Mapping[str, str]) -> tuple:
+    return tuple((identities[n], a) for n, a in steps)
 
 
 class Replayer:
     """Replays many plans from one root through an oracle, a batch per depth, each prefix predicted once; a
     prefix cut by the goal's risk limits (or a predicted collapse) is not continued."""
 
-    def __init__(self, root: State, goal: Goal, oracle: Oracle, kinds: Mapping[str, str]) -> None:
-        self.goal, self.oracle, self.kinds = goal, oracle, kinds
+    def __init__(self, root: State, goal: Goal, oracle: Oracle, identities: Mapping[str, str]) -> None:
+        self.goal, self.oracle, self.identities = goal, oracle, identities
         self.cache: dict[Steps, State | None] = {(): root}  # None: cut
         self.predictions = 0
 
@@ -122,27 +122,27 @@ class Replayer:
                 outs = self.oracle.predict(list(need.values()))
                 self.predictions += len(outs)
                 for pre, q, o in zip(need, need.values(), outs):
-                    child = q.state.then(q.name, q.action, o, self.kinds)
+                    child = q.state.then(q.name, q.action, o, self.identities)
                     self.cache[pre] = None if self.goal.cut(child) else child
             alive = [p for p in alive if len(p) > depth and self.cache[p[:depth]] is not None]
         return [self.cache.get(p) for p in plans]  # absent: a prefix of it was cut
 
 
 def improve(plan: State, root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action],
-            kinds: Mapping[str, str], seconds: float) -> tuple[State, ImproveStats]:
+            identities: Mapping[str, str], seconds: float) -> tuple[State, ImproveStats]:
     """The plan the hill climb ends at from ``plan`` (a finished plan from ``root``) within ``seconds``, and
     what it did. The result is ``plan`` itself when no neighbour is preferred to it."""
     t0 = time.perf_counter()
     stats = ImproveStats()
     choice = Choice(goal.objective.slack)
     choice.offer(plan, goal.score(plan), goal.failure_risk(plan))
-    replay = Replayer(root, goal, oracle, kinds)
-    tried: set[tuple] = {_kind_key(tuple(zip(plan.names, plan.actions)), kinds)}
+    replay = Replayer(root, goal, oracle, identities)
+    tried: set[tuple] = {_kind_key(tuple(zip(plan.names, plan.actions)), identities)}
     current = plan
     while time.perf_counter() - t0 < seconds:
         steps = tuple(zip(current.names, current.actions))
         left = [n for n in root.left if n not in current.names]
-        cands = list(neighbours(steps, left, actions, kinds, goal.use_all, seen=tried))
+        cands = list(neighbours(steps, left, actions, identities, goal.use_all, seen=tried))
         if not cands:
             stats.local_optimum = True
             break

@@ -23,13 +23,14 @@ import itertools
 import time
 from collections import Counter
 from dataclasses import asdict, dataclass, field
-from typing import Callable, Literal, Mapping, Sequence
+from typing import Callable, Literal, Mapping, Protocol
 
 import networkx as nx
 
 from mogan_sym.actions import Action
 from mogan_sym.planning.goals import Goal
 from mogan_sym.planning.oracle import Oracle, Query
+from mogan_sym.planning.quantities import TaskInfo
 from mogan_sym.planning.state import State
 
 EPS = 1e-9
@@ -49,6 +50,43 @@ class Budget:
     improve_expansions: int | None = None  # ... or expand this many more states (a budget that does not depend
                                           # on the machine's speed or load: the evaluation's)
     dive: bool = False  # with an objective: deepest (then the hardest objects) first until the first plan, then best bound first
+
+
+class Plannable(Protocol):
+    """What a search reads of a task (:class:`mogan_sym.planning.spec.Task` is one)."""
+
+    @property
+    def goal(self) -> Goal: ...
+    @property
+    def actions(self) -> tuple[Action, ...]: ...
+    @property
+    def info(self) -> TaskInfo: ...
+    @property
+    def budget(self) -> Budget: ...
+    def root(self) -> State: ...
+
+
+@dataclass(frozen=True, eq=False)
+class SearchProblem:
+    """One search's question: the best plan from ``root`` towards ``goal`` under ``oracle``,
+    placing with ``actions``, within ``budget``. ``identities`` maps each object to what makes it
+    interchangeable (its kind, or its own name where the goal names it): objects of one identity
+    in swapped order are one state."""
+
+    root: State
+    goal: Goal
+    oracle: Oracle
+    actions: tuple[Action, ...]
+    identities: Mapping[str, str]
+    budget: Budget = Budget()
+
+    @classmethod
+    def of(cls, task: Plannable, oracle: Oracle, budget: Budget | None = None,
+           root: State | None = None) -> "SearchProblem":
+        """The search of ``task`` under ``oracle`` (from its empty table and with its budget
+        unless ``root`` or ``budget`` is given)."""
+        return cls(task.root() if root is None else root, task.goal, oracle, tuple(task.actions),
+                   task.info.identity, task.budget if budget is None else budget)
 
 
 @dataclass
@@ -137,14 +175,15 @@ class Choice:
         return n > 0 and self._safest[n - 1] <= risk + RISK_EPS
 
 
-def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], kinds: Mapping[str, str],
-           budget: Budget = Budget(), progress: Progress | None = None,
+def search(problem: SearchProblem, progress: Progress | None = None,
            incumbent: State | None = None) -> SearchResult:
-    """The best plan from ``root`` under ``oracle`` for ``goal`` (see the module docstring);
-    ``progress(stats, best score or None)`` is called after every round. ``incumbent``: a plan
-    found elsewhere (a symbolic planner's, replayed through ``oracle``) that the search starts
-    from as its best so far; it prunes with it and returns it when nothing beats it."""
+    """The best plan of ``problem`` (see the module docstring); ``progress(stats, best score or
+    None)`` is called after every round. ``incumbent``: a plan found elsewhere (a symbolic
+    planner's, replayed through the oracle) that the search starts from as its best so far; it
+    prunes with it and returns it when nothing beats it."""
     t0 = time.perf_counter()
+    root, goal, oracle, actions, identities, budget = (problem.root, problem.goal, problem.oracle, problem.actions,
+                                                       problem.identities, problem.budget)
     # how far a placement can move the compound's top: exact for oracles whose boxes keep each
     # object's height (the learned one says so), else what any non-collapsing tilt allows
     reach = goal.reach(oracle.boxes_keep_height)
@@ -217,7 +256,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
         pending: set[tuple] = set()
         for s in batch:
             stats.expanded += 1
-            for name, a, key in s.successors(actions, kinds):
+            for name, a, key in s.successors(actions, identities):
                 if key in ids:
                     stats.merged += 1
                     graph.add_edge(ids[s.key], ids[key], object=name, action=labels[a])
@@ -240,7 +279,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
         stats.oracle_seconds += time.perf_counter() - t1
         stats.generated += len(outcomes)
         for q, o in zip(queries, outcomes):
-            child = q.state.then(q.name, q.action, o, kinds)
+            child = q.state.then(q.name, q.action, o, identities)
             cid = len(ids)
             pid = ids[q.state.key]
             ids[child.key] = cid
@@ -249,7 +288,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                            collapsed=child.collapsed, parent=pid, risk=round(child.risk, 4))
             graph.add_edge(pid, cid, object=q.name, action=labels[q.action], p_collapse=round(o.p_collapse, 4))
             if diving:
-                tries[kinds[q.name]] += 1
+                tries[identities[q.name]] += 1
             if child.collapsed or o.p_collapse >= goal.max_risk:
                 stats.cut_collapse += 1
                 continue
@@ -257,7 +296,7 @@ def search(root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action], k
                 stats.cut_risk += 1
                 continue
             if diving:
-                passed[kinds[q.name]] += 1
+                passed[identities[q.name]] += 1
             if goal.finished(child):
                 why = goal.violated(child)
                 if why:

@@ -45,7 +45,7 @@ from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 from mogan_sym.planning.oracle import Oracle, Query
 from mogan_sym.planning.improve import graft, improve
-from mogan_sym.planning.search import Budget, SearchResult, mark_chosen, search
+from mogan_sym.planning.search import Budget, SearchProblem, SearchResult, mark_chosen, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.symbols.domain import SymbolicProblem, build
@@ -203,7 +203,7 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         # a plan early (the dive), then refined: up to SMALL objects by the search, as a held proposal is;
         # beyond, by the local hill climb (the search's frontier there is too wide to improve a plan in time)
         b = replace(budget, seconds=left, dive=True, improve_seconds=0.0 if large else refine)
-    result = search(task.root(), task.goal, oracle, task.actions, task.info.identity, b, incumbent=incumbent)
+    result = search(SearchProblem.of(task, oracle, b), incumbent=incumbent)
     if large and result.state is not None and incumbent is None:
         result = _climb(task, oracle, budget, result, info, min(max(0.0, budget.seconds - (time.perf_counter() - t0)),
                                                               refine), asked)
@@ -230,8 +230,8 @@ def _climb(task: Task, oracle: Oracle, budget: Budget, dive: SearchResult, info:
         mark_chosen(dive.graph, leaf)
     rest = seconds - how.seconds
     if asked and rest > 0:
-        result = search(task.root(), task.goal, oracle, task.actions, task.info.identity,
-                        replace(budget, seconds=rest, improve_seconds=None), incumbent=better)
+        result = search(SearchProblem.of(task, oracle, replace(budget, seconds=rest, improve_seconds=None)),
+                        incumbent=better)
         result.stats.first_plan_expanded = dive.stats.first_plan_expanded
         for f in ("expanded", "generated", "oracle_calls", "merged", "cut_collapse", "cut_risk", "pruned_bound",
                   "pruned_constraint", "finished_rejected", "oracle_seconds"):

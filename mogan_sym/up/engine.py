@@ -18,7 +18,7 @@ from unified_planning.shortcuts import OneshotPlanner, PlanValidator, get_enviro
 
 from mogan_sym.actions import Orientation
 from mogan_sym.planning.oracle import Oracle
-from mogan_sym.planning.search import SearchResult, search
+from mogan_sym.planning.search import SearchProblem, SearchResult, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.up.problem import ATTACHED, _Replayer, build_problem
 
@@ -68,7 +68,7 @@ class MoganBFS(Engine, OneshotPlannerMixin):
         task, oracle = ATTACHED[problem.name]
         if timeout is not None:
             task = replace(task, budget=replace(task.budget, seconds=float(timeout)))
-        result = search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget)
+        result = search(SearchProblem.of(task, oracle))
         self.last_result = result
         plan = None
         if result.state is not None:
