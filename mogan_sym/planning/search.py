@@ -29,7 +29,7 @@ import networkx as nx
 
 from mogan_sym.actions import Action
 from mogan_sym.planning.goals import Goal
-from mogan_sym.planning.oracle import Oracle, Query
+from mogan_sym.planning.oracle import Oracle, Outcome, Query
 from mogan_sym.planning.quantities import TaskInfo
 from mogan_sym.planning.state import State
 
@@ -181,160 +181,200 @@ def search(problem: SearchProblem, progress: Progress | None = None,
     None)`` is called after every round. ``incumbent``: a plan found elsewhere (a symbolic
     planner's, replayed through the oracle) that the search starts from as its best so far; it
     prunes with it and returns it when nothing beats it."""
-    t0 = time.perf_counter()
-    root, goal, oracle, actions, identities, budget = (problem.root, problem.goal, problem.oracle, problem.actions,
-                                                       problem.identities, problem.budget)
-    # how far a placement can move the compound's top: exact for oracles whose boxes keep each
-    # object's height (the learned one says so), else what any non-collapsing tilt allows
-    reach = goal.reach(oracle.boxes_keep_height)
-    stats = SearchStats()
-    # a slow oracle (the simulator) says how many states it wants per round: a wide round of it
-    # would spend the budget on one level of the tree
-    width = budget.width if oracle.width is None else min(budget.width, oracle.width)
-    chunk = oracle.chunk  # ... and in how many queries at a time
-    graph = nx.DiGraph()
-    ids: dict[tuple, int] = {root.key: 0}
-    labels = {a: str(a) for a in actions}
-    plans = {0: ""}
-    graph.add_node(0, plan="", size=0, height=0.0, collapsed=False)
-    tie = itertools.count()
-    # an objective orders the frontier by its bound (highest first: the first bound that cannot
-    # beat the best plan ends the search); without one, deeper and safer first -- a plan is found
-    # at once, then branches at least as risky as the safest plan so far are pruned one by one
-    by_bound = goal.objective.quantity is not None
-
-    # budget.dive: depth first until the first plan (an incumbent to prune with and to return when the budget
-    # ends early), then best bound first; the proof of optimality is the same search either way
-    diving = budget.dive and by_bound and incumbent is None
-    # ... and, at equal depth, the hardest objects placed first ("fail first"): a kind's hardness is the share of
-    # its evaluated placements that were cut (collapse, risk limit), learnt as the search goes (with a prior of
-    # one cut in two tries), so that a dive does not spend a pole or the rings a ball needs over it and then try
-    # every order of the rest (seen: 12 objects, no plan in 18 s; with it, the first plan in under 1 s)
-    # (counted only while diving: nothing else reads it)
-    tries: Counter[str] = Counter()
-    passed: Counter[str] = Counter()
-
-    def priority(s: State, b: float) -> tuple:
-        if diving:  # no plan yet: deeper first, then the hardest placed, then the higher bound
-            return (-s.size, sum((tries[k] - passed[k] + 1) / (tries[k] + 2) for k in s.key[1]), -b, s.risk)
-        # equally safe branches (every risk 0 under the simulator): nearer to the constraints first
-        return (-b, -s.size, s.risk) if by_bound else (-s.size, s.risk, goal.distance(s), -b)
-
-    heap = [(*priority(root, goal.objective.bound(root, reach)), next(tie), root)]
-    choice = Choice(goal.objective.slack)
-    if incumbent is not None and goal.finished(incumbent) and not goal.violated(incumbent):
-        choice.offer(incumbent, goal.score(incumbent), goal.failure_risk(incumbent))
-    rejected: Counter[str] = Counter()
-    blocked: Counter[str] = Counter()
-    out_of_budget = False
-    found_at: float | None = t0 if choice.chosen is not None else None  # when the first plan was found
-    stats.first_plan_expanded = 0 if found_at is not None else None
-    while heap:
-        now = time.perf_counter()
-        if stats.expanded >= budget.expansions or now - t0 > budget.seconds or (found_at is not None and (
-                (budget.improve_seconds is not None and now - found_at > budget.improve_seconds)
-                or (budget.improve_expansions is not None
-                    and stats.expanded - stats.first_plan_expanded >= budget.improve_expansions))):
-            out_of_budget = True
-            break
-        batch: list[State] = []
-        while heap and len(batch) < width:
-            item = heapq.heappop(heap)
-            s = item[-1]
-            b = goal.objective.bound(s, reach)
-            if by_bound and choice.out_of_reach(b):
-                stats.pruned_bound += 1 + len(heap)  # the heap is ordered: nothing left can do better
-                heap.clear()
-                break
-            if choice.useless(b, s.risk):
-                stats.pruned_bound += 1
-                continue
-            batch.append(s)
+    run = _Search(problem, incumbent)
+    while run.heap and not run.budget_spent():
+        batch = run.frontier()
         if not batch:
             break
+        queries = run.expand(batch)
+        if not queries:
+            continue
+        for q, o in zip(queries, run.ask(queries)):
+            run.admit(q, o)
+        if progress is not None:
+            run.stats.seconds = time.perf_counter() - run.t0
+            progress(run.stats, run.choice.score)
+    return run.result()
+
+
+class _Search:
+    """One search's state between rounds: the frontier heap, the graph of what was generated, the
+    plans found and the counts behind a no-plan reason."""
+
+    def __init__(self, problem: SearchProblem, incumbent: State | None) -> None:
+        self.t0 = time.perf_counter()
+        self.problem = p = problem
+        self.goal, self.oracle, self.budget = p.goal, p.oracle, p.budget
+        # how far a placement can move the compound's top: exact for oracles whose boxes keep each
+        # object's height (the learned one says so), else what any non-collapsing tilt allows
+        self.reach = p.goal.reach(p.oracle.boxes_keep_height)
+        self.stats = SearchStats()
+        # a slow oracle (the simulator) says how many states it wants per round: a wide round of it
+        # would spend the budget on one level of the tree
+        self.width = p.budget.width if p.oracle.width is None else min(p.budget.width, p.oracle.width)
+        self.chunk = p.oracle.chunk  # ... and in how many queries at a time
+        self.graph = nx.DiGraph()
+        self.ids: dict[tuple, int] = {p.root.key: 0}
+        self.labels = {a: str(a) for a in p.actions}
+        self.plans = {0: ""}
+        self.graph.add_node(0, plan="", size=0, height=0.0, collapsed=False)
+        self.tie = itertools.count()
+        # an objective orders the frontier by its bound (highest first: the first bound that cannot
+        # beat the best plan ends the search); without one, deeper and safer first -- a plan is found
+        # at once, then branches at least as risky as the safest plan so far are pruned one by one
+        self.by_bound = p.goal.objective.quantity is not None
+        # budget.dive: depth first until the first plan (an incumbent to prune with and to return when the budget
+        # ends early), then best bound first; the proof of optimality is the same search either way
+        self.diving = p.budget.dive and self.by_bound and incumbent is None
+        # ... and, at equal depth, the hardest objects placed first ("fail first"): a kind's hardness is the share
+        # of its evaluated placements that were cut (collapse, risk limit), learnt as the search goes (with a prior
+        # of one cut in two tries), so that a dive does not spend a pole or the rings a ball needs over it and then
+        # try every order of the rest (counted only while diving: nothing else reads it)
+        self.tries: Counter[str] = Counter()
+        self.passed: Counter[str] = Counter()
+        self.heap = [(*self.priority(p.root, p.goal.objective.bound(p.root, self.reach)), next(self.tie), p.root)]
+        self.choice = Choice(p.goal.objective.slack)
+        if incumbent is not None and p.goal.finished(incumbent) and not p.goal.violated(incumbent):
+            self.choice.offer(incumbent, p.goal.score(incumbent), p.goal.failure_risk(incumbent))
+        self.rejected: Counter[str] = Counter()
+        self.blocked: Counter[str] = Counter()
+        self.out_of_budget = False
+        self.found_at: float | None = self.t0 if self.choice.chosen is not None else None  # the first plan's time
+        self.stats.first_plan_expanded = 0 if self.found_at is not None else None
+
+    def priority(self, s: State, b: float) -> tuple:
+        """A state's place in the frontier heap (lowest first)."""
+        if self.diving:  # no plan yet: deeper first, then the hardest placed, then the higher bound
+            return (-s.size, sum((self.tries[k] - self.passed[k] + 1) / (self.tries[k] + 2) for k in s.key[1]),
+                    -b, s.risk)
+        # equally safe branches (every risk 0 under the simulator): nearer to the constraints first
+        return (-b, -s.size, s.risk) if self.by_bound else (-s.size, s.risk, self.goal.distance(s), -b)
+
+    def budget_spent(self) -> bool:
+        """Whether the budget is spent (expansions, seconds, or the improvement after the first plan)."""
+        b, stats, now = self.budget, self.stats, time.perf_counter()
+        spent = stats.expanded >= b.expansions or now - self.t0 > b.seconds or (self.found_at is not None and (
+            (b.improve_seconds is not None and now - self.found_at > b.improve_seconds)
+            or (b.improve_expansions is not None and stats.first_plan_expanded is not None
+                and stats.expanded - stats.first_plan_expanded >= b.improve_expansions)))
+        self.out_of_budget = self.out_of_budget or spent
+        return spent
+
+    def frontier(self) -> list[State]:
+        """The next round's states: up to ``width`` popped from the heap that can still change the choice."""
+        batch: list[State] = []
+        while self.heap and len(batch) < self.width:
+            s = heapq.heappop(self.heap)[-1]
+            b = self.goal.objective.bound(s, self.reach)
+            if self.by_bound and self.choice.out_of_reach(b):
+                self.stats.pruned_bound += 1 + len(self.heap)  # the heap is ordered: nothing left can do better
+                self.heap.clear()
+                break
+            if self.choice.useless(b, s.risk):
+                self.stats.pruned_bound += 1
+                continue
+            batch.append(s)
+        return batch
+
+    def expand(self, batch: list[State]) -> list[Query]:
+        """The queries of the batch's children that are new states (a known one only gains an edge)."""
         queries: list[Query] = []
         pending: set[tuple] = set()
         for s in batch:
-            stats.expanded += 1
-            for name, a, key in s.successors(actions, identities):
-                if key in ids:
-                    stats.merged += 1
-                    graph.add_edge(ids[s.key], ids[key], object=name, action=labels[a])
+            self.stats.expanded += 1
+            for name, a, key in s.successors(self.problem.actions, self.problem.identities):
+                if key in self.ids:
+                    self.stats.merged += 1
+                    self.graph.add_edge(self.ids[s.key], self.ids[key], object=name, action=self.labels[a])
                     continue
                 if key in pending:
-                    stats.merged += 1
+                    self.stats.merged += 1
                     continue
                 pending.add(key)
                 queries.append(Query(s, name, a))
-        if not queries:
-            continue
+        return queries
+
+    def ask(self, queries: list[Query]) -> list[Outcome]:
+        """The oracle's outcomes for the queries, in the oracle's chunks; the time budget holds inside a
+        round too (the outcomes may then be fewer than the queries)."""
         t1 = time.perf_counter()
-        outcomes = []
-        for start in range(0, len(queries), chunk or len(queries)):  # the budget holds inside a round too
-            if outcomes and time.perf_counter() - t0 > budget.seconds:
-                out_of_budget = True
+        outcomes: list[Outcome] = []
+        step = self.chunk or len(queries)
+        for start in range(0, len(queries), step):
+            if outcomes and time.perf_counter() - self.t0 > self.budget.seconds:
+                self.out_of_budget = True
                 break
-            outcomes += oracle.predict(queries[start:start + (chunk or len(queries))])
-            stats.oracle_calls += 1
-        stats.oracle_seconds += time.perf_counter() - t1
-        stats.generated += len(outcomes)
-        for q, o in zip(queries, outcomes):
-            child = q.state.then(q.name, q.action, o, identities)
-            cid = len(ids)
-            pid = ids[q.state.key]
-            ids[child.key] = cid
-            plans[cid] = f"{plans[pid]} {q.name}@{labels[q.action]}".lstrip()
-            graph.add_node(cid, plan=plans[cid], size=child.size, height=round(child.height, 4),
-                           collapsed=child.collapsed, parent=pid, risk=round(child.risk, 4))
-            graph.add_edge(pid, cid, object=q.name, action=labels[q.action], p_collapse=round(o.p_collapse, 4))
-            if diving:
-                tries[identities[q.name]] += 1
-            if child.collapsed or o.p_collapse >= goal.max_risk:
-                stats.cut_collapse += 1
-                continue
-            if child.risk > goal.max_plan_risk + EPS:  # risk only grows along a branch: an exact cut
-                stats.cut_risk += 1
-                continue
-            if diving:
-                passed[identities[q.name]] += 1
-            if goal.finished(child):
-                why = goal.violated(child)
-                if why:
-                    stats.finished_rejected += 1
-                    rejected.update(why)
-                else:
-                    sc = goal.score(child)
-                    graph.nodes[cid]["score"] = round(sc, 6)  # a plan: the drawing ranks branches by it
-                    if found_at is None:
-                        found_at, stats.first_plan_expanded = time.perf_counter(), stats.expanded
-                    if diving:  # the dive's plan is the incumbent: from here on, best bound first
-                        diving = False
-                        heap = [(*priority(h[-1], goal.objective.bound(h[-1], reach)), h[-2], h[-1]) for h in heap]
-                        heapq.heapify(heap)
-                    choice.offer(child, sc, goal.failure_risk(child))
-            if not child.left:
-                continue
-            if not goal.possible(child, reach):
-                stats.pruned_constraint += 1
-                blocked.update(c.describe() for c in goal.constraints if not c.possible(child, reach))
-                continue
-            b = goal.objective.bound(child, reach)
-            if choice.useless(b, child.risk):
-                stats.pruned_bound += 1
-                continue
-            heapq.heappush(heap, (*priority(child, b), next(tie), child))
-        if progress is not None:
-            stats.seconds = time.perf_counter() - t0
-            progress(stats, choice.score)
-    stats.seconds = time.perf_counter() - t0
-    best = choice.chosen
-    mark_chosen(graph, ids.get(best.key) if best is not None else None)
-    if best is not None:
-        status: Status = "best-within-budget" if out_of_budget else "optimal"
-        reason = "budget reached before the search could prove optimality" if out_of_budget else ""
-        return SearchResult(status, best, choice.score, reason, stats, graph)
-    return SearchResult("no-plan", None, None, _no_plan_reason(stats, rejected, blocked, out_of_budget, budget),
-                        stats, graph)
+            outcomes += self.oracle.predict(queries[start:start + step])
+            self.stats.oracle_calls += 1
+        self.stats.oracle_seconds += time.perf_counter() - t1
+        self.stats.generated += len(outcomes)
+        return outcomes
+
+    def admit(self, q: Query, o: Outcome) -> None:
+        """Add the child of ``q`` to the graph; cut it, offer it as a plan, or push it on the frontier."""
+        goal, stats = self.goal, self.stats
+        child = q.state.then(q.name, q.action, o, self.problem.identities)
+        cid, pid = len(self.ids), self.ids[q.state.key]
+        self.ids[child.key] = cid
+        self.plans[cid] = f"{self.plans[pid]} {q.name}@{self.labels[q.action]}".lstrip()
+        self.graph.add_node(cid, plan=self.plans[cid], size=child.size, height=round(child.height, 4),
+                            collapsed=child.collapsed, parent=pid, risk=round(child.risk, 4))
+        self.graph.add_edge(pid, cid, object=q.name, action=self.labels[q.action], p_collapse=round(o.p_collapse, 4))
+        identity = self.problem.identities[q.name]
+        if self.diving:
+            self.tries[identity] += 1
+        if child.collapsed or o.p_collapse >= goal.max_risk:
+            stats.cut_collapse += 1
+            return
+        if child.risk > goal.max_plan_risk + EPS:  # risk only grows along a branch: an exact cut
+            stats.cut_risk += 1
+            return
+        if self.diving:
+            self.passed[identity] += 1
+        if goal.finished(child):
+            self.offer(child, cid)
+        if not child.left:
+            return
+        if not goal.possible(child, self.reach):
+            stats.pruned_constraint += 1
+            self.blocked.update(c.describe() for c in goal.constraints if not c.possible(child, self.reach))
+            return
+        b = goal.objective.bound(child, self.reach)
+        if self.choice.useless(b, child.risk):
+            stats.pruned_bound += 1
+            return
+        heapq.heappush(self.heap, (*self.priority(child, b), next(self.tie), child))
+
+    def offer(self, child: State, cid: int) -> None:
+        """A finished child: rejected with the constraints it breaks, or offered to the choice."""
+        why = self.goal.violated(child)
+        if why:
+            self.stats.finished_rejected += 1
+            self.rejected.update(why)
+            return
+        sc = self.goal.score(child)
+        self.graph.nodes[cid]["score"] = round(sc, 6)  # a plan: the drawing ranks branches by it
+        if self.found_at is None:
+            self.found_at, self.stats.first_plan_expanded = time.perf_counter(), self.stats.expanded
+        if self.diving:  # the dive's plan is the incumbent: from here on, best bound first
+            self.diving = False
+            self.heap = [(*self.priority(h[-1], self.goal.objective.bound(h[-1], self.reach)), h[-2], h[-1])
+                         for h in self.heap]
+            heapq.heapify(self.heap)
+        self.choice.offer(child, sc, self.goal.failure_risk(child))
+
+    def result(self) -> SearchResult:
+        """What the search found, its status and (without a plan) the reason."""
+        self.stats.seconds = time.perf_counter() - self.t0
+        best = self.choice.chosen
+        mark_chosen(self.graph, self.ids.get(best.key) if best is not None else None)
+        if best is not None:
+            status: Status = "best-within-budget" if self.out_of_budget else "optimal"
+            reason = "budget reached before the search could prove optimality" if self.out_of_budget else ""
+            return SearchResult(status, best, self.choice.score, reason, self.stats, self.graph)
+        return SearchResult("no-plan", None, None, _no_plan_reason(self.stats, self.rejected, self.blocked,
+                                                                    self.out_of_budget, self.budget),
+                            self.stats, self.graph)
 
 
 def mark_chosen(graph: nx.DiGraph, node: int | None) -> None:

@@ -138,119 +138,182 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
     """The UP problem of the abstraction (see the module docstring), without the ``banned`` operators.
     ``exact=False`` leaves out the plan-risk counter and the skip action: a smaller problem for a
     satisficing planner that does not weigh costs anyway (LAMA's first plan)."""
-    task, goal = ab.task, ab.task.goal
     ops = [op for op in operators(ab) if op.name not in banned]
-    obj_t = UserType("obj")
-    cat_t = {k: UserType(k, obj_t) for k in ab.members()}
-    slot_t, level_t = UserType("slot"), UserType("level")
-    problem = BuiltProblem(_ident(f"mogan_sym_{task.name}"))
-    objs = {n: upm.Object(n, cat_t[ab.category[n]]) for n in task.objects}
-    slot_names = list(dict.fromkeys(a.slot.name for a in task.actions))
-    slots = {s: upm.Object(f"slot_{s}", slot_t) for s in slot_names}
-    problem.add_objects(list(objs.values()) + list(slots.values()))
+    d = _Domain(ab, exact)
+    costs = {d.operator(op): Int(op.cost) for op in ops}
+    d.initial_state()
+    d.goals()
+    skip_cost = d.skip(costs) if not ab.task.goal.use_all and exact else None
+    d.problem.add_quality_metric(MinimizeActionCosts(costs, default=Int(1)))
+    return SymbolicProblem(d.problem.seal(), {op.name: op for op in ops}, ab, skip_cost, tuple(sorted(banned)))
 
-    def fluent(name: str, default: bool = False, **params) -> upm.Fluent:
+
+class _Domain:
+    """The UP problem :func:`build` makes: its types, objects and fluents, declared in the order
+    the PDDL lists them, then one action per operator, the initial state and the goal."""
+
+    def __init__(self, ab: Abstraction, exact: bool) -> None:
+        self.ab, self.task, self.goal = ab, ab.task, ab.task.goal
+        self.bridge = ab.bridge
+        self.members = ab.members()
+        self.obj_t = UserType("obj")
+        self.cat_t = {k: UserType(k, self.obj_t) for k in self.members}
+        self.slot_t, self.level_t, self.risk_t = UserType("slot"), UserType("level"), UserType("risk")
+        self.problem = BuiltProblem(_ident(f"mogan_sym_{self.task.name}"))
+        self.objs = {n: upm.Object(n, self.cat_t[ab.category[n]]) for n in self.task.objects}
+        slot_names = list(dict.fromkeys(a.slot.name for a in self.task.actions))
+        self.slots = {s: upm.Object(f"slot_{s}", self.slot_t) for s in slot_names}
+        self.problem.add_objects(list(self.objs.values()) + list(self.slots.values()))
+        self._columns()
+        self._levels()
+        self._risk(exact)
+        self.lvl = self.fluent("lvl", s=self.slot_t, l=self.level_t) if self.bridge else None
+        self.add = _Shifts("add", self.level_t, self.levels, self.fluent)
+
+    def _columns(self) -> None:
+        """The fluents of objects and columns, and those only the goal's constraints need."""
+        fluent, obj_t, slot_t, task, goal, bridge = (self.fluent, self.obj_t, self.slot_t, self.task, self.goal,
+                                                     self.bridge)
+        self.waiting, self.placed = fluent("waiting", o=obj_t), fluent("placed", o=obj_t)
+        turned = any(a.orientation is Orientation.DOWN for a in task.actions)
+        self.down = fluent("down", o=obj_t) if turned else None
+        self.empty, self.hollow = fluent("empty", True, s=slot_t), fluent("hollow", True, s=slot_t)
+        self.surface, self.inner = fluent("surface", s=slot_t, o=obj_t), fluent("inner", s=slot_t, o=obj_t)
+        self.started = fluent("started")
+        self.needs_pairs: list[tuple[str, str]] = []
+        for c in goal.constraints:
+            if type(c).name == "first":
+                self.needs_pairs += [(n, c.params.object) for n in task.objects if n != c.params.object]
+            elif type(c).name == "order":
+                self.needs_pairs += list(zip(c.params.objects[1:], c.params.objects))
+        self.closing = [c.params.object for c in goal.constraints if type(c).name == "last"]
+        self.closed = fluent("closed") if self.closing else None
+        self.on = fluent("on", o=obj_t, u=obj_t) if any(type(c).name == "on" for c in goal.constraints) else None
+        self.bridged = fluent("bridged") if bridge else None
+        self.spanning = fluent("spanning", o=obj_t) if bridge else None
+        self.capped = fluent("capped", s=slot_t) if bridge else None
+
+    def _levels(self) -> None:
+        """Level objects, enough for every counter and leg, and the counters over them."""
+        task, bridge, ab = self.task, self.bridge, self.ab
+        tallest = sum(task.info.sizes[n].height for n in task.objects)
+        self.leg_unit = max(GRID, bridge.params.tolerance) if bridge else GRID  # a leg's level: steps of the tolerance
+        self.n_levels = 1 + max([int(tallest / self.leg_unit) + 2 if bridge else 0]
+                                + [int(tallest / c.unit) + 2 if c.unit == GRID else len(task.objects) + 1
+                                   for c in ab.counters])
+        self.levels = ([upm.Object(f"h{i}", self.level_t) for i in range(self.n_levels)]
+                       if (ab.counters or bridge) else [])
+        self.problem.add_objects(self.levels)
+        self.cnt = [self.fluent(f"cnt_{i}", l=self.level_t) for i in range(len(ab.counters))]
+
+    def _risk(self, exact: bool) -> None:
+        """The plan-risk counter: the risks -100 ln(1 - p) add up to at most -100 ln(1 - max_plan_risk).
+        Without an additive objective the costs are those risks, so the cheapest plan is the safest
+        and needs no counter."""
+        goal = self.goal
+        cap = (-100 * math.log(1 - goal.max_plan_risk) if goal.max_plan_risk < 1 and exact
+               and self.ab.objective_unit is not None else None)
+        self.risk_unit = max(1.0, cap / RISK_LEVELS) if cap is not None else 1.0
+        self.risk_levels = ([upm.Object(f"r{i}", self.risk_t) for i in range(int(cap / self.risk_unit) + 1)]
+                            if cap is not None else [])
+        self.problem.add_objects(self.risk_levels)
+        self.rk = self.fluent("rk", r=self.risk_t) if cap is not None else None
+        self.radd = _Shifts("risk_add", self.risk_t, self.risk_levels, self.fluent)
+
+    def fluent(self, name: str, default: bool = False, **params) -> upm.Fluent:
         f = upm.Fluent(name, BoolType(), **params)
-        problem.add_fluent(f, default_initial_value=default)
+        self.problem.add_fluent(f, default_initial_value=default)
         return f
 
-    waiting, placed = fluent("waiting", o=obj_t), fluent("placed", o=obj_t)
-    turned = any(a.orientation is Orientation.DOWN for a in task.actions)
-    down = fluent("down", o=obj_t) if turned else None
-    empty, hollow = fluent("empty", True, s=slot_t), fluent("hollow", True, s=slot_t)
-    surface, inner = fluent("surface", s=slot_t, o=obj_t), fluent("inner", s=slot_t, o=obj_t)
-    started = fluent("started")
-    needs_pairs: list[tuple[str, str]] = []
-    for c in goal.constraints:
-        if type(c).name == "first":
-            needs_pairs += [(n, c.params.object) for n in task.objects if n != c.params.object]
-        elif type(c).name == "order":
-            needs_pairs += list(zip(c.params.objects[1:], c.params.objects))
-    closing = [c.params.object for c in goal.constraints if type(c).name == "last"]
-    closed = fluent("closed") if closing else None
-    members = ab.members()
-    on = fluent("on", o=obj_t, u=obj_t) if any(type(c).name == "on" for c in goal.constraints) else None
-    bridge = ab.bridge
-    bridged = fluent("bridged") if bridge else None
-    spanning = fluent("spanning", o=obj_t) if bridge else None
-    capped = fluent("capped", s=slot_t) if bridge else None
-    # levels: enough for every counter and leg
-    tallest = sum(task.info.sizes[n].height for n in task.objects)
-    leg_unit = max(GRID, bridge.params.tolerance) if bridge else GRID  # a leg's level: steps of the tolerance
+    def leg_steps(self, rise: int) -> int:
+        return round(rise * GRID / self.leg_unit)
 
-    def leg_steps(rise: int) -> int:
-        return round(rise * GRID / leg_unit)
-
-    n_levels = 1 + max([int(tallest / leg_unit) + 2 if bridge else 0]
-                       + [int(tallest / c.unit) + 2 if c.unit == GRID else len(task.objects) + 1 for c in ab.counters])
-    levels = [upm.Object(f"h{i}", level_t) for i in range(n_levels)] if (ab.counters or bridge) else []
-    problem.add_objects(levels)
-    cnt = [fluent(f"cnt_{i}", l=level_t) for i in range(len(ab.counters))]
-    # the plan-risk limit: the risks -100 ln(1 - p) add up to at most -100 ln(1 - max_plan_risk). Without an
-    # additive objective the costs are those risks, so the cheapest plan is the safest and needs no counter
-    cap = (-100 * math.log(1 - goal.max_plan_risk) if goal.max_plan_risk < 1 and exact
-           and ab.objective_unit is not None else None)
-    risk_unit = max(1.0, cap / RISK_LEVELS) if cap is not None else 1.0
-    risk_t = UserType("risk")
-    risk_levels = [upm.Object(f"r{i}", risk_t) for i in range(int(cap / risk_unit) + 1)] if cap is not None else []
-    problem.add_objects(risk_levels)
-    rk = fluent("rk", r=risk_t) if cap is not None else None
-    radd = _Shifts("risk_add", risk_t, risk_levels, fluent)
-    lvl = fluent("lvl", s=slot_t, l=level_t) if bridge else None
-    add = _Shifts("add", level_t, levels, fluent)
-
-    costs = {}
-    for op in ops:
-        s = op.summary
-        slot = op.action.slot.name
-        params = {f"c{i}": cat_t[k] for i, k in enumerate(op.cats[:-1])}
-        params["o"] = cat_t[op.cats[-1]]
+    def operator(self, op: Operator) -> upm.InstantaneousAction:
+        """The operator's action, added to the problem."""
+        s, slot, bridge = op.summary, op.action.slot.name, self.bridge
+        params = {f"c{i}": self.cat_t[k] for i, k in enumerate(op.cats[:-1])}
+        params["o"] = self.cat_t[op.cats[-1]]
         moves = [(i, d) for i, d in enumerate(s.deltas) if d]
         for i, _ in moves:
-            params[f"a{i}"], params[f"b{i}"] = level_t, level_t
+            params[f"a{i}"], params[f"b{i}"] = self.level_t, self.level_t
         # only the legs keep levels (the span compares them); the top slot's height is the objective's business
-        leveled = (bridge is not None and op.kind in ("bare", "sink") and leg_steps(s.rise) > 0
+        leveled = (bridge is not None and op.kind in ("bare", "sink") and self.leg_steps(s.rise) > 0
                    and slot in bridge.params.legs)
-        risk_steps = round(s.risk / risk_unit) if rk is not None else 0
+        risk_steps = round(s.risk / self.risk_unit) if self.rk is not None else 0
         if risk_steps:
-            params["ra"], params["rb"] = risk_t, risk_t
+            params["ra"], params["rb"] = self.risk_t, self.risk_t
         if leveled:
-            params["la"], params["lb"] = level_t, level_t
+            params["la"], params["lb"] = self.level_t, self.level_t
         elif op.kind == "span":
-            params["la"] = level_t
+            params["la"] = self.level_t
         act = upm.InstantaneousAction(op.name, **params)
         o = act.parameter("o")
         ctx = [act.parameter(f"c{i}") for i in range(len(op.cats) - 1)]
-        pre = [waiting(o)]
-        if closed is not None:
-            pre.append(Not(closed()))
-        # what the placed object waits for (first / order), and whether it ends the plan (last): the goal's
-        # objects have categories of their own, so these are preconditions on constants (plain STRIPS)
-        who = members[op.cats[-1]]
-        pre += [placed(objs[b]) for b in sorted({b for a, b in needs_pairs if a in who})]
-        if down is not None:
+        pre, eff = self._waits(op, o, ctx)
+        self._place(op, act, o, ctx, pre, eff)
+        here = self.slots[slot]
+        if leveled:
+            la, lb = act.parameter("la"), act.parameter("lb")
+            pre += [self.add(self.leg_steps(s.rise))(la, lb), self.lvl(here, la)]
+            eff += [(self.lvl(here, la), False), (self.lvl(here, lb), True)]
+        if risk_steps:
+            ra, rb = act.parameter("ra"), act.parameter("rb")
+            pre += [self.rk(ra), self.radd(risk_steps)(ra, rb)]
+            eff += [(self.rk(ra), False), (self.rk(rb), True)]
+        for i, d in moves:
+            a_, b_ = act.parameter(f"a{i}"), act.parameter(f"b{i}")
+            pre += [self.cnt[i](a_), self.add(d)(a_, b_)]
+            eff += [(self.cnt[i](a_), False), (self.cnt[i](b_), True)]
+        if self.on is not None:
+            eff += [(self.on(o, ctx[j]), True) for j in s.rests]
+        for p_ in pre:
+            act.add_precondition(p_)
+        for f, v in eff:
+            act.add_effect(f, v)
+        if self.closed is not None and set(self.members[op.cats[-1]]) & set(self.closing):
+            act.add_effect(self.closed(), True)
+        self.problem.add_action(act)
+        return act
+
+    def _waits(self, op: Operator, o, ctx: list) -> tuple[list, list[tuple]]:
+        """The preconditions and effects every placement has: the object waits and is then placed,
+        after what it waits for (first / order; the goal's objects have categories of their own, so
+        these are preconditions on constants, plain STRIPS), in the context's orientations."""
+        pre = [self.waiting(o)]
+        if self.closed is not None:
+            pre.append(Not(self.closed()))
+        who = self.members[op.cats[-1]]
+        pre += [self.placed(self.objs[b]) for b in sorted({b for a, b in self.needs_pairs if a in who})]
+        if self.down is not None:
             for c, a in zip(ctx, op.actions[:-1]):
-                pre.append(down(c) if a.orientation is Orientation.DOWN else Not(down(c)))
-        if capped is not None and op.kind != "span":
-            pre.append(Not(capped(slots[slot])))
-        eff: list[tuple] = [(waiting(o), False), (placed(o), True), (started(), True)]
-        if down is not None and op.action.orientation is Orientation.DOWN:
-            eff.append((down(o), True))
-        here = slots[slot]
+                pre.append(self.down(c) if a.orientation is Orientation.DOWN else Not(self.down(c)))
+        if self.capped is not None and op.kind != "span":
+            pre.append(Not(self.capped(self.slots[op.action.slot.name])))
+        eff: list[tuple] = [(self.waiting(o), False), (self.placed(o), True), (self.started(), True)]
+        if self.down is not None and op.action.orientation is Orientation.DOWN:
+            eff.append((self.down(o), True))
+        return pre, eff
+
+    def _place(self, op: Operator, act, o, ctx: list, pre: list, eff: list[tuple]) -> None:
+        """What the placement does to the column at its slot, by the record's kind."""
+        s, slot, bridge = op.summary, op.action.slot.name, self.bridge
+        here = self.slots[slot]
+        empty, hollow, surface, inner = self.empty, self.hollow, self.surface, self.inner
         if op.kind == "table":
             pre.append(empty(here))
             eff += [(empty(here), False), (surface(here, o), True)]
-            if bridge is not None and leg_steps(s.rise) and slot in bridge.params.legs:
-                eff += [(lvl(here, levels[0]), False), (lvl(here, levels[min(leg_steps(s.rise), n_levels - 1)]), True)]
+            if bridge is not None and self.leg_steps(s.rise) and slot in bridge.params.legs:
+                eff += [(self.lvl(here, self.levels[0]), False),
+                        (self.lvl(here, self.levels[min(self.leg_steps(s.rise), self.n_levels - 1)]), True)]
         elif op.kind == "bare":
             pre += [surface(here, ctx[0]), hollow(here)]
             if bridge is not None and slot == bridge.params.top:
-                pre.append(Not(spanning(ctx[0])))
+                pre.append(Not(self.spanning(ctx[0])))
             eff += ([(surface(here, ctx[0]), False), (surface(here, o), True)] if s.rises
                     else [(hollow(here), False), (inner(here, o), True)])
         elif op.kind == "over":  # onto the span: its legs' surfaces and the span in the context
-            leg0, leg1 = (slots[x] for x in bridge.params.legs)
-            pre += [surface(leg0, ctx[0]), surface(leg1, ctx[1]), surface(here, ctx[2]), hollow(here), bridged()]
+            leg0, leg1 = (self.slots[x] for x in bridge.params.legs)
+            pre += [surface(leg0, ctx[0]), surface(leg1, ctx[1]), surface(here, ctx[2]), hollow(here), self.bridged()]
             eff += ([(surface(here, ctx[2]), False), (surface(here, o), True)] if s.rises
                     else [(hollow(here), False), (inner(here, o), True)])
         elif op.kind == "sink":
@@ -258,88 +321,74 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
             eff += ([(surface(here, ctx[0]), False), (surface(here, o), True), (inner(here, ctx[1]), False),
                      (hollow(here), True)] if s.rises else [(inner(here, ctx[1]), False), (inner(here, o), True)])
         else:  # span
-            leg0, leg1 = (slots[x] for x in bridge.params.legs)
+            leg0, leg1 = (self.slots[x] for x in bridge.params.legs)
             la = act.parameter("la")
-            pre += [empty(here), surface(leg0, ctx[0]), surface(leg1, ctx[1]), lvl(leg0, la), lvl(leg1, la),
+            capped = self.capped
+            pre += [empty(here), surface(leg0, ctx[0]), surface(leg1, ctx[1]), self.lvl(leg0, la), self.lvl(leg1, la),
                     Not(capped(leg0)), Not(capped(leg1))]
             eff += [(empty(here), False), (surface(here, o), True), (capped(leg0), True), (capped(leg1), True),
-                    (bridged(), True), (spanning(o), True)]
-        if leveled:
-            la, lb = act.parameter("la"), act.parameter("lb")
-            pre += [add(leg_steps(s.rise))(la, lb), lvl(here, la)]
-            eff += [(lvl(here, la), False), (lvl(here, lb), True)]
-        if risk_steps:
-            ra, rb = act.parameter("ra"), act.parameter("rb")
-            pre += [rk(ra), radd(risk_steps)(ra, rb)]
-            eff += [(rk(ra), False), (rk(rb), True)]
-        for i, d in moves:
-            a_, b_ = act.parameter(f"a{i}"), act.parameter(f"b{i}")
-            pre += [cnt[i](a_), add(d)(a_, b_)]
-            eff += [(cnt[i](a_), False), (cnt[i](b_), True)]
-        if on is not None:
-            eff += [(on(o, ctx[j]), True) for j in s.rests]
-        for p_ in pre:
-            act.add_precondition(p_)
-        for f, v in eff:
-            act.add_effect(f, v)
-        if closed is not None and set(who) & set(closing):
-            act.add_effect(closed(), True)
-        problem.add_action(act)
-        costs[act] = Int(op.cost)
-    # initial state
-    for n in task.objects:
-        problem.set_initial_value(waiting(objs[n]), True)
-    for c in cnt:
-        problem.set_initial_value(c(levels[0]), True)
-    if lvl is not None:
-        for leg in bridge.params.legs:
-            problem.set_initial_value(lvl(slots[leg], levels[0]), True)
-    if rk is not None:
-        problem.set_initial_value(rk(risk_levels[0]), True)
-    for fact in (*radd.facts(), *add.facts()):
-        problem.set_initial_value(fact, True)
-    # goal
-    if goal.use_all:
-        for o_ in objs.values():
-            problem.add_goal(placed(o_))
-    problem.add_goal(started())
-    for c in goal.constraints:
-        name = type(c).name
-        if name in ("first", "last"):
-            problem.add_goal(placed(objs[c.params.object]))
-        elif name == "order":
-            problem.add_goal(And(*(placed(objs[x]) for x in c.params.objects)))
-        elif name == "on":
-            problem.add_goal(on(objs[c.params.object], objs[c.params.support]))
-    if bridged is not None:
-        problem.add_goal(bridged())
-    for f, c in zip(cnt, ab.counters):
-        lo = 0 if c.lo is None else max(0, c.lo)
-        hi = n_levels - 1 if c.hi is None else min(n_levels - 1, c.hi)
-        if hi < lo:  # no level meets the range: the problem is unsolvable, as it is
-            problem.add_goal(Not(started()))
-        else:
-            problem.add_goal(Or(*(f(levels[i]) for i in range(lo, hi + 1))))
-    skip_cost = None
-    if not goal.use_all and exact:  # every object is placed or skipped: plans compare at equal length
-        decided = fluent("decided", o=obj_t)
-        for act in problem.actions:
+                    (self.bridged(), True), (self.spanning(o), True)]
+
+    def initial_state(self) -> None:
+        p = self.problem
+        for n in self.task.objects:
+            p.set_initial_value(self.waiting(self.objs[n]), True)
+        for c in self.cnt:
+            p.set_initial_value(c(self.levels[0]), True)
+        if self.lvl is not None:
+            for leg in self.bridge.params.legs:
+                p.set_initial_value(self.lvl(self.slots[leg], self.levels[0]), True)
+        if self.rk is not None:
+            p.set_initial_value(self.rk(self.risk_levels[0]), True)
+        for fact in (*self.radd.facts(), *self.add.facts()):
+            p.set_initial_value(fact, True)
+
+    def goals(self) -> None:
+        """The goal: every constraint the symbols can say (module docstring)."""
+        p, objs, placed = self.problem, self.objs, self.placed
+        if self.goal.use_all:
+            for o_ in objs.values():
+                p.add_goal(placed(o_))
+        p.add_goal(self.started())
+        for c in self.goal.constraints:
+            name = type(c).name
+            if name in ("first", "last"):
+                p.add_goal(placed(objs[c.params.object]))
+            elif name == "order":
+                p.add_goal(And(*(placed(objs[x]) for x in c.params.objects)))
+            elif name == "on":
+                p.add_goal(self.on(objs[c.params.object], objs[c.params.support]))
+        if self.bridged is not None:
+            p.add_goal(self.bridged())
+        for f, c in zip(self.cnt, self.ab.counters):
+            lo = 0 if c.lo is None else max(0, c.lo)
+            hi = self.n_levels - 1 if c.hi is None else min(self.n_levels - 1, c.hi)
+            if hi < lo:  # no level meets the range: the problem is unsolvable, as it is
+                p.add_goal(Not(self.started()))
+            else:
+                p.add_goal(Or(*(f(self.levels[i]) for i in range(lo, hi + 1))))
+
+    def skip(self, costs: dict) -> int:
+        """With ``use_all: false``: the skip action and a goal that every object is placed or
+        skipped, so that plans compare at equal length; the skip's cost."""
+        p = self.problem
+        decided = self.fluent("decided", o=self.obj_t)
+        for act in p.actions:
             act.add_effect(decided(act.parameter("o")), True)
-        skip = upm.InstantaneousAction(SKIP, o=obj_t)
-        skip.add_precondition(waiting(skip.parameter("o")))
-        skip.add_effect(waiting(skip.parameter("o")), False)
+        skip = upm.InstantaneousAction(SKIP, o=self.obj_t)
+        skip.add_precondition(self.waiting(skip.parameter("o")))
+        skip.add_effect(self.waiting(skip.parameter("o")), False)
         skip.add_effect(decided(skip.parameter("o")), True)
-        problem.add_action(skip)
-        best, worst = _gain_range(ab)
-        if ab.objective_unit is None:
+        p.add_action(skip)
+        best, worst = _gain_range(self.ab)
+        if self.ab.objective_unit is None:
             skip_cost = 1
         else:
-            skip_cost = 10 * (best if goal.objective.sense == "maximize" else -worst)
+            skip_cost = 10 * (best if self.goal.objective.sense == "maximize" else -worst)
         costs[skip] = Int(skip_cost)
-        for o_ in objs.values():
-            problem.add_goal(decided(o_))
-    problem.add_quality_metric(MinimizeActionCosts(costs, default=Int(1)))
-    return SymbolicProblem(problem.seal(), {op.name: op for op in ops}, ab, skip_cost, tuple(sorted(banned)))
+        for o_ in self.objs.values():
+            p.add_goal(decided(o_))
+        return skip_cost
 
 
 class _Shifts:

@@ -172,96 +172,127 @@ def goal_counters(task: Task) -> tuple[list[Counter], Bridge | None, list[str]]:
 
 def discover(task: Task, oracle: Oracle) -> Abstraction:
     """Ask ``oracle`` about every context of ``task`` and reduce its predictions to symbols."""
-    goal = task.goal
-    identity = task.info.identity
     counters, bridge, left = goal_counters(task)
-    obj = goal.objective
-    additive = obj.quantity is not None and obj.sense in ("maximize", "minimize") and _additive(obj.quantity)
-    ounit = _unit(obj.quantity) if additive else None
-    root = task.root()
+    asker = _Asker(task, oracle, counters, bridge)
     by_slot: dict[str, list[Action]] = defaultdict(list)
     for a in task.actions:
         by_slot[a.slot.name].append(a)
-    top_slot = bridge.params.top if bridge is not None else None
-    cache: dict[tuple, Summary] = {}
-    prefixes: dict[tuple[Step, ...], State] = {(): root}
+    records = _column_records(asker, by_slot, bridge.params.top if bridge is not None else None)
+    if bridge is not None:
+        records += _span_records(asker, by_slot, bridge, records)
+    return Abstraction(task, records, categories(task, records), counters, asker.ounit, bridge, left)
+
+
+def _column_records(asker: "_Asker", by_slot: dict[str, list[Action]], top_slot: str | None) -> list[Record]:
+    """Per slot: an object on the table, one on another (``bare``), and one on a surface with an
+    object sunk into it (``sink``)."""
+    objects = asker.task.objects
     records: list[Record] = []
-
-    def key(steps: Sequence[Step], name: str, action: Action) -> tuple:
-        return tuple((identity[n], a) for n, a in steps) + ((identity[name], action),)
-
-    def summarise(kind: str, before: State, after: State, slot: str) -> Summary:
-        box = after.boxes[-1]
-        p = after.p_steps[-1]
-        if kind == "span":
-            legs = [before.slot_top(s) for s in bridge.params.legs]
-            level = sum(legs) / 2
-            tol = bridge.params.tolerance  # the bridge predicate's own test of resting across
-            across = all(pr.resting_on(after, after.size - 1, j, tol) for j in range(before.size))
-            collapsed = after.collapsed or p >= goal.max_risk or not across
-            code = f"r1e0c{int(collapsed)}"
-            rise = max(0, round((box[5] - level) / GRID))
-            rests = tuple(range(before.size)) if across else ()
-        else:  # table, bare, sink, over (on the span: the context's top is the span's)
-            top = before.slot_top(slot) if before.size else 0.0
-            rises = box[5] > top + EPS
-            enters = before.size > 0 and box[2] < top - EPS
-            collapsed = after.collapsed or p >= goal.max_risk
-            code = f"r{int(rises)}e{int(enters)}c{int(collapsed)}"
-            rise = max(0, round((box[5] - top) / GRID)) if rises else 0
-            rests = tuple(j for j in range(before.size) if pr.resting_on(after, after.size - 1, j))
-        deltas = tuple(round((_value(c.quantity, after) - _value(c.quantity, before)) / c.unit) for c in counters)
-        gain = round((_value(obj.quantity, after) - _value(obj.quantity, before)) / ounit) if additive else 0
-        return Summary(code, int(rise), deltas, int(gain), rests, round(-100 * math.log(max(1e-6, 1.0 - p))))
-
-    def ask(kind: str, contexts: list[tuple[Step, ...]], places) -> list[Record]:
-        """Summaries of every (context, object, action) asked, one oracle query per new key."""
-        asks, new = [], []
-        for steps in contexts:
-            used = {n for n, _ in steps}
-            for a in places(steps):
-                for name in task.objects:
-                    if name not in used:
-                        asks.append((steps, name, a))
-        pending: set[tuple] = set()
-        for steps, name, a in asks:
-            k = key(steps, name, a)
-            if k not in cache and k not in pending:
-                pending.add(k)
-                new.append((steps, name, a))
-        states = _contexts(root, [st for st, _, _ in new], oracle, identity, prefixes)
-        outcomes = oracle.predict([Query(states[st], n, a) for st, n, a in new]) if new else []
-        for (steps, name, a), o in zip(new, outcomes):
-            before = states[steps]
-            cache[key(steps, name, a)] = summarise(kind, before, before.then(name, a, o, identity), a.slot.name)
-        return [Record(kind, steps, name, a, cache[key(steps, name, a)]) for steps, name, a in asks]
-
-    def at_slot(slot: str):
-        return lambda steps: by_slot[slot]
-
     for slot in by_slot:
-        table = ask("table", [()], at_slot(slot))
+        at_slot = _at(by_slot[slot])
+        table = asker.ask("table", [()], at_slot)
         if slot == top_slot:  # an object on the table under the span: never a bridge
             table = []
         records += table
         ok = [(r.name, r.action) for r in table if not r.summary.collapses]
         if slot == top_slot:
-            ok = [(n, a) for n in task.objects for a in by_slot[slot]]  # the span's top stands on the legs
-        bare = ask("bare", [(step,) for step in ok], at_slot(slot))
+            ok = [(n, a) for n in objects for a in by_slot[slot]]  # the span's top stands on the legs
+        bare = asker.ask("bare", [(step,) for step in ok], at_slot)
         records += bare
         sunk = [r.context + ((r.name, r.action),) for r in bare if not r.summary.rises and not r.summary.collapses]
-        records += ask("sink", sunk, at_slot(slot))
-    if bridge is not None:
-        l0, l1 = bridge.params.legs
-        legs = [((u, a), (w, b)) for u in task.objects for a in by_slot[l0] for w in task.objects
-                for b in by_slot[l1] if u != w]
-        legs = [lg for lg in legs if any(r.kind == "table" and (r.name, r.action) == lg[0] for r in records)]
-        spans = ask("span", legs, at_slot(top_slot))
-        records += spans
-        tops = [r.context + ((r.name, r.action),) for r in spans if not r.summary.collapses]
-        records += ask("over", tops, at_slot(top_slot))  # the first object on the span
-    category = categories(task, records)
-    return Abstraction(task, records, category, counters, ounit, bridge, left)
+        records += asker.ask("sink", sunk, at_slot)
+    return records
+
+
+def _span_records(asker: "_Asker", by_slot: dict[str, list[Action]], bridge: Bridge,
+                  records: list[Record]) -> list[Record]:
+    """An object across a bridge's two legs (``span``: legs that stand on the table in ``records``),
+    and the first object on a span that holds (``over``)."""
+    objects = asker.task.objects
+    top = bridge.params.top
+    l0, l1 = bridge.params.legs
+    legs = [((u, a), (w, b)) for u in objects for a in by_slot[l0] for w in objects for b in by_slot[l1] if u != w]
+    legs = [lg for lg in legs if any(r.kind == "table" and (r.name, r.action) == lg[0] for r in records)]
+    spans = asker.ask("span", legs, _at(by_slot[top]))
+    tops = [r.context + ((r.name, r.action),) for r in spans if not r.summary.collapses]
+    return spans + asker.ask("over", tops, _at(by_slot[top]))
+
+
+def _at(actions: list[Action]):
+    """The places of a context: these actions, whatever the context."""
+    return lambda steps: actions
+
+
+class _Asker:
+    """The oracle's answers about short compounds of one task, each reduced to a :class:`Summary`
+    once per key (the identities and actions of the compound and the placement)."""
+
+    def __init__(self, task: Task, oracle: Oracle, counters: list[Counter], bridge: Bridge | None) -> None:
+        self.task, self.oracle, self.counters, self.bridge = task, oracle, counters, bridge
+        self.goal = task.goal
+        self.identity = task.info.identity
+        obj = self.goal.objective
+        self.additive = obj.quantity is not None and obj.sense in ("maximize", "minimize") and _additive(obj.quantity)
+        self.ounit = _unit(obj.quantity) if self.additive else None
+        self.root = task.root()
+        self.cache: dict[tuple, Summary] = {}
+        self.prefixes: dict[tuple[Step, ...], State] = {(): self.root}
+
+    def key(self, steps: Sequence[Step], name: str, action: Action) -> tuple:
+        return tuple((self.identity[n], a) for n, a in steps) + ((self.identity[name], action),)
+
+    def ask(self, kind: str, contexts: list[tuple[Step, ...]], places) -> list[Record]:
+        """Summaries of every (context, object, action) asked, one oracle query per new key."""
+        asks, new = [], []
+        for steps in contexts:
+            used = {n for n, _ in steps}
+            for a in places(steps):
+                for name in self.task.objects:
+                    if name not in used:
+                        asks.append((steps, name, a))
+        pending: set[tuple] = set()
+        for steps, name, a in asks:
+            k = self.key(steps, name, a)
+            if k not in self.cache and k not in pending:
+                pending.add(k)
+                new.append((steps, name, a))
+        states = _contexts(self.root, [st for st, _, _ in new], self.oracle, self.identity, self.prefixes)
+        outcomes = self.oracle.predict([Query(states[st], n, a) for st, n, a in new]) if new else []
+        for (steps, name, a), o in zip(new, outcomes):
+            before = states[steps]
+            self.cache[self.key(steps, name, a)] = self.summarise(kind, before, before.then(name, a, o, self.identity),
+                                                                  a.slot.name)
+        return [Record(kind, steps, name, a, self.cache[self.key(steps, name, a)]) for steps, name, a in asks]
+
+    def summarise(self, kind: str, before: State, after: State, slot: str) -> Summary:
+        """The placement ``before`` -> ``after`` as a symbol: its effect code, rise, counter deltas,
+        objective gain, what it rests on and its risk."""
+        box, p = after.boxes[-1], after.p_steps[-1]
+        if kind == "span":
+            code, rise, rests = self._across(before, after, box, p)
+        else:  # table, bare, sink, over (on the span: the context's top is the span's)
+            top = before.slot_top(slot) if before.size else 0.0
+            rises = box[5] > top + EPS
+            enters = before.size > 0 and box[2] < top - EPS
+            collapsed = after.collapsed or p >= self.goal.max_risk
+            code = f"r{int(rises)}e{int(enters)}c{int(collapsed)}"
+            rise = max(0, round((box[5] - top) / GRID)) if rises else 0
+            rests = tuple(j for j in range(before.size) if pr.resting_on(after, after.size - 1, j))
+        deltas = tuple(round((_value(c.quantity, after) - _value(c.quantity, before)) / c.unit) for c in self.counters)
+        obj = self.goal.objective
+        gain = (round((_value(obj.quantity, after) - _value(obj.quantity, before)) / self.ounit)
+                if self.additive else 0)
+        return Summary(code, int(rise), deltas, int(gain), rests, round(-100 * math.log(max(1e-6, 1.0 - p))))
+
+    def _across(self, before: State, after: State, box, p: float) -> tuple[str, int, tuple[int, ...]]:
+        """A span's code, rise over the legs' level, and rests: it holds only resting across both legs."""
+        legs = [before.slot_top(s) for s in self.bridge.params.legs]
+        level = sum(legs) / 2
+        tol = self.bridge.params.tolerance  # the bridge predicate's own test of resting across
+        across = all(pr.resting_on(after, after.size - 1, j, tol) for j in range(before.size))
+        collapsed = after.collapsed or p >= self.goal.max_risk or not across
+        rise = max(0, round((box[5] - level) / GRID))
+        return f"r1e0c{int(collapsed)}", rise, tuple(range(before.size)) if across else ()
 
 
 def _contexts(root: State, wanted: list[tuple[Step, ...]], oracle: Oracle, identity,
