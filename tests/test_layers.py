@@ -25,7 +25,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("inventory", "perception"),      # the ground
     ("cli",),                         # the scripts' plumbing (exit codes, a backend by name)
     ("yaml_io", "backends"),
-    ("errors", "actions"),
+    ("errors", "actions", "settings"),
 )
 RANK = {part: len(LAYERS) - i for i, layer in enumerate(LAYERS) for part in layer}
 

@@ -32,6 +32,7 @@ from mogan_sym.planning.goals import Goal
 from mogan_sym.planning.oracle import Oracle, Outcome, Query
 from mogan_sym.planning.quantities import TaskInfo
 from mogan_sym.planning.state import State
+from mogan_sym.settings import settings
 
 EPS = 1e-9
 # risks closer than this are ties: a learned model's float32 collapse probability for the same compound differs by
@@ -43,9 +44,9 @@ Status = Literal["optimal", "best-within-budget", "no-plan"]
 
 @dataclass(frozen=True)
 class Budget:
-    expansions: int = 500_000
-    seconds: float = 60.0
-    width: int = 64  # states expanded per oracle call
+    expansions: int = field(default_factory=lambda: settings().expansions)
+    seconds: float = field(default_factory=lambda: settings().seconds)
+    width: int = field(default_factory=lambda: settings().width)  # states expanded per oracle call
     improve_seconds: float | None = None  # once a plan is found, search this long for a better one (None: to the end)
     improve_expansions: int | None = None  # ... or expand this many more states (a budget that does not depend
                                           # on the machine's speed or load: the evaluation's)
@@ -78,7 +79,7 @@ class SearchProblem:
     oracle: Oracle
     actions: tuple[Action, ...]
     identities: Mapping[str, str]
-    budget: Budget = Budget()
+    budget: Budget = field(default_factory=Budget)
 
     @classmethod
     def of(cls, task: Plannable, oracle: Oracle, budget: Budget | None = None,

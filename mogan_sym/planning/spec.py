@@ -9,7 +9,7 @@ define: []                         # inline objects, in the inventory's object f
 actions: {slots: [center], orientations: [up]}   # default: the mode's
 use_all: true                      # every object must be placed (default)
 max_risk: 0.5                      # cut placements predicted to collapse with this probability
-max_plan_risk: 0.5                 # cut plans whose risk 1 - prod(1 - p_i) would pass this (MAX_PLAN_RISK)
+max_plan_risk: 0.5                 # cut plans whose risk 1 - prod(1 - p_i) would pass this (Settings.max_plan_risk)
 constraint_doubt: false            # true: a plan's risk also counts the chance, under the model's spread, that a
                                    # constraint (a bridge's even legs) does not hold after all
 objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01};
@@ -47,13 +47,10 @@ from mogan_sym.planning.plugins import load_plugin
 from mogan_sym.planning.quantities import QUANTITIES, Quantity, Size, TaskInfo
 from mogan_sym.planning.search import Budget
 from mogan_sym.planning.state import State
+from mogan_sym.settings import settings
 from mogan_sym.yaml_io import read_yaml
 
 LEARNED = Path(__file__).resolve().parents[2] / "learned"
-# the default plan-risk limit: chosen on seed 0 (1.0: 203/240, 0.5: 205/240); with the slack, 0.3 / 0.4 / 0.5 / 0.7 / 1.0:
-# 215 / 218 / 217 / 216 / 216, kept (README "Results")
-MAX_PLAN_RISK = 0.5
-SLACK = 1.0  # the default objective.slack as a share of the tolerance: chosen on seed 0 (0: 209/240, 0.5 and 1: 217), README "Results"
 
 
 class SpecError(MoganError):
@@ -70,9 +67,9 @@ class ActionsSpec(_Strict):
 
 
 class BudgetSpec(_Strict):
-    expansions: int = Field(default=500_000, ge=1)
-    seconds: float = Field(default=60.0, gt=0)
-    width: int = Field(default=64, ge=1)
+    expansions: int = Field(default_factory=lambda: settings().expansions, ge=1)
+    seconds: float = Field(default_factory=lambda: settings().seconds, gt=0)
+    width: int = Field(default_factory=lambda: settings().width, ge=1)
     improve_seconds: float | None = Field(default=None, gt=0)
     improve_expansions: int | None = Field(default=None, ge=1)
     dive: bool = False
@@ -105,12 +102,12 @@ class SpecFile(_Strict):
     actions: ActionsSpec = ActionsSpec()
     use_all: bool = True
     max_risk: float = Field(default=0.5, gt=0, le=1)
-    max_plan_risk: float = Field(default=MAX_PLAN_RISK, gt=0, le=1)
+    max_plan_risk: float = Field(default_factory=lambda: settings().max_plan_risk, gt=0, le=1)
     constraint_doubt: bool = False
     objective: ObjectiveSpec | None = None
     constraints: list[dict[str, Any]] = []
     model: str = "mogan"
-    budget: BudgetSpec = BudgetSpec()
+    budget: BudgetSpec = Field(default_factory=BudgetSpec)
     seed: int = 0
     verify: VerifySpec = VerifySpec()
 
@@ -187,7 +184,7 @@ def parse_objective(where: str, spec: ObjectiveSpec | None, info: TaskInfo) -> O
     q = _quantity(where, f"objective.{sense}", getattr(spec, sense), params, info)
     tol = q.default_tolerance if spec.tolerance is None else spec.tolerance
     # a target's tolerance already makes every plan within it equally good
-    slack = (0.0 if sense == "target" else SLACK * tol) if spec.slack is None else spec.slack
+    slack = (0.0 if sense == "target" else settings().slack * tol) if spec.slack is None else spec.slack
     if sense in ("maximize", "minimize"):
         if spec.value is not None:
             raise SpecError(where, f"objective.value: only a target or closest takes a value (this objective is {sense})")

@@ -10,14 +10,14 @@ checks and refines, the best-first search is the fallback.
    plan risk limits, every constraint and target). A proposal that fails loses the operator
    of its failing step (a collapse or a risk limit), or where only the goal fails, of its first
    step whose full-model outcome contradicts the symbol (else its last), and the planner
-   proposes again (up to ``SMALL`` objects; beyond, one proposal, and none where every object
-   must be placed: ``PROPOSALS``).
+   proposes again (up to ``Settings.small`` objects; beyond, one proposal, and none where every object
+   must be placed: ``Settings.proposals``).
 4. A checked proposal is the incumbent of the best-first branch-and-bound, which refines it --
    a better order, slots, orientations under the objective -- for ``refine_seconds`` (it
    proves optimality at once when the incumbent is as good as the bound allows). Without a
    checked proposal the search runs alone with what is left of the budget (proposals take at
    most half of it), diving for a first plan (``Budget.dive``) and refining that one for
-   ``refine_seconds`` too: up to ``SMALL`` objects by the search, beyond by the plan-space hill
+   ``refine_seconds`` too: up to ``Settings.small`` objects by the search, beyond by the plan-space hill
    climb of :mod:`~mogan_sym.planning.improve` (there the search's frontier is thousands of states
    whose bounds all beat the plan: on the development seeds its 1 s changed no plan of all objects,
    the climb improved every one and ends at its local optimum in 0.1-0.9 s; where the refinement
@@ -48,20 +48,11 @@ from mogan_sym.planning.improve import graft, improve
 from mogan_sym.planning.search import Budget, SearchProblem, SearchResult, mark_chosen, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
+from mogan_sym.settings import settings
 from mogan_sym.symbols.domain import SymbolicProblem, build
 from mogan_sym.symbols.effects import EPS, Abstraction, discover
 
 ENGINES = ("fast-downward-opt", "fast-downward")  # A* with LM-cut (optimal under the costs), then LAMA's first plan
-SMALL = 6  # objects: up to this many, A* with LM-cut proves the cheapest plan within seconds (the bridge: ~10 s)
-OPTIMAL_SECONDS = (15.0, 0.0)  # how long A* may take (small tasks; larger ones: LAMA alone), at most half of what is left
-REFINE_SECONDS = 1.0
-PROPOSALS = (4, 1, 0)  # proposals at most: up to SMALL objects; beyond, use_all: false; beyond, use_all: true.
-# Beyond SMALL, LAMA plans the smaller problem without the risk counter. On the bench's sets of 10-15 objects
-# (development seeds 2-8, 126 tasks) the first proposal held on 63 of 63 tasks with use_all: false, and with
-# use_all: true none ever held (45 refuted 3-4 in a row, 18 had no symbolic plan; 1.3 s a task): the pair contexts
-# the symbols come from cannot see a tall column's risk (a pair's ~0.02 where plans of all objects sit at 0.45-0.49),
-# so there the dive starts at once.
-SYMBOLIC_SHARE = 0.5  # of the budget, at most, for proposals: the rest stays for the search
 
 
 def replay(task: Task, oracle: Oracle, steps) -> list[State]:
@@ -97,12 +88,13 @@ def _disagrees(sp: SymbolicProblem, step: int, states: list[State], op_name: str
 def propose(ab: Abstraction, banned: set[str], seconds: float):
     """Fast Downward's plan of the symbolic problem, the problem and the engine that found it:
     the cheapest plan of the exact problem (the plan-risk counter, skips; the lowest symbolic
-    risk, the best symbolic objective) when A* proves it within ``OPTIMAL_SECONDS`` (and half of
+    risk, the best symbolic objective) when A* proves it within ``Settings.optimal_seconds`` (and half of
     ``seconds``), else LAMA's first plan of the smaller problem; (None, None, None) when neither
     finds one in ``seconds``."""
     get_environment().credits_stream = None
     t0 = time.perf_counter()
-    cap = OPTIMAL_SECONDS[0] if len(ab.task.objects) <= SMALL else OPTIMAL_SECONDS[1]
+    cfg = settings()
+    cap = cfg.optimal_seconds[0] if len(ab.task.objects) <= cfg.small else cfg.optimal_seconds[1]
     for engine in ENGINES:
         left = seconds - (time.perf_counter() - t0)
         if left <= 0:
@@ -172,10 +164,11 @@ def checked_proposal(task: Task, oracle: Oracle, ab: Abstraction, proposals: int
 
 
 def default_proposals(task: Task) -> int:
-    """How many proposals ``task`` gets by default (``PROPOSALS``)."""
-    if len(task.objects) <= SMALL:
-        return PROPOSALS[0]
-    return PROPOSALS[2] if task.goal.use_all else PROPOSALS[1]
+    """How many proposals ``task`` gets by default (``Settings.proposals``)."""
+    cfg = settings()
+    if len(task.objects) <= cfg.small:
+        return cfg.proposals[0]
+    return cfg.proposals[2] if task.goal.use_all else cfg.proposals[1]
 
 
 def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, proposals: int | None = None,
@@ -187,20 +180,20 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
     if proposals is None:
         proposals = default_proposals(task)
     refine = refine_seconds if refine_seconds is not None else (
-        task.budget.improve_seconds if task.budget.improve_seconds is not None else REFINE_SECONDS)
+        task.budget.improve_seconds if task.budget.improve_seconds is not None else settings().refine_seconds)
     asked = refine_seconds is not None or task.budget.improve_seconds is not None  # (not the default)
     ab = discover(task, oracle)
-    found = checked_proposal(task, oracle, ab, proposals, SYMBOLIC_SHARE * budget.seconds - (time.perf_counter() - t0))
+    found = checked_proposal(task, oracle, ab, proposals, settings().symbolic_share * budget.seconds - (time.perf_counter() - t0))
     info = {**found.info, "level": "search", "categories": len(ab.members()),
             "symbolic_seconds": round(found.seconds, 4)}
     incumbent = found.states[-1] if found.states else None
     left = max(0.0, budget.seconds - (time.perf_counter() - t0))
-    large = len(task.objects) > SMALL
-    if incumbent is not None:  # (beyond SMALL too: there the climb from a held proposal lost to the search on 49
+    large = len(task.objects) > settings().small
+    if incumbent is not None:  # (beyond Settings.small too: there the climb from a held proposal lost to the search on 49
         # of 63 development tasks, e.g. an occluded count 2 against 4, in half the time)
         b = replace(budget, seconds=min(left, refine), improve_seconds=None)
     else:
-        # a plan early (the dive), then refined: up to SMALL objects by the search, as a held proposal is;
+        # a plan early (the dive), then refined: up to Settings.small objects by the search, as a held proposal is;
         # beyond, by the local hill climb (the search's frontier there is too wide to improve a plan in time)
         b = replace(budget, seconds=left, dive=True, improve_seconds=0.0 if large else refine)
     result = search(SearchProblem.of(task, oracle, b), incumbent=incumbent)
@@ -245,7 +238,7 @@ def checked_domain(task: Task, oracle: Oracle, proposals: int = 4, seconds: floa
     """The discovered symbols' problem without the operators the learned model refuted on this task's own
     proposals (:func:`checked_proposal`; ``banned``: those a bilevel plan's check already refuted, its
     ``planner["banned"]``): what ``solve.py --pddl`` writes. Where a proposal held, that
-    proposal is a plan of the file (and with A*, up to ``SMALL`` objects, the cheapest plan of it costs the
+    proposal is a plan of the file (and with A*, up to ``Settings.small`` objects, the cheapest plan of it costs the
     same); where none did in ``proposals`` tries, the file may have no plan left -- the symbols and the
     model agree on none."""
     ab = discover(task, oracle)

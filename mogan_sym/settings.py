@@ -1,0 +1,62 @@
+"""The planners' defaults in one typed place: what a spec or a caller does not set.
+
+``settings()`` is the value in force; ``overridden(**changes)`` changes it inside a ``with``
+block (a test, an experiment), so nothing else has to thread a constant through. A spec's own
+keys (``max_plan_risk``, ``objective.slack``, ``budget``) override these for its task.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass, replace
+from typing import Iterator
+
+
+@dataclass(frozen=True)
+class Settings:
+    # The plan-risk limit: plans whose risk 1 - prod(1 - p_i) passes it are cut. On the
+    # plan-success protocol's seed 0 (240 tasks, with the slack below) 0.3 / 0.4 / 0.5 / 0.7 / 1.0
+    # verify 215 / 218 / 217 / 216 / 216: alike within the protocol's noise.
+    max_plan_risk: float = 0.5
+    # An objective's slack as a share of its tolerance: the safest plan within that much of the
+    # best predicted score is chosen. Seed 0: slack 0 verifies 209 of 240 tasks, 0.5 and 1.0 217.
+    slack: float = 1.0
+    # The search's budget when a spec gives none: a plan's states expanded, seconds of wall time
+    # (a user's cap), and states per oracle call (wide batches keep a learned model's forward
+    # passes large; the simulator asks for fewer).
+    expansions: int = 500_000
+    seconds: float = 60.0
+    width: int = 64
+    # Bilevel planning. Up to ``small`` objects, A* with LM-cut proves the cheapest symbolic plan
+    # within seconds; beyond, LAMA's first plan on the smaller problem without the risk counter.
+    small: int = 6
+    # Proposals at most: up to ``small`` objects; beyond with use_all: false; beyond with use_all:
+    # true (there the pair contexts the symbols come from cannot see a tall column's risk, so no
+    # proposal holds and the dive starts at once).
+    proposals: tuple[int, int, int] = (4, 1, 0)
+    # How long A* may take (up to ``small`` objects; larger: LAMA alone), at most half of what is left.
+    optimal_seconds: tuple[float, float] = (15.0, 0.0)
+    # Refinement of a checked proposal or a dive's plan when the spec asks for none.
+    refine_seconds: float = 1.0
+    # The share of the budget that proposals may take at most: the rest stays for the search.
+    symbolic_share: float = 0.5
+
+
+_current = Settings()
+
+
+def settings() -> Settings:
+    """The settings in force."""
+    return _current
+
+
+@contextlib.contextmanager
+def overridden(**changes: object) -> Iterator[Settings]:
+    """The settings with ``changes`` in force inside the ``with`` block, restored after it."""
+    global _current
+    before = _current
+    _current = replace(before, **changes)  # type: ignore[arg-type]
+    try:
+        yield _current
+    finally:
+        _current = before
