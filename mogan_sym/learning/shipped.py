@@ -61,25 +61,25 @@ LINEAR_COLLECT = ("python scripts/collect.py --points 50000 --seed 0 --out data/
 BRIDGE_DATA = "data/bridge_legs"
 BRIDGE_COLLECT = "python scripts/collect.py --points 12000 --seed 0 --out data/bridge_legs --mode nonlinear --policy legs"
 
-# every shipped model trains for at most 25 minutes on 2 cores (the issue's budget is 30). The linear models
-# since 2026-12-15: the random 50,000 points and 20,000 steered ones, batches of 256 for 150 epochs (lr 8e-3,
-# ~17 minutes a model; the same regime on the random points alone was not better: README "Training")
+# every shipped model trains for at most 25 minutes on 2 cores. The linear models: the random 50,000 points and
+# 20,000 steered ones, batches of 256 for 150 epochs (lr 8e-3, ~17 minutes a model; the same regime on the random
+# points alone is not better: README "Training")
 LINEAR_CONFIG = TrainConfig(batch_size=256, lr=8e-3, schedule="cosine", max_epochs=150, patience=150,
                             max_seconds=1500.0, curve_every=5)
 BRIDGE_CONFIG = TrainConfig(schedule="cosine", max_epochs=80, patience=80, max_seconds=1500.0, curve_every=5)
-# MOGAAN since 2026-12-15: the regime grid on validation (README "Baselines on the same grid") chose batches of 128
+# MOGAAN: the regime grid on validation (README "Baselines on the same grid") chooses batches of 128
 MOGAAN_CONFIG = replace(BRIDGE_CONFIG, batch_size=128, lr=6e-3, max_epochs=175, patience=175)
 MOGAN_OPTIONS = {"e1": "rise"}
-# the linear MOGAN since 2026-12-17 (session 25): geo E1 (each network reads where every object sits below the
-# compound's top; the E1 network predicts the new object's place), 70 epochs = the step budget at which it was
-# chosen (~13 minutes a model two at a time; README "Learning")
+# the linear MOGAN: geo E1 (each network reads where every object sits below the compound's top; the E1 network
+# predicts the new object's place), 70 epochs, the step budget at which it was compared with the other variants
+# (~13 minutes a model two at a time; README "Learning")
 LINEAR_MOGAN_CONFIG = replace(LINEAR_CONFIG, max_epochs=70, patience=70)
 
 SHIPPED_LINEAR_MOGAN = Shipped("linear", "mogan", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", {"e1": "geo"},
                                LINEAR_MOGAN_CONFIG)
 SHIPPED: tuple[Shipped, ...] = (
     SHIPPED_LINEAR_MOGAN,
-    # MDS since 2026-12-15: three networks, one per effect, each early-stopped on its own, as MOGAN's are
+    # MDS: three networks, one per effect, each early-stopped on its own, as MOGAN's are
     Shipped("linear", "mds", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", {"split": True}, LINEAR_CONFIG),
     Shipped("nonlinear", "mogan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, BRIDGE_CONFIG),
     Shipped("nonlinear", "mogaan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, MOGAAN_CONFIG),

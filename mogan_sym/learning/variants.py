@@ -16,7 +16,7 @@ class Variant:
 
 VARIANTS: dict[str, Variant] = {
     "paper": Variant("mogan", {"embed": False}, "mse", "the paper's MOGAN: 2 GCNConv, mean+max pooling, MSE"),
-    "mogan-v1": Variant("mogan", {}, note="shipped until 2026-12-14: + residual per-node layer, L1"),
+    "mogan-v1": Variant("mogan", {}, note="+ a residual per-node layer, L1"),
     "deep4": Variant("mogan", {"layers": 4, "position": True}, note="4 GCN layers, depth/index node features"),
     "gru": Variant("mogan", {"position": True, "readout": "gru"},
                    note="depth/index features, bidirectional GRU readout along the compound"),

@@ -7,8 +7,7 @@ of the 3K networks is one batched matrix product (``torch.baddbmm`` over stacked
 graph aggregation one ``index_add_`` and their max pooling one segment reduction, and each decoder's
 first layer is applied where its inputs live (per query, compound, node) before the rows are
 gathered: the same functions and weights, summed in another order (the predictions agree with the
-members' to float32 rounding, ~1e-8 m; ``tests/test_fused.py``). A 10-object search's batch: 12.3
-against 4.8 ms.
+members' to float32 rounding, ~1e-8 m; ``tests/test_fused.py``).
 
 :func:`fusable` says which ensembles it serves (MOGANs with GCN layers, the ``pool`` readout and
 ``geo`` or ``rise`` E1, no noise heads); :class:`~mogan_sym.models.ensemble.Ensemble` uses it at

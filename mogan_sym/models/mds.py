@@ -6,8 +6,8 @@ Gumbel-sigmoid: no discrete symbols are sought).
 ``split=True`` makes it three such MLPs, one per effect (E1; E2 with its hit mask; E3), as
 MOGAN's three networks are: each then keeps the epoch at which its own effect validated best.
 One network has to keep one epoch for all of them, chosen on their summed validation loss, and
-E3's part of it overfits early (the single MDS shipped until 2026-12-15 is its epoch 20 of 150,
-while its E1 went on improving), so the split is how MDS is trained the same way as MOGAN."""
+E3's part of it overfits early (a single MDS on the linear data keeps its epoch 20 of 150 while
+its E1 goes on improving), so the split is how MDS is trained the same way as MOGAN."""
 
 from __future__ import annotations
 

@@ -10,27 +10,25 @@ checks and refines, the best-first search is the fallback.
    plan risk limits, every constraint and target). A proposal that fails loses the operator
    of its failing step (a collapse or a risk limit), or where only the goal fails, of its first
    step whose full-model outcome contradicts the symbol (else its last), and the planner
-   proposes again (up to ``Settings.small`` objects; beyond, one proposal, and none where every object
-   must be placed: ``Settings.proposals``).
+   proposes again, up to ``Settings.proposals`` times (fewer beyond ``Settings.small`` objects).
 4. A checked proposal is the incumbent of the best-first branch-and-bound, which refines it --
    a better order, slots, orientations under the objective -- for ``refine_seconds`` (it
    proves optimality at once when the incumbent is as good as the bound allows). Without a
    checked proposal the search runs alone with what is left of the budget (proposals take at
-   most half of it), diving for a first plan (``Budget.dive``) and refining that one for
-   ``refine_seconds`` too: up to ``Settings.small`` objects by the search, beyond by the plan-space hill
-   climb of :mod:`~mogan_sym.planning.improve` (there the search's frontier is thousands of states
-   whose bounds all beat the plan: on the development seeds its 1 s changed no plan of all objects,
-   the climb improved every one and ends at its local optimum in 0.1-0.9 s; where the refinement
-   time is asked for, ``refine_seconds`` or the spec's ``improve_seconds``, the search goes on from
-   the climbed plan for what is left of it). The tasks that get
-   here are the large ones the symbols could not solve, where proving the optimum rarely fits
-   the budget (12 objects: the proof ran the whole 20 s; the direct search, ``--planner search``,
-   is the one that proves optima).
+   most ``Settings.symbolic_share`` of it), diving for a first plan (``Budget.dive``) and
+   refining that one for ``refine_seconds`` too: up to ``Settings.small`` objects by the search,
+   beyond by the plan-space hill climb of :mod:`~mogan_sym.planning.improve`. There the search's
+   frontier is thousands of states whose bounds all beat the plan, so a second of it rarely
+   changes a plan of all objects, while the climb reaches its local optimum in under a second;
+   where refinement time is asked for (``refine_seconds``, the spec's ``improve_seconds``) the
+   search goes on from the climbed plan for what is left of it. These are the large tasks the
+   symbols could not solve, where a proof of the optimum rarely fits the budget: the direct
+   search (``--planner search``) is the one that proves optima.
 
 ``result.planner`` says which level solved it: ``symbolic`` (the proposal is the plan),
 ``refined`` (the search improved on it) or ``search`` (no proposal held; ``local``: what the
-climb did, where it ran); ``stats.seconds``
-covers discovery, symbolic planning, checking and refinement together.
+climb did, where it ran); ``stats.seconds`` covers discovery, symbolic planning, checking and
+refinement together.
 """
 
 from __future__ import annotations
@@ -211,8 +209,8 @@ def _climb(task: Task, oracle: Oracle, budget: Budget, dive: SearchResult, info:
            asked: bool) -> SearchResult:
     """The dive's plan refined within ``seconds``: by the hill climb to its local optimum, and where the refinement
     time was asked for (``refine_seconds``, the spec's ``improve_seconds``) and some is left, by the search from the
-    climbed plan after it (which may prove it optimal). By default the climb alone: on the development seeds the
-    search's 1 s after a dive of 10-12 objects changed no plan."""
+    climbed plan after it (which may prove it optimal). By default the climb alone: after a dive of 10-12 objects
+    a second of the search rarely changes the plan (module docstring)."""
     better, how = improve(dive.state, task.root(), task.goal, oracle, task.actions, task.info.identity, seconds)
     info["local"] = asdict(how)
     result = dive
