@@ -1,12 +1,15 @@
 """The planners by name (``solve.py --planner NAME``): each gives the plan of a task under an
-oracle. A new planner is one function registered here."""
+oracle. A new planner is one function registered here; ``auto``, the default, picks one by the
+task's size."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from mogan_sym.planning.oracle import Oracle
 from mogan_sym.planning.search import Progress, SearchProblem, SearchResult, search
+from mogan_sym.settings import settings
 
 if TYPE_CHECKING:
     from mogan_sym.planning.spec import Task
@@ -43,3 +46,14 @@ def plan_symbolic(task: Task, oracle: Oracle, progress: Progress | None = None) 
     from mogan_sym.symbols.bilevel import plan_bilevel  # unified-planning loads only when asked
 
     return plan_bilevel(task, oracle)
+
+
+@register_planner("auto")
+def plan_auto(task: Task, oracle: Oracle, progress: Progress | None = None) -> SearchResult:
+    """The search up to ``Settings.bilevel_above`` objects, the bilevel planner beyond."""
+    return PLANNERS[auto_choice(task)](task, oracle, progress)
+
+
+def auto_choice(task: Task) -> str:
+    """The planner ``auto`` runs for ``task``."""
+    return "bilevel" if len(task.objects) > settings().bilevel_above else "search"

@@ -8,8 +8,8 @@ keys (``max_plan_risk``, ``objective.slack``, ``budget``) override these for its
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
-from typing import Iterator
 
 
 @dataclass(frozen=True)
@@ -40,6 +40,12 @@ class Settings:
     refine_seconds: float = 1.0
     # The share of the budget that proposals may take at most: the rest stays for the search.
     symbolic_share: float = 0.5
+    # The default planner (``auto``) plans tasks of more than this many objects bilevel, the
+    # others with the search. Up to 6 objects the search proves its plan optimal within seconds;
+    # beyond, it spends its whole budget (60 s by default) on tallest towers with use_all: false,
+    # while the bilevel planner returns in a few seconds, with a lower predicted value
+    # (``python scripts/bench_auto.py sizes`` prints both per size).
+    bilevel_above: int = 6
 
 
 _current = Settings()

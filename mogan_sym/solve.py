@@ -122,12 +122,12 @@ def gap(task: Task, measured: float | None, optimum: float | None) -> float | No
 
 def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
           graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False,
-          closed_loop: bool = False, report_dir: str | Path | None = None, planner: str = "search",
+          closed_loop: bool = False, report_dir: str | Path | None = None, planner: str = "auto",
           pddl_dir: str | Path | None = None) -> Report:
     """Plan ``task`` with the learned (or ``"sim"``) oracle, verify the plan in PyBullet and write
     what was asked for: ``render`` (top view there, side view beside it), ``graph`` (GraphML, the
     chosen plan marked), ``report_dir`` (an HTML page with its images), ``pddl_dir`` (the learned
-    symbols' domain.pddl and problem.pddl); ``planner``: ``search`` or ``bilevel``."""
+    symbols' domain.pddl and problem.pddl); ``planner``: a name of :mod:`mogan_sym.planners`."""
     t0 = time.perf_counter()
     for out in (render, graph):  # where the user asked for files, make room before the work
         if out is not None:

@@ -45,9 +45,10 @@ def main() -> int:
     ap.add_argument("--pddl", metavar="DIR", help="write DIR/domain.pddl and DIR/problem.pddl: the symbols learned from "
                                                   "the model as a deterministic PDDL task (STRIPS, action costs), without the "
                                                   "operators the full model refuted on this task's proposals")
-    ap.add_argument("--planner", choices=sorted(PLANNERS), default="search",
+    ap.add_argument("--planner", choices=sorted(PLANNERS), default="auto",
                     help="search: best-first branch-and-bound over the oracle; bilevel: Fast Downward proposes over "
-                         "the learned symbols, the model checks, the search refines (and is the fallback)")
+                         "the learned symbols, the model checks, the search refines (and is the fallback); auto "
+                         "(default): the search, or bilevel for tasks of more than Settings.bilevel_above objects")
     ap.add_argument("--closed-loop", action="store_true",
                     help="execute one placement at a time, look with the depth camera, re-plan the rest")
     args = ap.parse_args()
