@@ -22,8 +22,9 @@ import heapq
 import itertools
 import time
 from collections import Counter
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
-from typing import Callable, Literal, Mapping, Protocol
+from typing import Literal, Protocol
 
 import networkx as nx
 
@@ -83,7 +84,7 @@ class SearchProblem:
 
     @classmethod
     def of(cls, task: Plannable, oracle: Oracle, budget: Budget | None = None,
-           root: State | None = None) -> "SearchProblem":
+           root: State | None = None) -> SearchProblem:
         """The search of ``task`` under ``oracle`` (from its empty table and with its budget
         unless ``root`` or ``budget`` is given)."""
         return cls(task.root() if root is None else root, task.goal, oracle, tuple(task.actions),
@@ -206,6 +207,7 @@ class _Search:
         self.t0 = time.perf_counter()
         self.problem = p = problem
         self.goal, self.oracle, self.budget = p.goal, p.oracle, p.budget
+        self.actions, self.identities = p.actions, p.identities
         # how far a placement can move the compound's top: exact for oracles whose boxes keep each
         # object's height (the learned one says so), else what any non-collapsing tilt allows
         self.reach = p.goal.reach(p.oracle.boxes_keep_height)
@@ -283,7 +285,7 @@ class _Search:
         pending: set[tuple] = set()
         for s in batch:
             self.stats.expanded += 1
-            for name, a, key in s.successors(self.problem.actions, self.problem.identities):
+            for name, a, key in s.successors(self.actions, self.identities):
                 if key in self.ids:
                     self.stats.merged += 1
                     self.graph.add_edge(self.ids[s.key], self.ids[key], object=name, action=self.labels[a])
@@ -314,14 +316,14 @@ class _Search:
     def admit(self, q: Query, o: Outcome) -> None:
         """Add the child of ``q`` to the graph; cut it, offer it as a plan, or push it on the frontier."""
         goal, stats = self.goal, self.stats
-        child = q.state.then(q.name, q.action, o, self.problem.identities)
+        child = q.state.then(q.name, q.action, o, self.identities)
         cid, pid = len(self.ids), self.ids[q.state.key]
         self.ids[child.key] = cid
         self.plans[cid] = f"{self.plans[pid]} {q.name}@{self.labels[q.action]}".lstrip()
         self.graph.add_node(cid, plan=self.plans[cid], size=child.size, height=round(child.height, 4),
                             collapsed=child.collapsed, parent=pid, risk=round(child.risk, 4))
         self.graph.add_edge(pid, cid, object=q.name, action=self.labels[q.action], p_collapse=round(o.p_collapse, 4))
-        identity = self.problem.identities[q.name]
+        identity = self.identities[q.name]
         if self.diving:
             self.tries[identity] += 1
         if child.collapsed or o.p_collapse >= goal.max_risk:
