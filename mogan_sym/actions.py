@@ -12,7 +12,7 @@ import enum
 from dataclasses import dataclass, fields
 
 
-class Orientation(str, enum.Enum):
+class Orientation(str, enum.Enum):  # noqa: UP042 (str() of a member is its name; specs and cards store .value)
     """How the object is held when released: as it stands on the table, or turned over."""
 
     UP = "up"

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import sys
-from typing import Callable
+from collections.abc import Callable
 
 from mogan_sym.errors import MoganError
-
 
 EXIT_CODES = ("exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); "
               "130 interrupted (Ctrl-C)")

@@ -73,7 +73,8 @@ def fifteen(seconds: float) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], epilog=EXIT_CODES)
-    ap.add_argument("what", choices=("sizes", "fifteen"))
+    ap.add_argument("what", choices=("sizes", "fifteen"), help="sizes: both planners per object count; fifteen: the "
+                    "default planner on all 15 objects beside a long search")
     ap.add_argument("--sizes", default="6,7,8,9,10,12", help="object counts, comma-separated (at most 15)")
     ap.add_argument("--seeds", default="101,102", help="which object sets, one per seed and count")
     ap.add_argument("--seconds", type=float, default=None,

@@ -6,8 +6,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from mogan_sym.evaluation.bench_collect import bench_collect
 from mogan_sym.cli import EXIT_CODES, run_main
+from mogan_sym.evaluation.bench_collect import bench_collect
 
 
 def main() -> int:

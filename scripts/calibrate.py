@@ -33,12 +33,12 @@ def main() -> int:
     ap.add_argument("--level", type=float, default=0.9, help="E1 interval level the spread is widened to cover")
     a = ap.parse_args()
 
+    from mogan_sym.evaluation.prediction import TestGraphs, calibration
     from mogan_sym.learning.fit import card_splits, fitting_ensemble
     from mogan_sym.models import calibration as cal
     from mogan_sym.models.checkpoint import read_card
     from mogan_sym.models.ensemble import ENSEMBLE_DIR, noise_path, noise_sha256
     from mogan_sym.models.metrics import node_errors
-    from mogan_sym.evaluation.prediction import TestGraphs, calibration
 
     model = Path(a.model)
     ens, meta, card, ae = fitting_ensemble(model)

@@ -8,8 +8,8 @@ import argparse
 import numpy as np
 
 from mogan_sym.cli import EXIT_CODES, run_main
-from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
 from mogan_sym.collection.single_crops import collect_single_crops, save_single_crops
+from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
 
 
 def main() -> int:

@@ -33,12 +33,12 @@ def main() -> int:
     import torch
 
     from mogan_sym.learning.fit import dataset_splits
-    from mogan_sym.models.paths import AE_PATH
+    from mogan_sym.learning.variants import VARIANTS
     from mogan_sym.models.checkpoint import load_autoencoder
     from mogan_sym.models.features import feature_dim
     from mogan_sym.models.metrics import errors_by_size
+    from mogan_sym.models.paths import AE_PATH
     from mogan_sym.models.train import TrainConfig, train_model
-    from mogan_sym.learning.variants import VARIANTS
 
     torch.set_num_threads(a.threads)
     ae = load_autoencoder(AE_PATH)

@@ -8,8 +8,8 @@ import json
 
 from mogan_sym.cli import EXIT_CODES, run_main
 from mogan_sym.data import load_dataset
-from mogan_sym.data.stats import dataset_stats
 from mogan_sym.data.format import dataset_inventory
+from mogan_sym.data.stats import dataset_stats
 
 
 def main() -> int:

@@ -28,12 +28,12 @@ def main() -> int:
     ap.add_argument("--test", default="data/test", help='the fixed test sets (scripts/collect_testset.py)')
     ap.add_argument("--out", default="results/learning_curve", help='folder for the table, plot and models')
     a = ap.parse_args()
-    from mogan_sym.learning.fit import train_and_save
-    from mogan_sym.models.paths import LEARNED
-    from mogan_sym.models.checkpoint import card_path
     from mogan_sym.evaluation.prediction import TestGraphs, score
     from mogan_sym.evaluation.prediction_report import plot_curve
+    from mogan_sym.learning.fit import train_and_save
     from mogan_sym.learning.shipped import SHIPPED_LINEAR_MOGAN
+    from mogan_sym.models.checkpoint import card_path
+    from mogan_sym.models.paths import LEARNED
 
     base = Path(a.out)
     ship = SHIPPED_LINEAR_MOGAN

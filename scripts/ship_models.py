@@ -35,10 +35,10 @@ def main() -> int:
         import torch
 
         torch.set_num_threads(a.threads)
-    from mogan_sym.learning.fit import record_fixture, record_testset, train_and_save
-    from mogan_sym.models.paths import LEARNED
     from mogan_sym.evaluation.prediction_report import plot_training
+    from mogan_sym.learning.fit import record_fixture, record_testset, train_and_save
     from mogan_sym.learning.shipped import SHIPPED
+    from mogan_sym.models.paths import LEARNED
 
     for s in SHIPPED:
         if (a.only and a.only != s.model) or (a.mode and a.mode != s.mode):

@@ -12,8 +12,8 @@ import argparse
 from dataclasses import replace
 
 from mogan_sym.cli import EXIT_CODES, run_main
-from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.config import MODEL_NAMES, TrainConfig
+from mogan_sym.models.paths import AE_PATH
 
 
 def _widths(text: str) -> tuple[int, int]:

@@ -1,6 +1,7 @@
 """The large-task benchmark's verdict against the simulator's best plan (mogan_sym/evaluation/bench_bilevel.py)."""
 
-from mogan_sym.evaluation.bench_bilevel import judged as judge_with, object_sets, spec
+from mogan_sym.evaluation.bench_bilevel import judged as judge_with
+from mogan_sym.evaluation.bench_bilevel import object_sets, spec
 from mogan_sym.planning.spec import task_from_dict
 
 _, _, OBJECTS = next(object_sets([10], 1, 1))

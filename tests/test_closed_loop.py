@@ -12,12 +12,12 @@ import pytest
 from mogan_sym.closed_loop import observed, run_closed_loop
 from mogan_sym.inventory import load_inventory
 from mogan_sym.oracles.sim import SceneSimOracle, SimOracle, _path, noise_rng
-from mogan_sym.planning.oracle import Query
-from mogan_sym.world.scene import Scene
 from mogan_sym.perception.camera import CameraModel, load_depth
 from mogan_sym.perception.compound import observe_tops, with_observed_tops
+from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.spec import load_spec, task_from_dict
 from mogan_sym.solve import make_oracle
+from mogan_sym.world.scene import Scene
 
 ROOT = Path(__file__).resolve().parent.parent
 FIX = ROOT / "tests" / "fixtures" / "compound_depth"

@@ -39,5 +39,5 @@ def test_tilt_against_commanded_orientation():
     assert fx.tilt_deg(up, 1.0) == pytest.approx(0.0)
     assert fx.tilt_deg(flipped, -1.0) == pytest.approx(0.0)
     assert fx.tilt_deg(flipped, 1.0) == pytest.approx(180.0)
-    s = np.sin(np.radians(35)); c = np.cos(np.radians(35))
+    s, c = np.sin(np.radians(35)), np.cos(np.radians(35))
     assert fx.tilt_deg(np.array([s, 0, 0, c]), 1.0) == pytest.approx(70.0)

@@ -4,11 +4,21 @@ from __future__ import annotations
 
 import pytest
 
-from mogan_sym.inventory import load_inventory
-from mogan_sym.evaluation.plan_protocol import (VERIFY_SEEDS, ObjectSet, _enumerate_job, best_order, enumerate_set, judged,
-                                 optimum, plan_state, task_specs, tolerance)
+from mogan_sym.evaluation.plan_protocol import (
+    VERIFY_SEEDS,
+    ObjectSet,
+    _enumerate_job,
+    best_order,
+    enumerate_set,
+    judged,
+    optimum,
+    plan_state,
+    task_specs,
+    tolerance,
+)
 from mogan_sym.evaluation.plan_report import plan_rows
 from mogan_sym.evaluation.plan_runs import run_plans
+from mogan_sym.inventory import load_inventory
 from mogan_sym.planning.spec import task_from_dict
 
 

@@ -95,9 +95,9 @@ def _untrained_oracle(tmp_path, e1: str):
     point), with the shipped model's edges and actions, for a four-object tallest task."""
     import torch
 
-    from mogan_sym.models.paths import AE_PATH
     from mogan_sym.models.autoencoder import state_sha256
     from mogan_sym.models.checkpoint import load_autoencoder, load_model, save_model
+    from mogan_sym.models.paths import AE_PATH
     from mogan_sym.models.registry import make_model
     from mogan_sym.oracles.learned import LearnedOracle
     from mogan_sym.oracles.observe import photograph

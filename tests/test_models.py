@@ -366,8 +366,8 @@ def test_training_on_two_folders_keeps_each_folders_own_split(tmp_path):
     from pathlib import Path
 
     from mogan_sym.learning.fit import card_folders, dataset_splits, train_and_save
-    from mogan_sym.models.paths import AE_PATH
     from mogan_sym.models.checkpoint import load_autoencoder
+    from mogan_sym.models.paths import AE_PATH
     from mogan_sym.models.train import TrainConfig
 
     shard = Path(__file__).resolve().parent / "fixtures" / "linear_shard"

@@ -4,8 +4,8 @@ equal to exhaustive enumeration (the bound and pruning stay admissible)."""
 
 from __future__ import annotations
 
-from dataclasses import replace
 import random
+from dataclasses import replace
 from statistics import NormalDist
 
 import pytest
@@ -122,7 +122,7 @@ def test_slack_returns_the_safest_plan_near_the_best_as_brute_force_does():
         slack = rng.choice([0.01, 0.03, 0.1])
         spec = {"objects": objects, "use_all": rng.random() < 0.3, "budget": {"width": rng.choice([1, 4, 64])},
                 "objective": {rng.choice(["maximize", "minimize"]): "height", "slack": slack}}
-        task, oracle, r = run(spec, lambda t: risky(t, rng))
+        task, oracle, r = run(spec, lambda t, rng=rng: risky(t, rng))
         plans = every_plan(task, oracle)
         best = max(sc for _, sc in plans)
         safest = min(s.risk for s, sc in plans if sc >= best - slack - 1e-9)

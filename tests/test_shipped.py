@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from mogan_sym.learning.fit import fixture_metrics
-from mogan_sym.models.paths import AE_PATH, LEARNED
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder, load_model
+from mogan_sym.models.paths import AE_PATH, LEARNED
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = [("linear", "mogan"), ("linear", "mds"), ("nonlinear", "mogan"), ("nonlinear", "mogaan"),

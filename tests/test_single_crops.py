@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from mogan_sym.perception import crop_objects, segment_by_mask
 from mogan_sym.collection.single_crops import collect_single_crops
+from mogan_sym.perception import crop_objects, segment_by_mask
 from mogan_sym.world import Scene
 
 

@@ -10,10 +10,10 @@ from pathlib import Path
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_inventory_fuzz import VALUES, _paths, assert_scene_builds
 
 from mogan_sym.errors import MoganError
 from mogan_sym.planning.spec import load_spec
-from test_inventory_fuzz import VALUES, _paths, assert_scene_builds
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains"
 SPECS = {p.name: yaml.safe_load(p.read_text()) for p in sorted(DOMAINS.glob("*.yaml")) if p.name != "inventory.yaml"}

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import shlex
 import sys
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Sequence
 
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import Dataset, dataset_inventory
@@ -19,8 +19,6 @@ from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
 from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
-
-
 
 Folders = str | Path | Sequence[str | Path]
 

@@ -29,7 +29,7 @@ class Shipped:
         """The checkpoint's path under learned/."""
         return "/".join(p for p in (self.mode, self.model, self.folder, "model.pt") if p)
 
-    def member(self, seed: int) -> "Shipped":
+    def member(self, seed: int) -> Shipped:
         """The same training with initialisation seed ``seed`` (the episode split stays), as an ensemble member."""
         return replace(self, config=replace(self.config, seed=seed), folder=f"ensemble/s{seed}")
 

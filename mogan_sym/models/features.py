@@ -10,7 +10,7 @@ Effects are stored in decimetres (the paper's unit for its tables), collapse as 
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import torch

@@ -4,7 +4,7 @@ a step scheduler, early stopping on validation loss, a progress bar."""
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 
 import numpy as np
 import torch
@@ -12,8 +12,8 @@ from torch_geometric.loader import DataLoader
 from tqdm import tqdm
 
 from mogan_sym.models.base import EffectModel
-from mogan_sym.models.losses import effect_loss
 from mogan_sym.models.config import TrainConfig
+from mogan_sym.models.losses import effect_loss
 from mogan_sym.models.registry import make_model
 
 

@@ -10,8 +10,8 @@ state. The first object's box comes from perception, not from the model.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import torch
@@ -19,12 +19,12 @@ import torch
 from mogan_sym.actions import Action
 from mogan_sym.errors import MoganError
 from mogan_sym.inventory import Inventory
-from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.autoencoder import state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import DM, encode_objects, with_actions
 from mogan_sym.models.graph import compound_edges
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.prefix import GraphBatch, extend_many
 from mogan_sym.oracles.observe import footprints, object_crops
 from mogan_sym.perception.camera import DepthFrame

@@ -4,7 +4,8 @@ this module loads neither torch nor pybullet; a name's oracle loads what it need
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Callable
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from mogan_sym.planning.oracle import Oracle
 

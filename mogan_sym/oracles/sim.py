@@ -9,7 +9,7 @@ was asked before from memory, so one oracle is self-consistent."""
 from __future__ import annotations
 
 import zlib
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -13,9 +13,9 @@ the same kinds left: identical objects in swapped order are merged.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Mapping
 
 import numpy as np
 
@@ -42,7 +42,7 @@ class State:
     seen: tuple[bool, ...] = ()  # each box observed by the camera (closed loop), not predicted; () none
 
     @staticmethod
-    def empty(objects: tuple[str, ...] | list[str], kinds: Mapping[str, str]) -> "State":
+    def empty(objects: tuple[str, ...] | list[str], kinds: Mapping[str, str]) -> State:
         left = tuple(sorted(objects))
         return State((), (), np.zeros((0, 6)), (), (), (), left, False, (), ((), _kinds_key(left, kinds)))
 
@@ -64,13 +64,13 @@ class State:
             for a in actions:
                 yield name, a, self.child_key(name, a, kinds)
 
-    def then(self, name: str, action: Action, outcome, kinds: Mapping[str, str]) -> "State":
+    def then(self, name: str, action: Action, outcome, kinds: Mapping[str, str]) -> State:
         """The state after placing ``name`` with ``action`` as an oracle's ``Outcome`` says."""
         o = outcome
         return self.child(name, action, o.box, o.e1, o.e2, o.hit, o.collapsed, o.p_collapse, kinds, o.spread)
 
     def child(self, name: str, action: Action, box: np.ndarray, e1: np.ndarray, e2: np.ndarray, hit: np.ndarray,
-              collapsed: bool, p_collapse: float, kinds: Mapping[str, str], spread: float = 0.0) -> "State":
+              collapsed: bool, p_collapse: float, kinds: Mapping[str, str], spread: float = 0.0) -> State:
         """The state after placing ``name`` with ``action`` and the given outcome; ``spread`` (m)
         is the new box's own height uncertainty, added (in variance) to the largest of the boxes
         in its column, which it was placed relative to."""

@@ -41,8 +41,8 @@ from dataclasses import asdict, dataclass, replace
 from unified_planning.exceptions import UPException
 from unified_planning.shortcuts import OneshotPlanner, get_environment
 
-from mogan_sym.planning.oracle import Oracle, Query
 from mogan_sym.planning.improve import graft, improve
+from mogan_sym.planning.oracle import Oracle, Query
 from mogan_sym.planning.search import Budget, SearchProblem, SearchResult, mark_chosen, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State

@@ -44,7 +44,7 @@ class BuiltProblem(upm.Problem):
     _unused: frozenset | None = None
     _kind: upm.ProblemKind | None = None
 
-    def seal(self) -> "BuiltProblem":
+    def seal(self) -> BuiltProblem:
         self._static = frozenset(super().get_static_fluents())
         self._unused = frozenset(super().get_unused_fluents())
         self._kind = super().kind  # from the sets above

@@ -28,8 +28,8 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 from mogan_sym.actions import Action
 from mogan_sym.planning import predicates as pr
@@ -183,7 +183,7 @@ def discover(task: Task, oracle: Oracle) -> Abstraction:
     return Abstraction(task, records, categories(task, records), counters, asker.ounit, bridge, left)
 
 
-def _column_records(asker: "_Asker", by_slot: dict[str, list[Action]], top_slot: str | None) -> list[Record]:
+def _column_records(asker: _Asker, by_slot: dict[str, list[Action]], top_slot: str | None) -> list[Record]:
     """Per slot: an object on the table, one on another (``bare``), and one on a surface with an
     object sunk into it (``sink``)."""
     objects = asker.task.objects
@@ -204,7 +204,7 @@ def _column_records(asker: "_Asker", by_slot: dict[str, list[Action]], top_slot:
     return records
 
 
-def _span_records(asker: "_Asker", by_slot: dict[str, list[Action]], bridge: Bridge,
+def _span_records(asker: _Asker, by_slot: dict[str, list[Action]], bridge: Bridge,
                   records: list[Record]) -> list[Record]:
     """An object across a bridge's two legs (``span``: legs that stand on the table in ``records``),
     and the first object on a span that holds (``over``)."""

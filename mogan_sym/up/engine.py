@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from unified_planning.engines import (Engine, PlanGenerationResult, PlanGenerationResultStatus, ValidationResultStatus)
+from unified_planning.engines import Engine, PlanGenerationResult, PlanGenerationResultStatus, ValidationResultStatus
 from unified_planning.engines.mixins import OneshotPlannerMixin
 from unified_planning.model import ProblemKind
 from unified_planning.plans import ActionInstance, SequentialPlan

@@ -14,12 +14,22 @@ verification stays the judge.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from fractions import Fraction
-from typing import Callable
 
 import unified_planning.model as upm
-from unified_planning.shortcuts import (LT, BoolType, Equals, IntType, MaximizeExpressionOnFinalState,
-                                        MinimizeExpressionOnFinalState, Not, Plus, RealType, UserType)
+from unified_planning.shortcuts import (
+    LT,
+    BoolType,
+    Equals,
+    IntType,
+    MaximizeExpressionOnFinalState,
+    MinimizeExpressionOnFinalState,
+    Not,
+    Plus,
+    RealType,
+    UserType,
+)
 
 from mogan_sym.actions import Action, Orientation
 from mogan_sym.planning.oracle import Oracle, Query
