@@ -2,7 +2,7 @@
 """Train named model variants on the same data, split, epochs and schedule; compare them.
 
     python scripts/compare_models.py --data data/linear50k --points 10000 --epochs 60 \\
-        [--variants paper,mogan-v1,deep4,gru,rise,rise-gru] [--out results/compare.json]
+        [--variants paper,mogan-v1,rise,geo] [--out results/compare.json]
 
 Prints validation and test-split E1 (dm) by size for each (choose on validation).
 """
@@ -26,7 +26,7 @@ def main() -> int:
     ap.add_argument("--schedule", choices=["step", "cosine"], default="cosine", help='learning-rate schedule')
     ap.add_argument("--lr", type=float, default=3e-3, help='learning rate')
     ap.add_argument("--batch-size", type=int, default=32, help='graphs per batch (a training regime: compare at equal wall time)')
-    ap.add_argument("--variants", default="paper,mogan-v1,deep4,gru,rise,rise-gru", help='comma-separated names from mogan_sym/learning/variants.py')
+    ap.add_argument("--variants", default="paper,mogan-v1,rise,geo", help='comma-separated names from mogan_sym/learning/variants.py')
     ap.add_argument("--threads", type=int, default=1, help='torch threads per training')
     ap.add_argument("--out", default="results/compare.json", help="JSON with every variant's figures")
     a = ap.parse_args()

@@ -2,7 +2,7 @@
 """Train an effect model: python scripts/train.py --model mogan|mds|mogaan|moffan --data data/linear
 
 MOGAN's architecture options (README "Learning" has what each measured): ``--e1 rise`` (the
-telescoped rise), ``--stack-prior``, ``--position``, ``--readout gru``, ``--layers N``, ``--no-embed``;
+telescoped rise), ``--e1 geo`` (each node's place below the top), ``--layers N``, ``--no-embed``;
 ``--paper`` is the paper's configuration (2 GCN layers, no residual embedding, MSE, step decay).
 """
 
@@ -53,16 +53,6 @@ def main() -> int:
     ap.add_argument("--curve-every", type=int, default=0, help="record train/val E1 by size every N epochs")
     ap.add_argument("--e1", choices=["node", "rise", "geo"], default=None,
                     help="MOGAN: E1 per node, telescoped rises, or geo (each node's place below the top as input)")
-    ap.add_argument("--geo-train", choices=["measured", "rollout", "both"], default=None,
-                    help="MOGAN with --e1 geo: train on the measured geometry (default), its own rollout, or both")
-    ap.add_argument("--readout", choices=["pool", "gru", "attn"], default=None,
-                    help="MOGAN: pooling, or + a GRU, or + attention from the new object over the nodes")
-    ap.add_argument("--e1-nll", type=float, default=None, metavar="BETA",
-                    help="MOGAN with --e1 geo: the E1 network also predicts its place's Laplace scale, trained by "
-                         "the NLL weighted by scale^BETA (0: plain NLL; 1: L1's gradient for the mean)")
-    ap.add_argument("--position", action="store_true", help="MOGAN: nodes carry their depth and index")
-    ap.add_argument("--stack-prior", action="store_true",
-                    help="MOGAN with --e1 rise: learn the rise as a residual over 'rests on top'")
     ap.add_argument("--layers", type=int, default=None, help="MOGAN: graph layers (default 2)")
     ap.add_argument("--hidden", type=int, default=None, help="graph layer width (MOGAN default 32)")
     ap.add_argument("--decoder", type=_widths, default=None, help="MOGAN: decoder widths, e.g. 192,96 (default 96,48)")
@@ -72,12 +62,6 @@ def main() -> int:
                                                         "on its own effect (as MOGAN's); default: the paper's one")
     ap.add_argument("--measure-batch1", action="store_true", help="also time an epoch at batch size 1")
     a = ap.parse_args()
-    if a.stack_prior and a.e1 != "rise":
-        ap.error("--stack-prior needs --e1 rise")
-    if a.geo_train is not None and a.e1 != "geo":
-        ap.error("--geo-train needs --e1 geo")
-    if a.e1_nll is not None and (a.e1 != "geo" or a.geo_train not in (None, "measured") or not 0 <= a.e1_nll <= 1):
-        ap.error("--e1-nll needs --e1 geo (on the measured geometry) and a beta in [0, 1]")
     from mogan_sym.data import load_dataset
     from mogan_sym.learning.fit import train_and_save
 
@@ -87,15 +71,10 @@ def main() -> int:
     cfg = replace(TrainConfig(), batch_size=a.batch_size, lr=a.lr, max_epochs=a.max_epochs, patience=a.patience,
                   max_seconds=a.max_seconds, seed=a.seed, regression="mse" if a.paper else a.regression,
                   schedule="step" if a.paper else a.schedule, curve_every=a.curve_every)
-    options = {"e1": a.e1, "readout": a.readout, "layers": a.layers, "hidden": a.hidden, "geo_train": a.geo_train,
-               "e1_nll": a.e1_nll}
+    options = {"e1": a.e1, "layers": a.layers, "hidden": a.hidden}
     model_config = {k: v for k, v in options.items() if v is not None}
     if a.decoder:
         model_config["decoder"] = a.decoder
-    if a.position:
-        model_config["position"] = True
-    if a.stack_prior:
-        model_config["stack_prior"] = True
     if a.split:
         model_config["split"] = True
     if a.no_embed or a.paper:

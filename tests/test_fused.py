@@ -42,7 +42,7 @@ def _both(ens: Ensemble, batch, **kw):
     return fused, plain
 
 
-@pytest.mark.parametrize("config", [{"e1": "geo"}, {"e1": "rise"}, {"e1": "geo", "layers": 3, "position": True},
+@pytest.mark.parametrize("config", [{"e1": "geo"}, {"e1": "rise"}, {"e1": "geo", "layers": 3},
                                     {"e1": "rise", "embed": False}])
 def test_the_stacked_members_predict_what_the_members_do(config):
     ens = _ensemble(**config)
@@ -98,7 +98,6 @@ def test_the_stack_is_used_at_inference_only_and_follows_the_weights():
 
 def test_only_what_the_stack_computes_exactly_is_stacked():
     assert not fusable([make_model("mogaan", F, e1="rise") for _ in range(2)])  # attention layers, not GCN
-    assert not fusable([make_model("mogan", F, e1="geo", readout="attn") for _ in range(2)])
     assert not fusable([make_model("mogan", F, e1="node") for _ in range(2)])
     assert not fusable([make_model("mogan", F, e1="geo"), make_model("mogan", F, e1="geo", hidden=16)])
     m = [make_model("mogan", F, e1="geo") for _ in range(2)]

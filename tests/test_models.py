@@ -133,6 +133,16 @@ def test_checkpoint_roundtrip_and_clear_errors(tmp_path):
     torch.save(obj, tmp_path / "other.pt")
     with pytest.raises(ModelError, match="other.pt: weights do not fit a mogan"):
         load_model(tmp_path / "other.pt")
+    # options no longer built: at the value that builds nothing (every shipped card's) a checkpoint loads, else refused
+    obj = torch.load(path, weights_only=True)
+    obj["config"].update(position=False, readout="pool", stack_prior=None)
+    torch.save(obj, tmp_path / "old.pt")
+    with torch.no_grad():
+        assert torch.equal(load_model(tmp_path / "old.pt", sha)[0](batch).e1, model(batch).e1)
+    obj["config"]["readout"] = "gru"
+    torch.save(obj, tmp_path / "gru.pt")
+    with pytest.raises(ModelError, match="gru.pt: trained with the MOGAN option readout"):
+        load_model(tmp_path / "gru.pt")
     (tmp_path / "text.pt").write_text("hello")
     with pytest.raises(ModelError, match="text.pt"):
         load_model(tmp_path / "text.pt")
@@ -167,7 +177,7 @@ def test_telescoped_e1_is_the_rise_plus_the_rises_above_each_node():
 
 def test_a_rise_model_answers_deep_nodes_with_its_own_prefix_predictions():
     rng = np.random.default_rng(4)
-    model = make_model("mogan", F, e1="rise", position=True, readout="gru").eval()
+    model = make_model("mogan", F, e1="rise").eval()
     g = graph(5, rng)
     with torch.no_grad():
         full = model(Batch.from_data_list([g])).e1
@@ -299,65 +309,6 @@ def test_a_geo_model_answers_every_node_from_one_place_below_the_top():
     assert t.e1.shape == (1, 2) and t.e1_index.tolist() == [3]  # trained on the last node, measured places
 
 
-def test_geo_models_trained_on_their_own_rollout_answer_every_node_from_it():
-    rng = np.random.default_rng(7)
-    g = graph(4, rng)
-    g.geo = torch.tensor([[0.5, -1.5], [0.0, -1.0], [0.3, -0.6], [0.1, -0.3]])
-    for mode, rows in (("rollout", None), ("both", [3, 0, 1, 2, 3])):
-        torch.manual_seed(0)
-        model = make_model("mogan", F, e1="geo", geo_train=mode)
-        with torch.no_grad():
-            own = model.eval().compound_offsets(Batch.from_data_list([g]))
-            want = model(Batch.from_data_list([g]), offsets=own).e1  # what it predicts: on its own rollout
-            measured = model(Batch.from_data_list([g]), offsets=g.geo).e1
-            model.train()
-            t = model(Batch.from_data_list([g]))
-        if rows is None:
-            assert t.e1_index is None and torch.allclose(t.e1, want, atol=1e-5)  # every node, the measured ignored
-        else:
-            assert t.e1_index.tolist() == rows and torch.allclose(t.e1[1:], want, atol=1e-5)
-            assert torch.allclose(t.e1[0], measured[3], atol=1e-5)  # and the last node on the measured places
-    assert not torch.allclose(own, g.geo, atol=1e-3)  # the two geometries differ: the test tells them apart
-    with pytest.raises(ValueError, match="geo_train"):
-        make_model("mogan", F, e1="rise", geo_train="rollout")
-
-
-def test_the_new_object_attends_over_its_own_compound_only():
-    from mogan_sym.models.mogan import NewObjectAttention
-    from mogan_sym.models.prefix import QueryRows
-
-    torch.manual_seed(3)
-    att = NewObjectAttention(F, 4, 5)
-    node, new = torch.randn(5, 4), torch.randn(2, F)
-    # query 0 over nodes 0-2, query 1 over nodes 3-4
-    rows = QueryRows(torch.tensor([0, 1]), torch.tensor([0, 0, 0, 1, 1]), torch.arange(5), torch.tensor([2, 4]))
-    got = att(new, node, rows)
-    for q, nodes in ((0, [0, 1, 2]), (1, [3, 4])):
-        w = torch.softmax(att.k(node[nodes]) @ att.q(new[q]) * 5 ** -0.5, 0)
-        assert torch.allclose(got[q], w @ att.v(node[nodes]), atol=1e-6)
-    moved = node.clone()
-    moved[4] += 1.0
-    again = att(new, moved, rows)
-    assert torch.allclose(again[0], got[0]) and not torch.allclose(again[1], got[1])
-
-
-def test_the_stack_prior_puts_an_object_on_top_of_the_last_one_by_perceived_heights():
-    model = make_model("mogan", F, e1="rise", stack_prior=1.0).eval()
-    last = model.net_e1.decoder[-1]
-    torch.nn.init.zeros_(last.weight)
-    torch.nn.init.zeros_(last.bias)  # the network adds nothing: the prior alone
-    heights = [0.10, 0.05, 0.02]
-    nodes = np.zeros((3, F), dtype=np.float32)
-    nodes[:, 4] = 1.0 - np.array(heights)  # depth_min of an object resting on the table
-    new = np.zeros(F, dtype=np.float32)
-    new[4] = 1.0 - 0.03
-    with torch.no_grad():
-        e1 = model(Batch.from_data_list([make_graph(nodes, new, "chain:prev")])).e1.numpy()
-    # boxes (m): [0, .10], [.10, .15], [.15, .17], new [.17, .20]; E1 in dm
-    want = [[2.0 - 1.0, 0.0 - 1.7], [2.0 - 1.5, 1.0 - 1.7], [2.0 - 1.7, 1.5 - 1.7]]
-    assert np.allclose(e1, want, atol=1e-4)
-
-
 def test_training_on_two_folders_keeps_each_folders_own_split(tmp_path):
     """Several training folders are joined part by part: the first folder's validation split
     is the same with or without another beside it, and the card names every folder."""
@@ -416,9 +367,7 @@ def test_the_split_mds_is_three_networks_each_stopped_on_its_own_effect():
     assert moved == {"net_e1.": True, "net_e2.": False, "net_e3.": False}
 
 
-@pytest.mark.parametrize("name,config", [("mogan", {}), ("mogan", {"e1": "geo"}),
-                                         ("mogan", {"e1": "rise", "position": True, "readout": "gru"}),
-                                         ("mogan", {"e1": "geo", "readout": "attn"}),
+@pytest.mark.parametrize("name,config", [("mogan", {}), ("mogan", {"e1": "geo"}), ("mogan", {"e1": "rise"}),
                                          ("mogaan", {}), ("moffan", {})])
 def test_queries_sharing_a_compound_are_answered_as_if_each_had_its_own(name, config):
     """The learned oracle's batches: the children of one state share its compound (one encoder

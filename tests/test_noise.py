@@ -14,7 +14,7 @@ from torch_geometric.data import Batch
 from mogan_sym.models.checkpoint import ModelError, save_model
 from mogan_sym.models.ensemble import Ensemble, load_effect_model, noise_sha256
 from mogan_sym.models.noise import NOISE_FILE, PlaceNoise, fit_noise, laplace_nll, place_residuals, save_heads
-from tests.test_models import F, graph
+from tests.test_models import graph
 from tests.test_uncertainty import members
 
 
@@ -103,40 +103,3 @@ def test_an_ensemble_refuses_a_calibration_fitted_with_other_heads(tmp_path):
     save_heads(noise, heads, ["model.pt", "ensemble/s9/model.pt"])  # fitted for other members
     with pytest.raises(ModelError, match="fitted for members"):
         load_effect_model(tmp_path / "model.pt", strict_calibration=False)
-
-
-def test_a_geo_model_can_predict_its_own_scatter_and_train_by_the_nll():
-    from mogan_sym.models.base import Prediction
-    from mogan_sym.models.losses import effect_loss
-    from mogan_sym.models.registry import make_model
-
-    rng = np.random.default_rng(2)
-    gs = [_geo_graph(k, rng) for k in (1, 3, 5, 2)]
-    for d in gs:
-        d.e3 = torch.zeros(1)
-    batch = Batch.from_data_list(gs)
-    torch.manual_seed(0)
-    m = make_model("mogan", F, e1="geo", e1_nll=0.5)
-    m.train()
-    with torch.no_grad():
-        p = m(batch)
-    assert p.e1.shape == p.e1_scale.shape == (4, 2) and p.e1_beta == 0.5 and (p.e1_scale > 0).all()
-    # the E1 part of the loss: the NLL weighted by scale^beta, plus the sign loss
-    t = batch.e1[p.e1_index]
-    want = (p.e1_scale.detach() ** 0.5 * ((p.e1 - t).abs() / p.e1_scale + p.e1_scale.log())).mean()
-    sign = torch.relu(-p.e1 * torch.sign(t)).mean()
-    assert abs(effect_loss(p, batch)[1]["e1"] - float(want + sign)) < 1e-5
-    plain = Prediction(p.e1, p.e2, p.hit, p.e3, e1_index=p.e1_index)  # without a scale: L1
-    assert abs(effect_loss(plain, batch)[1]["e1"] - float((p.e1 - t).abs().mean() + sign)) < 1e-5
-    m.eval()
-    with torch.no_grad():
-        q = m(batch)
-        assert m.compound_offsets(batch).shape == (batch.num_nodes, 2)
-        out = m.net_e1.decoder(m.net_e1.decoder_input(torch.cat([m.normed(batch)[0], m.compound_offsets(batch)], 1),
-                                                      m.normed(batch)[1], batch))
-    assert torch.allclose(q.place, out[:, :2], atol=1e-6)
-    scale = torch.nn.functional.softplus(out[:, 2:]) + 1e-3
-    sizes = torch.tensor([1, 3, 5, 2])
-    assert torch.allclose(q.e1_noise, np.sqrt(2) * scale.repeat_interleave(sizes, 0), atol=1e-6)
-    with pytest.raises(ValueError, match="e1_nll"):
-        make_model("mogan", F, e1="rise", e1_nll=0.0)

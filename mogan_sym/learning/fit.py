@@ -103,9 +103,7 @@ def train_and_save(data: Folders, model: str, out: str | Path, edges: str = "cha
     ae = load_autoencoder(ae_path)
     (train, val, test), sets, actions = dataset_splits(data, ae, edges, cfg.split_seed, points)
     folders = _folders(data)
-    if model_config.get("stack_prior") is True:  # heights from depth_min need the camera's height
-        model_config = {**model_config, "stack_prior": float(dataset_inventory(sets[0]).camera.height)}
-    if model_config.get("e1") == "geo":  # the first object's height from depth_min needs it too
+    if model_config.get("e1") == "geo":  # the first object's height from depth_min needs the camera's height
         model_config = {**model_config, "camera": float(dataset_inventory(sets[0]).camera.height)}
     cfg = replace(cfg, model=model, edges=edges)
     net, info = train_model(train, val, feature_dim(actions), cfg, progress=progress, **model_config)

@@ -31,9 +31,6 @@ class Prediction:
     place: torch.Tensor | None = None
     # (N, 2) dm: each E1 row's aleatoric standard deviation (a geo member's noise head, models/noise.py)
     e1_noise: torch.Tensor | None = None
-    # (rows of e1, 2) dm, training a model with e1_nll: the Laplace scale it predicts for each E1 row
-    e1_scale: torch.Tensor | None = None
-    e1_beta: float = 0.0  # ... and the beta its NLL is weighted with (scale^beta, detached)
 
 
 class EffectModel(nn.Module):

@@ -102,6 +102,18 @@ def save_model(path: str | Path, model: EffectModel, *, edges: str, actions: lis
                       "parameters": model.parameter_count()})
 
 
+# MOGAN options that are no longer built, at the value that builds nothing (every shipped checkpoint's)
+RETIRED = {"position": False, "readout": "pool", "stack_prior": None, "geo_train": "measured", "e1_nll": None}
+
+
+def _current_options(where: str, cfg: dict) -> dict:
+    """A checkpoint's constructor config without the retired options; one that uses one is refused."""
+    for key, off in RETIRED.items():
+        if key in cfg and cfg.pop(key) != off:
+            raise ModelError(where, f"trained with the MOGAN option {key}, which this version no longer builds")
+    return cfg
+
+
 def load_model(path: str | Path, ae_sha256: str | None = None) -> tuple[EffectModel, dict]:
     """The model and its metadata (edges, actions, ae_sha256); refused if built on another encoder."""
     path = Path(path)
@@ -111,7 +123,7 @@ def load_model(path: str | Path, ae_sha256: str | None = None) -> tuple[EffectMo
     if name not in MODELS:
         raise ModelError(where, f"unknown model {name!r}")
     try:
-        cfg = dict(obj["config"])
+        cfg = _current_options(where, dict(obj["config"]))
         model = make_model(name, cfg.pop("feat_dim"), **cfg)
         model.load_state_dict(obj["state_dict"])
     except (KeyError, TypeError, RuntimeError) as e:

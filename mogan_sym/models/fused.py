@@ -9,8 +9,8 @@ first layer is applied where its inputs live (per query, compound, node) before 
 gathered: the same functions and weights, summed in another order (the predictions agree with the
 members' to float32 rounding, ~1e-8 m; ``tests/test_fused.py``).
 
-:func:`fusable` says which ensembles it serves (MOGANs with GCN layers, the ``pool`` readout and
-``geo`` or ``rise`` E1, no noise heads); :class:`~mogan_sym.models.ensemble.Ensemble` uses it at
+:func:`fusable` says which ensembles it serves (MOGANs with GCN layers and ``geo`` or ``rise``
+E1, no noise heads); :class:`~mogan_sym.models.ensemble.Ensemble` uses it at
 inference and its members everywhere else (training, calibration fits, anything with gradients).
 """
 
@@ -20,7 +20,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from mogan_sym.models.mogan import GraphEffectNet, Mogan, gcn_edges, node_positions
+from mogan_sym.models.mogan import GraphEffectNet, Mogan, gcn_edges
 from mogan_sym.models.prefix import QueryRows, graph_layout, prefixes, query_rows, rollout, telescope
 
 SLOPE = 0.01  # nn.LeakyReLU's default, as every MOGAN layer uses it
@@ -30,8 +30,7 @@ def fusable(members: list[nn.Module]) -> bool:
     """Whether :class:`FusedEnsemble` computes exactly what ``members`` compute one by one."""
     first = members[0]
     return all(type(m) is Mogan and m.config == first.config for m in members) and (
-        first.e1_mode in ("geo", "rise") and first.opts["readout"] == "pool" and first.e1_nll is None
-        and first.stack_prior is None and all(m.noise is None for m in members))
+        first.e1_mode in ("geo", "rise") and all(m.noise is None for m in members))
 
 
 def _stack(layers: list[nn.Module], out: int | None = None) -> tuple[torch.Tensor, torch.Tensor]:
@@ -57,7 +56,6 @@ class StackedEncoders(nn.Module):
 
     def __init__(self, nets: list[GraphEffectNet]) -> None:
         super().__init__()
-        self.position = nets[0].position
         self.embed = None
         if nets[0].embed is not None:
             self.embed = [_stack([_linears(n.embed)[i] for n in nets]) for i in range(2)]
@@ -70,9 +68,6 @@ class StackedEncoders(nn.Module):
     def forward(self, x: torch.Tensor, batch) -> tuple[torch.Tensor, torch.Tensor]:
         """``x`` (G, N, f) normed features (with geo offsets); (node latents (G, N, H), pooled (G, B, 2H))."""
         b, n_graphs = batch.batch, batch.num_graphs
-        if self.position:
-            pos = node_positions(b, n_graphs)
-            x = torch.cat([x, pos.expand(x.shape[0], -1, -1)], dim=2)
         if self.embed is not None:
             (w1, b1), (w2, b2) = self.embed
             x = x + torch.baddbmm(b2, F.leaky_relu(torch.baddbmm(b1, x, w1), SLOPE), w2)

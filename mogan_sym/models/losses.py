@@ -6,7 +6,6 @@ import torch
 from torch.nn import functional as F
 
 from mogan_sym.models.base import Prediction
-from mogan_sym.models.noise import laplace_nll
 
 
 def sign_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -39,12 +38,8 @@ def effect_loss(p: Prediction, batch, regression: str = "l1") -> tuple[torch.Ten
     else:
         keep = stable[p.e1_index]
         e1, t1 = p.e1[keep], batch.e1[p.e1_index[keep]]
-    if p.e1_scale is None:
-        e1_fit = REGRESSION[regression](e1, t1)
-    else:  # a model that predicts its own scatter: the Laplace NLL, weighted by scale^beta
-        e1_fit = laplace_nll(p.e1_scale[keep], e1 - t1, p.e1_beta)
     parts = {
-        "e1": e1_fit + sign_loss(e1, t1),
+        "e1": REGRESSION[regression](e1, t1) + sign_loss(e1, t1),
         "e2": REGRESSION[regression](e2, t2) + sign_loss(e2, t2),
         "hit": F.binary_cross_entropy_with_logits(hit, th),
         "e3": F.binary_cross_entropy_with_logits(p.e3, batch.e3),

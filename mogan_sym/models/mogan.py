@@ -7,13 +7,6 @@ added, each measured against it on the same data and budget (README, "Learning")
 * ``embed``: a small residual per-node layer (features + MLP(features)) before the graph
   layers. A GCN layer adds a node's features to its neighbours' with one weight matrix, which
   blurs which object is which.
-* ``position``: each node also carries its depth below the compound's top and its index from
-  the bottom (/10), so a node knows where in the compound it is.
-* ``readout="gru"``: a bidirectional GRU over the node latents in placement order beside the
-  pooling; each node's decoder input then sums up everything above and below it.
-* ``readout="attn"``: beside the pooling, the new object attends over its compound's node latents
-  (query from its features, keys and values from the nodes'), so the decoder reads the node it
-  will come to rest on or slide down to, however deep -- two graph layers see two nodes down.
 * ``e1="rise"``: the E1 network predicts only the new object's rise over the compound's last
   object, and every node's E1 is the telescoped sum of rises over the compound's prefixes
   (:mod:`mogan_sym.models.prefix`); trained on the last node of every placement.
@@ -23,43 +16,28 @@ added, each measured against it on the same data and budget (README, "Learning")
   the compound's geometry is known. Trained on the measured geometry before each placement;
   when predicting, the model rolls the compound out itself from the first object's perceived
   height (:func:`~mogan_sym.models.prefix.rollout`), so the test error uses no more than the
-  object features and the order (``geo_train="rollout"`` trains on that rollout too, every node's
-  E1 against its target, instead of on the measured geometry and the last node; ``"both"``: the
-  two losses together); in closed loop what the camera observed replaces its own places in that
-  rollout (``known``), and the objects above build on it.
-* ``stack_prior`` (with ``e1="rise"``; the camera's height in m): the rise is predicted as a
-  residual over "rests on top of the last object", (h_new, -h_last), each object's height read
-  from its perceived ``depth_min`` (column ``depth_col``) as camera height - depth_min. The
-  network then learns only where objects nest, slide or tip, not the heights themselves.
+  object features and the order; in closed loop what the camera observed replaces its own
+  places in that rollout (``known``), and the objects above build on it.
+
+Options measured and not shipped (node depth/index features, a GRU or attention readout, a
+stacking prior on the rise, geo training on the model's own rollout, an NLL-trained E1 scale)
+are not built here: ``scripts/compare_models.py`` compares the variants that are
+(:mod:`mogan_sym.learning.variants`).
 """
 
 from __future__ import annotations
 
 import torch
 from torch import nn
-from torch.nn import functional as F
-from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 from torch_geometric.data import Batch
 from torch_geometric.nn import GCNConv, global_max_pool, global_mean_pool
 from torch_geometric.nn.conv.gcn_conv import gcn_norm
-from torch_geometric.utils import scatter, softmax, to_dense_batch
 
 from mogan_sym.models.base import CompoundNet, Prediction, ThreeNetModel, mlp
 from mogan_sym.models.features import DM
-from mogan_sym.models.noise import MIN_SCALE, SQRT2
 from mogan_sym.models.prefix import GraphBatch, QueryRows, graph_layout, prefixes, query_rows, rollout, telescope
 
-READOUTS = ("pool", "gru", "attn")
 E1_MODES = ("node", "rise", "geo")
-# geo mode's training geometry: the measured one (the last node's E1), the model's own rollout (every node's), or both
-GEO_TRAIN = ("measured", "rollout", "both")
-
-
-def node_positions(batch_vec: torch.Tensor, num_graphs: int) -> torch.Tensor:
-    """(N, 2): each node's depth below its compound's top and its index from the bottom, /10."""
-    sizes, first = graph_layout(batch_vec, num_graphs)
-    idx = torch.arange(batch_vec.numel()) - first[batch_vec]
-    return torch.stack([sizes[batch_vec] - 1 - idx, idx], dim=1).float() / 10.0
 
 
 def gcn_edges(batch) -> tuple[torch.Tensor, torch.Tensor]:
@@ -74,22 +52,6 @@ def gcn_edges(batch) -> tuple[torch.Tensor, torch.Tensor]:
     return edges
 
 
-class NewObjectAttention(nn.Module):
-    """One head of scaled dot-product attention from each query's new object over its compound's nodes."""
-
-    def __init__(self, feat_dim: int, node_dim: int, width: int) -> None:
-        super().__init__()
-        self.q, self.k, self.v = nn.Linear(feat_dim, width), nn.Linear(node_dim, width), nn.Linear(node_dim, width)
-        self.scale = width ** -0.5
-
-    def forward(self, new: torch.Tensor, node: torch.Tensor, rows: QueryRows) -> torch.Tensor:
-        """(Q, width): per query, its nodes' values weighted by softmax(q . k)."""
-        score = (self.q(new)[rows.query] * self.k(node)[rows.node]).sum(1) * self.scale
-        w = softmax(score, rows.query, num_nodes=rows.num_queries)
-        return scatter(w[:, None] * self.v(node)[rows.node], rows.query, dim=0, dim_size=rows.num_queries,
-                       reduce="sum")
-
-
 class GraphEffectNet(CompoundNet):
     """One effect network; ``conv`` builds each graph layer (GCNConv here, GATConv in MOGAAN).
 
@@ -97,11 +59,10 @@ class GraphEffectNet(CompoundNet):
     """
 
     def __init__(self, feat_dim: int, out_dim: int, hidden: int, decoder: tuple[int, int], conv=GCNConv,
-                 layers: int = 2, embed: bool = True, position: bool = False, readout: str = "pool",
-                 per_graph: bool = False, extra: int = 0) -> None:
+                 layers: int = 2, embed: bool = True, per_graph: bool = False, extra: int = 0) -> None:
         super().__init__()
-        self.position, self.readout, self.per_graph = position, readout, per_graph
-        f = feat_dim + extra + (2 if position else 0)
+        self.per_graph = per_graph
+        f = feat_dim + extra
         self.embed = mlp([f, hidden, f]) if embed else None
         # GCN layers are handed the batch's normalised edges (gcn_edges: once per batch, not once per layer)
         self.gcn = issubclass(conv, GCNConv)
@@ -110,18 +71,10 @@ class GraphEffectNet(CompoundNet):
         self.conv2 = make(hidden, hidden)
         self.more = nn.ModuleList([make(hidden, hidden) for _ in range(layers - 2)])
         self.act = nn.LeakyReLU()
-        self.gru = nn.GRU(hidden, hidden // 2, batch_first=True, bidirectional=True) if readout == "gru" else None
-        self.attend = NewObjectAttention(feat_dim, hidden, hidden) if readout == "attn" else None
-        width = feat_dim + 3 * hidden + (hidden if readout in ("gru", "attn") else 0)
-        self.decoder = mlp([width, decoder[0], decoder[1], out_dim])
-
-    def per_query(self, new: torch.Tensor, node: torch.Tensor, rows: QueryRows) -> tuple[torch.Tensor, ...]:
-        return () if self.attend is None else (self.attend(new, node, rows),)
+        self.decoder = mlp([feat_dim + 3 * hidden, decoder[0], decoder[1], out_dim])
 
     def encode(self, x: torch.Tensor, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         b, n_graphs = batch.batch, batch.num_graphs
-        if self.position:
-            x = torch.cat([x, node_positions(b, n_graphs)], dim=1)
         if self.embed is not None:
             x = x + self.embed(x)
         h = x
@@ -129,14 +82,7 @@ class GraphEffectNet(CompoundNet):
         for conv in (self.conv1, self.conv2, *self.more):
             h = self.act(conv(h, *edges))
         pooled = torch.cat([global_mean_pool(h, b, n_graphs), global_max_pool(h, b, n_graphs)], dim=1)
-        parts = [h]
-        if self.gru is not None:
-            dense, mask = to_dense_batch(h, b, batch_size=n_graphs)
-            sizes = mask.sum(1)
-            packed = pack_padded_sequence(dense, sizes.cpu(), batch_first=True, enforce_sorted=False)
-            seq, _ = pad_packed_sequence(self.gru(packed)[0], batch_first=True, total_length=dense.shape[1])
-            parts.append(seq[mask])
-        return torch.cat(parts, dim=1), pooled
+        return h, pooled
 
 
 class Mogan(ThreeNetModel):
@@ -146,27 +92,15 @@ class Mogan(ThreeNetModel):
     conv = GCNConv
 
     def __init__(self, feat_dim: int, hidden: int = 32, decoder: tuple[int, int] = (96, 48), layers: int = 2,
-                 embed: bool = True, position: bool = False, readout: str = "pool", e1: str = "node",
-                 stack_prior: float | None = None, depth_col: int = 4, camera: float = 1.0,
-                 geo_train: str = "measured", e1_nll: float | None = None) -> None:
-        if e1_nll is not None and (e1 != "geo" or geo_train != "measured" or not 0.0 <= e1_nll <= 1.0):
-            raise ValueError(f"e1_nll {e1_nll!r}: a beta in [0, 1], only with e1='geo' trained on the measured geometry")
-        if geo_train not in GEO_TRAIN or (geo_train != "measured" and e1 != "geo"):
-            raise ValueError(f"geo_train {geo_train!r}: one of {GEO_TRAIN}, other than 'measured' only with e1='geo'")
-        if readout not in READOUTS or e1 not in E1_MODES or layers < 2:
-            raise ValueError(f"readout {readout!r} / e1 {e1!r}: expected one of {READOUTS} / {E1_MODES}, "
-                             f"and at least 2 layers")
-        super().__init__(feat_dim, hidden=hidden, decoder=list(decoder), layers=layers, embed=embed,
-                         position=position, readout=readout, e1=e1, stack_prior=stack_prior, depth_col=depth_col,
-                         **({"camera": camera} if e1 == "geo" else {}),
-                         **({"geo_train": geo_train} if geo_train != "measured" else {}),
-                         **({"e1_nll": e1_nll} if e1_nll is not None else {}))
-        if stack_prior is not None and e1 != "rise":
-            raise ValueError("stack_prior needs e1='rise'")
-        self.stack_prior, self.depth_col, self.camera = stack_prior, depth_col, camera
+                 embed: bool = True, e1: str = "node", depth_col: int = 4, camera: float = 1.0) -> None:
+        if e1 not in E1_MODES or layers < 2:
+            raise ValueError(f"e1 {e1!r}: expected one of {E1_MODES}, and at least 2 layers")
+        super().__init__(feat_dim, hidden=hidden, decoder=list(decoder), layers=layers, embed=embed, e1=e1,
+                         depth_col=depth_col, **({"camera": camera} if e1 == "geo" else {}))
+        self.depth_col, self.camera = depth_col, camera
         self.hidden, self.decoder = hidden, tuple(decoder)
-        self.opts = {"layers": layers, "embed": embed, "position": position, "readout": readout}
-        self.e1_mode, self.geo_train, self.e1_nll = e1, geo_train, e1_nll
+        self.opts = {"layers": layers, "embed": embed}
+        self.e1_mode = e1
         self.build()
         self.noise: nn.Module | None = None  # a fitted noise head (models/noise.py), attached when loaded
 
@@ -177,19 +111,13 @@ class Mogan(ThreeNetModel):
     def build(self) -> None:
         super().build()
         if self.e1_mode in ("rise", "geo"):
-            self.net_e1 = GraphEffectNet(self.feat_dim, 2 if self.e1_nll is None else 4, self.hidden, self.decoder,
-                                         type(self).conv,
+            self.net_e1 = GraphEffectNet(self.feat_dim, 2, self.hidden, self.decoder, type(self).conv,
                                          per_graph=True, extra=2 if self.e1_mode == "geo" else 0, **self.opts)
 
     def rise(self, x: torch.Tensor, new: torch.Tensor, batch, rows: QueryRows | None = None) -> torch.Tensor:
         """(Q, 2) rise of each query's new object over its compound's last node, in dm (normed inputs)."""
         rows = query_rows(batch) if rows is None else rows
-        out = self.net_e1(x, new, batch, rows)
-        if self.stack_prior is None:
-            return out
-        c = self.depth_col
-        height = lambda f: (self.stack_prior - (f[:, c] * self.x_std[c] + self.x_mean[c])) * DM
-        return out + torch.stack([height(new), -height(x[rows.last])], dim=1)
+        return self.net_e1(x, new, batch, rows)
 
     def compound_offsets(self, batch, known: torch.Tensor | None = None) -> torch.Tensor:
         """(N, 2): for each node i of each compound, the sum of its prefixes' rises above i --
@@ -238,31 +166,15 @@ class Mogan(ThreeNetModel):
         i's offsets. Training reads the measured places (``batch.geo``); prediction those of
         ``offsets`` (from :meth:`compound_offsets`, or given) or of the model's own rollout."""
         x, new = self.normed(batch)
-        own = self.training and self.geo_train == "rollout"
-        if not self.training:
-            offsets = self.compound_offsets(batch) if offsets is None else offsets
-        elif own:  # trained where it predicts: on the compound as it rolls it out itself (no gradient through it)
-            with torch.no_grad():
-                offsets = self.compound_offsets(batch)
-        else:
+        if self.training:
             offsets = batch.geo
+        elif offsets is None:
+            offsets = self.compound_offsets(batch)
         xg = torch.cat([x, offsets], 1)
         e2, e3 = self.e2_e3(xg, new, batch, rows)
         inp = self.net_e1.decoder_input(xg, new, batch, rows)
-        out = self.net_e1.decoder(inp)
-        u = out[:, :2]
-        scale = None if self.e1_nll is None else F.softplus(out[:, 2:]) + MIN_SCALE  # (Q, 2) Laplace scales, dm
-        if self.training and not own:  # the last node on the measured places
-            e1, index = u + offsets[rows.last], rows.last
-            if self.geo_train == "both":  # and every node on the model's own rollout
-                with torch.no_grad():
-                    rolled = self.compound_offsets(batch)
-                ur = self.net_e1(torch.cat([x, rolled], 1), new, batch, rows)
-                e1 = torch.cat([e1, ur[rows.query] + rolled[rows.node]])
-                index = torch.cat([index, torch.arange(rolled.shape[0])])
-            return Prediction(e1, e2[:, :4], e2[:, 4:], e3, e1_index=index, e1_scale=scale,
-                              e1_beta=self.e1_nll or 0.0)
-        noise = None if self.training else (
-            self.noise.std(inp)[rows.query] if self.noise is not None else
-            None if scale is None else SQRT2 * scale[rows.query])
+        u = self.net_e1.decoder(inp)
+        if self.training:  # the last node on the measured places
+            return Prediction(u + offsets[rows.last], e2[:, :4], e2[:, 4:], e3, e1_index=rows.last)
+        noise = self.noise.std(inp)[rows.query] if self.noise is not None else None
         return Prediction(u[rows.query] + offsets[rows.node], e2[:, :4], e2[:, 4:], e3, place=u, e1_noise=noise)
