@@ -37,9 +37,9 @@ def test_every_option_has_help_and_the_exit_codes_are_stated(script, monkeypatch
     assert "exit" in text.lower() and "130" in text, f"{script.name}: --help does not state the exit codes"
 
 
-@pytest.mark.parametrize("flags,message", [(["--stack-prior"], "--stack-prior needs --e1 rise"),
-                                           (["--e1", "rise", "--geo-train", "both"], "--geo-train needs --e1 geo")])
-def test_train_refuses_model_options_that_do_not_go_together(flags, message):
+@pytest.mark.parametrize("flags,message", [(["--stack-prior"], "unrecognized arguments: --stack-prior"),
+                                           (["--e1", "cube"], "--e1: invalid choice: 'cube' (choose from 'node', 'rise', 'geo')")])
+def test_train_refuses_model_options_it_does_not_build(flags, message):
     script = Path(__file__).resolve().parents[1] / "scripts" / "train.py"
     r = subprocess.run([sys.executable, str(script), "--data", "nowhere", *flags], capture_output=True, text=True,
                        timeout=60)
