@@ -24,7 +24,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import networkx as nx
 
@@ -152,13 +152,15 @@ class Choice:
         if score > self.best_score:
             self.best_score = score
             self.pool = [p for p in self.pool if p[0] >= score - self.slack - EPS]
-            if self.chosen is not None and self.score < score - self.slack - EPS:  # out of the window now
+            if self.score is not None and self.score < score - self.slack - EPS:  # out of the window now
                 self.score, self.risk, self.chosen = min(self.pool, key=lambda p: (p[1], -p[0]),
                                                          default=(None, None, None))
         if score >= self.best_score - self.slack - EPS:
             bisect.insort(self.pool, (score, risk, s), key=lambda p: -p[0])
             self._safest = None
-            if self.chosen is None or risk < self.risk - RISK_EPS or (risk <= self.risk + RISK_EPS and score > self.score + SCORE_EPS):
+            # (score and risk are None exactly when nothing is chosen)
+            if (self.score is None or self.risk is None or risk < self.risk - RISK_EPS
+                    or (risk <= self.risk + RISK_EPS and score > self.score + SCORE_EPS)):
                 self.score, self.risk, self.chosen = score, risk, s
 
     def out_of_reach(self, bound: float) -> bool:
@@ -235,7 +237,8 @@ class _Search:
         # try every order of the rest (counted only while diving: nothing else reads it)
         self.tries: Counter[str] = Counter()
         self.passed: Counter[str] = Counter()
-        self.heap = [(*self.priority(p.root, p.goal.objective.bound(p.root, self.reach)), next(self.tie), p.root)]
+        self.heap: list[tuple[Any, ...]] = [(*self.priority(p.root, p.goal.objective.bound(p.root, self.reach)),
+                                              next(self.tie), p.root)]
         self.choice = Choice(p.goal.objective.slack)
         if incumbent is not None and p.goal.finished(incumbent) and not p.goal.violated(incumbent):
             self.choice.offer(incumbent, p.goal.score(incumbent), p.goal.failure_risk(incumbent))
