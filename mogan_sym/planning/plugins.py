@@ -57,6 +57,8 @@ def _load_file(path: Path, ref: str, where: str, key: str) -> ModuleType:
         raise PluginError(where, f"{key}: no plugin file {ref} (looked for {path})")
     name = f"mogan_plugin_{path.stem}_{hashlib.sha1(str(path).encode()).hexdigest()[:8]}"
     spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise PluginError(where, f"{key}: {path} cannot be imported as a Python module")
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module  # dataclasses and pickling look the module up by name
     try:

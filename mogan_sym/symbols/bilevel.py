@@ -37,6 +37,7 @@ import contextlib
 import tempfile
 import time
 from dataclasses import asdict, dataclass, replace
+from typing import Any
 
 from unified_planning.exceptions import UPException
 from unified_planning.shortcuts import OneshotPlanner, get_environment
@@ -131,7 +132,7 @@ def checked_proposal(task: Task, oracle: Oracle, ab: Abstraction, proposals: int
     again (at most ``proposals`` times, within ``seconds``)."""
     t0 = time.perf_counter()
     banned: set[str] = set()
-    info = {"engines": [], "proposals": 0, "operators": 0, "banned": []}
+    info: dict[str, Any] = {"engines": [], "proposals": 0, "operators": 0, "banned": []}
     t_sym = 0.0
     for _ in range(proposals):
         left = seconds - (time.perf_counter() - t0)
