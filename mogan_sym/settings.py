@@ -41,10 +41,10 @@ class Settings:
     # The share of the budget that proposals may take at most: the rest stays for the search.
     symbolic_share: float = 0.5
     # The default planner (``auto``) plans tasks of more than this many objects bilevel, the
-    # others with the search. Up to 6 objects the search proves its plan optimal within seconds;
-    # beyond, it spends its whole budget (60 s by default) on tallest towers with use_all: false,
-    # while the bilevel planner returns in a few seconds, with a lower predicted value
-    # (``python scripts/bench_auto.py sizes`` prints both per size).
+    # others with the search. On tallest towers with use_all: false the search proves its plan
+    # optimal at 6 objects; at 7 to 12 it ran out of a 20 s budget on 11 of 12 object sets, while
+    # the bilevel planner returned in a few seconds with a lower predicted value
+    # (``python scripts/bench_auto.py sizes --seeds 101,102`` prints both per size).
     bilevel_above: int = 6
 
 
