@@ -15,7 +15,8 @@ from mogan_sym.evaluation.stats import mcnemar, wilson
 from mogan_sym.oracles.sim import SimOracle
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.perception.crops import MIN_HEIGHT
-from mogan_sym.planning.oracle import Outcome
+from mogan_sym.planning.oracle import Oracle, Outcome
+from mogan_sym.planning.search import SearchProblem
 from mogan_sym.planning.spec import task_from_dict
 from mogan_sym.verify import execute, measure
 from mogan_sym.world.scene import Scene
@@ -41,7 +42,7 @@ def test_a_plan_whose_last_placement_collapses_fails_verification():
 
 # ------------------------------------------------------------------ closed loop
 
-class Biased:
+class Biased(Oracle):
     """The simulator oracle, but every predicted box 8 cm higher than the simulator puts it."""
 
     name = "biased"
@@ -80,7 +81,7 @@ def test_an_oracle_8_cm_too_high_is_no_closed_loop_success():
 def _first_plan(task):
     oracle = Biased(task)
     try:
-        return cl.search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget).state
+        return cl.search(SearchProblem.of(task, oracle)).state
     finally:
         oracle.close()
 
@@ -100,7 +101,7 @@ def test_the_closed_loops_belief_comes_from_the_depth_frame_not_from_the_simulat
     monkeypatch.setattr(Scene, "render", taller)
     roots = []
     search = cl.search
-    monkeypatch.setattr(cl, "search", lambda root, *a: roots.append(root) or search(root, *a))
+    monkeypatch.setattr(cl, "search", lambda problem, *a: roots.append(problem.root) or search(problem, *a))
     task = _task(["cup_10_5", "cube", "ring_12"])
     oracle = SimOracle(task.inventory, task.objects, seed=task.seed)
     try:

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import shlex
 import sys
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Sequence
 
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import Dataset, dataset_inventory
@@ -17,10 +17,8 @@ from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder,
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
-from mogan_sym.learning.paths import AE_PATH, LEARNED  # noqa: F401 (re-exported)
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
-
-
 
 Folders = str | Path | Sequence[str | Path]
 
@@ -105,9 +103,7 @@ def train_and_save(data: Folders, model: str, out: str | Path, edges: str = "cha
     ae = load_autoencoder(ae_path)
     (train, val, test), sets, actions = dataset_splits(data, ae, edges, cfg.split_seed, points)
     folders = _folders(data)
-    if model_config.get("stack_prior") is True:  # heights from depth_min need the camera's height
-        model_config = {**model_config, "stack_prior": float(dataset_inventory(sets[0]).camera.height)}
-    if model_config.get("e1") == "geo":  # the first object's height from depth_min needs it too
+    if model_config.get("e1") == "geo":  # the first object's height from depth_min needs the camera's height
         model_config = {**model_config, "camera": float(dataset_inventory(sets[0]).camera.height)}
     cfg = replace(cfg, model=model, edges=edges)
     net, info = train_model(train, val, feature_dim(actions), cfg, progress=progress, **model_config)
