@@ -93,6 +93,61 @@ class Mode(_Strict):
     orientations: tuple[Orientation, ...] = (Orientation.UP,)
 
 
+# ---------------------------------------------------------------- the arm (execution by a robot)
+class GraspSpec(_Strict):
+    """How the arm picks one object kind: the pads close across the object's footprint at ``at``
+    of its height (measured up from its bottom, pads kept ``pad_clearance`` above the table),
+    opened ``margin`` wider each side than the width perception measures there. The pad line
+    may turn by ``symmetry_deg`` (0: any yaw, the object is round) and by the object's polygon
+    (``polygon``: the wall segments' 360 / segments); the release turns the object back to yaw 0
+    modulo the same symmetry. ``flip_symmetric``: the object looks the same upside-down, so a
+    down placement is executed upright."""
+
+    at: Annotated[float, Field(gt=0, le=1)] = 0.5
+    margin: Annotated[float, Field(ge=0.005)] = 0.02
+    symmetry_deg: Annotated[float, Field(ge=0, le=360)] = 0.0
+    polygon: bool = False
+    flip_symmetric: bool = False
+
+
+class GripperSpec(_Strict):
+    """A parallel gripper: two pads (half extents x, y = thickness, z) on prismatic fingers
+    coupled by a gear constraint, each travelling ``stroke`` / 2; the squeeze is force-limited."""
+
+    stroke: Annotated[float, Field(ge=0.15)] = 0.17
+    force: Positive = 40.0
+    speed: Positive = 0.25  # m/s of each finger
+    pad: tuple[Positive, Positive, Positive] = (0.012, 0.006, 0.03)
+    pad_friction: Positive = 1.0
+    pad_clearance: Annotated[float, Field(ge=0)] = 0.003
+
+
+class ArmSpec(_Strict):
+    """The arm that executes placements (``execute: arm``): a UR10 (its published kinematics,
+    world/ur10.py) standing at ``base`` (x, y, z; turned ``base_yaw_deg``), parked at ``park``
+    (joint angles, rad) out of the top camera's view, moving its joints at up to ``joint_speed``
+    (rad/s) and ``joint_accel`` (rad/s^2), with ``gripper`` and a ``grasps`` entry per kind.
+
+    Each pick-and-place: approach to ``approach`` m over the object's top, descend, grasp, lift
+    to ``clearance`` m over everything in the way, transfer, descend to the release (the bottom
+    ``physics.release_height`` over the predicted top), open, retreat ``retreat`` m up.
+    ``attach``: hold the object by a fixed constraint once the pads closed (an option; the
+    default is the friction grasp). ``orientations``: the placements the arm executes."""
+
+    base: tuple[float, float, float] = (0.30, -0.68, 0.15)
+    base_yaw_deg: float = -90.0
+    park: tuple[float, float, float, float, float, float] = (0.0, -1.88, 1.68, -2.42, -1.5708, -1.7)
+    joint_speed: Positive = 2.0
+    joint_accel: Positive = 8.0
+    gripper: GripperSpec = GripperSpec()
+    approach: Positive = 0.06
+    clearance: Positive = 0.05
+    retreat: Positive = 0.06
+    attach: bool = False
+    orientations: tuple[Orientation, ...] = (Orientation.UP,)
+    grasps: dict[str, GraspSpec] = {}
+
+
 class _ObjectBase(_Strict):
     name: Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
     height: Positive
@@ -149,6 +204,7 @@ class InventoryFile(_Strict):
     physics: Physics = Physics()
     effects: Effects = Effects()
     camera: Camera = Camera()
+    arm: ArmSpec = ArmSpec()
     scene: Scene
     slots: dict[str, tuple[SlotSpec, ...]]
     modes: dict[str, Mode]
@@ -210,6 +266,10 @@ class Inventory:
     @property
     def scene(self) -> Scene:
         return self.data.scene
+
+    @property
+    def arm(self) -> ArmSpec:
+        return self.data.arm
 
     def spec(self, name: str) -> PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec:
         for o in self.data.objects:
@@ -433,8 +493,13 @@ def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:
         _check_scene(data)
     except ValueError as e:
         raise InventoryError(where, str(e)) from None
-    digest = hashlib.sha256(data.model_dump_json().encode()).hexdigest()
+    digest = _digest(data)
     return Inventory(data, where, digest)
+
+
+def _digest(data: InventoryFile) -> str:
+    """The content hash datasets record: the arm is left out (it changes no drop, so no data point)."""
+    return hashlib.sha256(data.model_dump_json(exclude={"arm"}).encode()).hexdigest()
 
 
 _OBJECT = TypeAdapter(ObjectSpec)
@@ -465,5 +530,5 @@ def extend_inventory(inv: Inventory, objects: list, where: str, key: str = "defi
         first = len(inv.data.objects)
         text = re.sub(r"objects\[(\d+)\]", lambda m: f"{key}[{int(m.group(1)) - first}]", str(e))
         raise InventoryError(where, text) from None
-    digest = hashlib.sha256(data.model_dump_json().encode()).hexdigest()
+    digest = _digest(data)
     return Inventory(data, where, digest)

@@ -8,38 +8,22 @@ results, so every exploration episode builds its own scene from (inventory, obje
 from __future__ import annotations
 
 import contextlib
-import os
-import sys
-from dataclasses import dataclass
-from typing import Callable, Collection, Iterator, Sequence
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Callable, Collection, Iterator, Sequence
 
 import numpy as np
-
-
-@contextlib.contextmanager
-def _muted(fd: int) -> Iterator[None]:
-    """Silence a file descriptor (PyBullet's C side prints banners with printf, past sys.std*)."""
-    (sys.stdout if fd == 1 else sys.stderr).flush()
-    saved = os.dup(fd)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), fd)
-            yield
-    finally:
-        os.dup2(saved, fd)
-        os.close(saved)
-
-
-with _muted(2):  # "pybullet build time: ..." on every import
-    import pybullet
-    from pybullet_utils.bullet_client import BulletClient
 
 from mogan_sym.actions import Action, Orientation
 from mogan_sym.inventory import BallSpec, Instance, Inventory, grid_shape
 from mogan_sym.perception.camera import CameraModel, DepthFrame
 from mogan_sym.perception.crops import masks_by_label
 from mogan_sym.world import effects as fx
-from mogan_sym.world.shapes import Shape, build_shape
+from mogan_sym.world.client import pybullet, quiet_client
+from mogan_sym.world.pick_place import ArmRecord, PickPlace
+
+if TYPE_CHECKING:
+    from mogan_sym.world.arm_scene import ArmDriver
+from mogan_sym.world.shapes import Shape, build_shape, quat_mul
 
 _UP = (0.0, 0.0, 0.0, 1.0)
 _DOWN = (1.0, 0.0, 0.0, 0.0)  # half turn about x
@@ -86,6 +70,7 @@ class Placement:
     fell: bool  # the new object came to rest on the table beside the compound
     settled: bool  # False when the cap was reached before everything was still
     steps: int
+    arm: ArmRecord | None = None  # what the arm did, when the arm placed the object (None: the drop)
 
 
 @dataclass
@@ -97,13 +82,6 @@ class _Body:
     home: tuple[float, float, float]
     collision: int
     visual: int
-
-
-def _quiet_client() -> BulletClient:
-    """A DIRECT client; PyBullet's C side prints 'argv[0]=' on connect, which would garble
-    a script's output, so stdout is muted while it connects."""
-    with _muted(1):
-        return BulletClient(connection_mode=pybullet.DIRECT)
 
 
 @dataclass(frozen=True)
@@ -129,6 +107,10 @@ class SideFrame:
         return masks_by_label(self.mask, self.labels)
 
 
+class SealedError(RuntimeError):
+    """The execution path read the simulator's state (poses, masks, labels) while the scene was sealed."""
+
+
 @dataclass(frozen=True)
 class SavedScene:
     """A point to come back to with :meth:`Scene.restore` (PyBullet's in-memory state + ours)."""
@@ -148,12 +130,15 @@ class Scene:
     """
 
     def __init__(self, inventory: Inventory, objects: Sequence[str], seed: int = 0,
-                 upside_down: Collection[str] = (), park: bool = True) -> None:
+                 upside_down: Collection[str] = (), park: bool = True, spawn_yaw_deg: float = 0.0) -> None:
         self.inventory = inventory
         self._park = park
+        self._spawn_yaw = spawn_yaw_deg
+        self._sealed = False
+        self._arm: ArmDriver | None = None
         self._upside_down = frozenset(upside_down)
         self.rng = np.random.default_rng(seed)
-        self.client = _quiet_client()
+        self.client = quiet_client()
         self._bodies: dict[str, _Body] = {}
         self._placed: list[str] = []
         self._actions: list[Action] = []
@@ -212,7 +197,11 @@ class Scene:
         flipped = inst.name in self._upside_down
         home = (xy[0], xy[1], shape.top_from_com if flipped else shape.com[2])
         body = _Body(inst, shape, -1, group, home, col, vis)
-        self._instantiate(body, home, _DOWN if flipped else _UP)
+        orientation = _DOWN if flipped else _UP
+        if self._spawn_yaw > 0:  # drawn after every spawn place: the places stay those of a scene without
+            yaw = np.radians(self.rng.uniform(-self._spawn_yaw, self._spawn_yaw))
+            orientation = tuple(quat_mul(np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]), np.array(orientation)))
+        self._instantiate(body, home, orientation)
         return body
 
     def _instantiate(self, body: _Body, position: Sequence[float], orientation: Sequence[float]) -> None:
@@ -266,17 +255,51 @@ class Scene:
     def shape(self, name: str) -> Shape:
         return self._bodies[name].shape
 
+    @contextlib.contextmanager
+    def sealed(self) -> Iterator["Scene"]:
+        """While inside, the simulator's state cannot be read: poses, snapshots, contacts, the
+        segmentation mask and labels raise :class:`SealedError` (the execution path sees the world
+        through :meth:`look` only); the arm's own placements still measure, for the judge."""
+        was, self._sealed = self._sealed, True
+        try:
+            yield self
+        finally:
+            self._sealed = was
+
+    def _check_seal(self, what: str) -> None:
+        if self._sealed:
+            raise SealedError(f"the execution path read {what} of a sealed scene")
+
     def state(self, name: str) -> ObjectState:
+        self._check_seal(f"the pose of {name!r}")
+        return self._state(name)
+
+    def snapshot(self) -> Snapshot:
+        self._check_seal("the compound's poses")
+        return self._snapshot()
+
+    def _state(self, name: str) -> ObjectState:
         c, uid = self.client, self._bodies[name].uid
         pos, orn = c.getBasePositionAndOrientation(uid)
         lo, hi = c.getAABB(uid)
         return ObjectState(np.array(pos), np.array(orn), np.array([*lo, *hi]))
 
-    def snapshot(self) -> Snapshot:
-        return Snapshot(tuple(self._placed), tuple(self.state(n) for n in self._placed), tuple(self._actions))
+    def _snapshot(self) -> Snapshot:
+        return Snapshot(tuple(self._placed), tuple(self._state(n) for n in self._placed), tuple(self._actions))
 
     def render(self) -> DepthFrame:
         """A depth frame (metres along the axis) with the simulator's mask labelled by object name."""
+        self._check_seal("the segmentation mask")
+        return self._render()
+
+    def look(self) -> DepthFrame:
+        """What the robot's top camera gives: a depth frame and the camera model, no mask, no labels
+        (the arm moved out of view first)."""
+        self.park_arm()
+        f = self._render()
+        return DepthFrame(depth=f.depth, camera=f.camera)
+
+    def _render(self) -> DepthFrame:
         cam, c = self.inventory.camera, self.client
         tx, ty = cam.target
         view = c.computeViewMatrix((tx, ty, cam.height), (tx, ty, 0.0), (0.0, 1.0, 0.0))
@@ -293,6 +316,7 @@ class Scene:
                     margin: float = 1.35) -> SideFrame:
         """A side view framing ``box`` (xmin, ymin, zmin, xmax, ymax, zmax; the compound, or what
         it is planned to be) with ``margin`` to spare, from a camera on the -y side at its mid-height."""
+        self._check_seal("a side view's mask")
         w, h = size
         lo, hi = np.asarray(box[:3], float), np.asarray(box[3:], float)
         centre = (lo + hi) / 2
@@ -312,6 +336,10 @@ class Scene:
                          float((h / 2) / t))
 
     def touching_table(self, name: str) -> bool:
+        self._check_seal(f"the contacts of {name!r}")
+        return self._touching_table(name)
+
+    def _touching_table(self, name: str) -> bool:
         return len(self.client.getContactPoints(self._bodies[name].uid, self.table)) > 0
 
     # ------------------------------------------------------------------ acting
@@ -341,7 +369,7 @@ class Scene:
             raise ValueError(f"{name!r} is already placed")
         ph = self.inventory.physics
         body = self._bodies[name]
-        before = self.snapshot()
+        before = self._snapshot()
         noise = np.clip((self.rng if rng is None else rng).normal(0.0, ph.placement_noise, size=2),
                         -2 * ph.placement_noise, 2 * ph.placement_noise)
         flipped = action.orientation is Orientation.DOWN
@@ -357,9 +385,53 @@ class Scene:
         self._placed.append(name)
         self._actions.append(action)
         steps, settled = self._settle([self._bodies[n].uid for n in self._placed],
-                                      lambda: any(self._moved_too_far(before, self.snapshot(), release)))
-        after = self.snapshot()
+                                      lambda: any(self._moved_too_far(before, self._snapshot(), release)))
+        after = self._snapshot()
         return self._measure(name, action, release, before, after, steps, settled)
+
+    def place_by_arm(self, name: str, action: Action, command: PickPlace, rng: np.random.Generator | None = None
+                     ) -> Placement:
+        """Pick ``name`` and place it by the arm as ``command`` says, settle, measure as :meth:`place` does.
+
+        The command comes from the robot's side (perception and the plan); the world adds the same
+        release noise the drop gets (the same draws of the same generator) to its release point.
+        The arm acts with the scene sealed: nothing it does reads the simulator. The judge then
+        names what happened (:class:`~mogan_sym.world.pick_place.ArmRecord`, ``Placement.arm``);
+        a failure before the release is a failed step (E3 = 1).
+        """
+        if name not in self._bodies:
+            raise KeyError(f"{name!r} is not in this scene")
+        if name in self._placed:
+            raise ValueError(f"{name!r} is already placed")
+        if self._park:
+            raise RuntimeError("place_by_arm() needs a Scene built with park=False (the arm picks from the table)")
+        ph = self.inventory.physics
+        noise = np.clip((self.rng if rng is None else rng).normal(0.0, ph.placement_noise, size=2),
+                        -2 * ph.placement_noise, 2 * ph.placement_noise)
+        command = command.released_at((command.release[0] + noise[0], command.release[1] + noise[1]))
+        before = self._snapshot()
+        driver = self.arm_driver()
+        record, release, steps = driver.execute(name, command)
+        self._placed.append(name)
+        self._actions.append(action)
+        more, settled = self._settle([self._bodies[n].uid for n in self._placed],
+                                     lambda: any(self._moved_too_far(before, self._snapshot(), release)))
+        after = self._snapshot()
+        pl = self._measure(name, action, release, before, after, steps + more, settled)
+        record.steps += more
+        return replace(pl, e3=pl.e3 or record.outcome in driver.failed_steps, arm=record)
+
+    def arm_driver(self) -> "ArmDriver":
+        """The arm in this scene (built at its park pose the first time it is asked for)."""
+        if self._arm is None:
+            from mogan_sym.world.arm_scene import ArmDriver
+
+            self._arm = ArmDriver(self)
+        return self._arm
+
+    def park_arm(self) -> int:
+        """Move the arm (if there is one) to its park pose out of the camera's view; the steps taken."""
+        return 0 if self._arm is None else self._arm.park()
 
     def _moved_too_far(self, before: Snapshot, after: Snapshot, release: np.ndarray) -> tuple[bool, bool]:
         """(a compound object drifted or tilted past the thresholds, the new object did)."""
@@ -432,13 +504,15 @@ class Scene:
         e2, e2_hit = fx.e2_from_faces(new_faces, faces, hits, new_hits)
         collapse, fell = self._moved_too_far(before, after, release)
         supported = any(fx.footprint_contains(s.aabb, release[:2]) for s in before.states)
-        if supported and self.touching_table(name):
+        if supported and self._touching_table(name):
             inside = any(fx.footprint_contains(s.aabb, new_state.position[:2]) for s in after.states[:k])
             fell = fell or not inside
         return Placement(name, action, release, before, after, e1, e2, e2_hit, bool(collapse or fell), fell,
                          settled, steps)
 
     def close(self) -> None:
+        if self._arm is not None:
+            self._arm.close()
         try:
             self.client.disconnect()
         except pybullet.error:

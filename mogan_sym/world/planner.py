@@ -1,0 +1,49 @@
+"""Joint-space motion planning where the straight line collides: OMPL's RRT-Connect over the
+arm's six joints, checked against the robot model's believed obstacles, then shortened.
+
+OMPL (the ``ompl`` package, the ``arm`` extra) is imported here only, when a plan is needed.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from mogan_sym.world import ur10
+
+if TYPE_CHECKING:
+    from mogan_sym.world.robot_model import RobotModel
+
+RESOLUTION = 0.01  # share of the space's extent between collision checks along an edge
+
+
+def _quiet(ompl_util) -> None:
+    ompl_util.setLogLevel(ompl_util.LogLevel.LOG_NONE)
+
+
+def rrt_connect(model: "RobotModel", q0: np.ndarray, q1: np.ndarray, seconds: float) -> list[np.ndarray] | None:
+    """A collision-free joint path from ``q0`` to ``q1`` (waypoints), or None within ``seconds``."""
+    from ompl import base as ob, geometric as og, util as ou
+
+    _quiet(ou)
+    n = len(ur10.ARM_JOINTS)
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for j in range(n):
+        bounds.setLow(j, model.lower[j])
+        bounds.setHigh(j, model.upper[j])
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(lambda s: not model.collides([s[j] for j in range(n)]))
+    setup.getSpaceInformation().setStateValidityCheckingResolution(RESOLUTION)
+    start, goal = space.allocState(), space.allocState()
+    for j in range(n):
+        start[j], goal[j] = float(q0[j]), float(q1[j])
+    setup.setStartAndGoalStates(start, goal)
+    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    if not setup.solve(seconds) or not setup.haveExactSolutionPath():
+        return None
+    setup.simplifySolution(min(0.2, seconds))
+    path = setup.getSolutionPath()
+    return [np.array([path.getState(i)[j] for j in range(n)]) for i in range(path.getStateCount())]

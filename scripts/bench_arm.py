@@ -1,0 +1,58 @@
+"""Benchmark the arm: reach and IK precision over the layout, the park pose's view, and pick-and-place
+cases against the drop (per case success, failure classes, cost), as JSON.
+
+  python scripts/bench_arm.py reach [--base X Y Z]
+  python scripts/bench_arm.py place [--seeds 10] [--cases all] [--attach]
+  python scripts/bench_arm.py identify [--scenes 100]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from mogan_sym.cli import run_main
+
+
+def main(argv: list[str] | None = None) -> int:  # noqa: C901 (one sub-command each)
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="what", required=True)
+    r = sub.add_parser("reach", help="IK over the release and pick poses of the layout; the park pose's view")
+    r.add_argument("--base", type=float, nargs=3, metavar=("X", "Y", "Z"), help="override the arm's base (m)")
+    p = sub.add_parser("place", help="pick-and-place cases, by arm against the drop in identical scenes")
+    p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--first-seed", type=int, default=100)
+    p.add_argument("--cases", default="all", help="comma-separated case names, or all")
+    p.add_argument("--attach", action="store_true", help="hold by a fixed constraint once the pads closed")
+    i = sub.add_parser("identify", help="match depth groups to spec objects over random scenes")
+    i.add_argument("--scenes", type=int, default=100)
+    i.add_argument("--objects", type=int, default=10)
+    i.add_argument("--first-seed", type=int, default=1000)
+    for q in (r, p, i):
+        q.add_argument("--json", help="also write the figures to this file")
+    args = ap.parse_args(argv)
+
+    def body() -> int:
+        from mogan_sym import arm_bench
+        from mogan_sym.inventory import load_inventory
+
+        inv = load_inventory()
+        if args.what == "reach":
+            out = arm_bench.reach(inv, tuple(args.base) if args.base else None)
+        elif args.what == "place":
+            cases = None if args.cases == "all" else args.cases.split(",")
+            out = arm_bench.place_cases(inv, cases, range(args.first_seed, args.first_seed + args.seeds), args.attach)
+        else:
+            out = arm_bench.identify(inv, args.scenes, args.objects, args.first_seed)
+        text = json.dumps(out, indent=1)
+        print(text)
+        if args.json:
+            with open(args.json, "w") as f:
+                f.write(text + "\n")
+        return 0
+
+    return body()
+
+
+if __name__ == "__main__":
+    run_main(main)
