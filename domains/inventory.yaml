@@ -38,6 +38,28 @@ camera:                               # top-down depth camera, 1 m above the tab
   crop_window: 0.18                   # metric side of every object crop (fits the 14 cm pole)
   crop_size: 32
 
+arm:                                  # the robot that executes plans by arm (world/ur10.py: the UR10's DH parameters)
+  base: [0.30, -0.68, 0.15]           # beside the table's -y edge on a 15 cm pedestal, out of the camera's view
+  base_yaw_deg: -90.0                 # joint 1 at 0 points across the table
+  park: [0.0, -1.88, 1.68, -2.42, -1.5708, -1.7]   # folded over the base: 2 cm out of the top camera's view
+  joint_speed: 2.0                    # rad/s (the UR10's limit on its big joints: 2.09)
+  joint_accel: 8.0                    # rad/s^2 ...
+  carry_accel: 4.0                    # ... and while holding (a cup held between two pads swings)
+  gripper: {stroke: 0.17, force: 40.0, speed: 0.25, pad: [0.012, 0.006, 0.03], pad_friction: 1.0,
+            pad_clearance: 0.003}     # pad half extents (m); pads stay 3 mm over the table
+  approach: 0.06                      # m: straight down to the grasp from this far over the object
+  clearance: 0.05                     # m: the held object's bottom clears everything in the way by this much
+  retreat: 0.06                       # m: straight up after the release
+  attach: false                       # true: a fixed constraint holds the object once the pads closed
+  orientations: [up]                  # no regrasp: down only for the kinds that look the same upside-down
+  grasps:                             # at: grasp height / object height; margin: opening each side (m);
+                                      # symmetry_deg: pad lines turn by this; polygon: by the wall's segments
+    cube: {at: 0.5, margin: 0.02, symmetry_deg: 90, flip_symmetric: true}
+    ball: {at: 0.5, margin: 0.02, symmetry_deg: 0, flip_symmetric: true}
+    ring: {at: 0.5, margin: 0.02, polygon: true, flip_symmetric: true}
+    cup: {at: 0.65, margin: 0.02, polygon: true}   # near the rim: lower, the tapered wall pivots between the pads
+    pole: {at: 1.0, margin: 0.02, symmetry_deg: 90}  # on the rod, as high as the palm allows; the base is square
+
 scene:
   table_size: [1.5, 1.0]              # table top at z = 0, centred at x = 0.35
   inventory_area: {x: [0.20, 0.88], y: [-0.34, 0.34]}   # objects wait here, away from the build site

@@ -55,3 +55,125 @@ def reach(inv: Inventory, base: tuple[float, float, float] | None = None) -> dic
     finally:
         model.close()
     return out
+
+
+# ------------------------------------------------------------------ pick-and-place cases
+# name: (mode, compound built by the drop [(object, slot)], the object placed, its slot, orientation)
+CASES: dict[str, tuple[str, tuple[tuple[str, str], ...], str, str, str]] = {
+    "cube on table": ("linear", (), "cube", "center", "up"),
+    "pole on table": ("linear", (), "pole", "center", "up"),
+    "ring on table": ("linear", (), "ring_8", "center", "up"),
+    "cup on table": ("linear", (), "cup_7_5", "center", "up"),
+    "ball on table": ("linear", (), "ball_1", "center", "up"),
+    "ball into cup": ("linear", (("cup_10_5", "center"),), "ball_1", "center", "up"),
+    "ring over pole": ("linear", (("pole", "center"),), "ring_12", "center", "up"),
+    "small ring over pole": ("linear", (("pole", "center"),), "ring_8", "center", "up"),
+    "cup on cup": ("linear", (("cup_6_5", "center"),), "cup_10_5", "center", "up"),
+    "cup into cup": ("linear", (("cup_10_5", "center"),), "cup_6_5", "center", "up"),
+    "cube on cup": ("linear", (("cup_10_5", "center"),), "cube", "center", "up"),
+    "ball into tower": ("linear", (("cube", "center"), ("cup_10_5", "center")), "ball_1", "center", "up"),
+    "ring onto pole and rings": ("linear", (("pole", "center"), ("ring_12", "center"), ("ring_10_5", "center"),
+                                            ("ring_9_7", "center")), "ring_9", "center", "up"),
+    "ring onto tower": ("linear", (("cube", "center"), ("cup_10_5", "center"), ("cup_6_5", "center")),
+                        "ring_12", "center", "up"),
+    "bridge": ("nonlinear", (("cube_6_1", "left"), ("cube_6_2", "right")), "cube", "center", "up"),
+    "cube down on cube": ("nonlinear", (("cube_8_1", "center"),), "cube_6_1", "center", "down"),
+}
+FILLERS = ("ball_2", "ring_9", "cup_7_5", "ring_10_5")  # waiting neighbours, where a case leaves them out
+SPAWN_YAW = 180.0  # deg: objects wait at any yaw
+TOP_TOLERANCE = 0.01  # m: success: the placed object's top within this of the drop's ...
+TILT_LIMIT = 10.0  # deg: ... tilted less than this ...
+MOVED_LIMIT = 0.01  # m: ... and no compound object moved more than this
+
+
+def _objects(case: tuple) -> list[str]:
+    _, setup, test, _, _ = case
+    used = [o for o, _ in setup] + [test]
+    return used + [f for f in FILLERS if f not in used][:3]
+
+
+def _action(inv: Inventory, mode: str, slot: str, orient: str):
+    from mogan_sym.actions import Action, Orientation
+
+    slots = {s.name: s for s in inv.slots(mode)}
+    return Action(slots[slot], Orientation(orient))
+
+
+def _run_case(inv: Inventory, case: tuple, seed: int, attach: bool) -> dict:
+    """One case at one seed: the drop and the arm in identical scenes; the arm's outcome against the drop's."""
+    from mogan_sym.executor import ArmExecutor
+    from mogan_sym.world.effects import tilt_deg
+    from mogan_sym.world.scene import Scene
+
+    mode, setup, test, slot, orient = case
+    objects = _objects(case)
+    action = _action(inv, mode, slot, orient)
+    with Scene(inv, objects, seed=seed, park=False, spawn_yaw_deg=SPAWN_YAW) as drop_scene:
+        for o, s in setup:
+            drop_scene.place(o, _action(inv, mode, s, "up"))
+        c0 = time.process_time()
+        ref = drop_scene.place(test, action)
+        drop_cpu = time.process_time() - c0
+    with Scene(inv, objects, seed=seed, park=False, spawn_yaw_deg=SPAWN_YAW) as scene:
+        for o, s in setup:
+            scene.place(o, _action(inv, mode, s, "up"))
+        ex = ArmExecutor(inv, objects, attach=attach)
+        scene.arm_driver()  # built once per scene, not per placement
+        t0, c0 = time.perf_counter(), time.process_time()
+        with scene.sealed():
+            ex.observe(scene.look(), [test])
+            top, boxes = ex.compound()
+        t1, c1 = time.perf_counter(), time.process_time()
+        pl = ex.step(scene, test, action, top, boxes)
+        seconds, cpu = time.perf_counter() - t1, time.process_time() - c1
+        look, look_cpu = t1 - t0, c1 - c0
+    new = pl.after.states[-1]
+    moved = max((float(np.linalg.norm(a.position - b.position)) for a, b in zip(pl.before.states, pl.after.states)),
+                default=0.0)
+    tilt = tilt_deg(new.orientation, 1.0 if action.orientation.value == "up" or orient == "up" else -1.0)
+    if action.orientation.value == "down":  # executed upright (the kind is flip-symmetric)
+        tilt = min(tilt, tilt_deg(new.orientation, 1.0))
+    dz = float(new.aabb[5] - ref.after.states[-1].aabb[5])
+    ok = (not pl.arm.failed or pl.arm.outcome == "object off the slot") and abs(dz) <= TOP_TOLERANCE \
+        and tilt < TILT_LIMIT and moved < MOVED_LIMIT
+    return {"seed": seed, "success": bool(ok), "outcome": pl.arm.outcome, "phase": pl.arm.phase,
+            "top_vs_drop": round(dz, 4), "tilt_deg": round(tilt, 2), "compound_moved": round(moved, 4),
+            "e3": pl.e3, "drop_e3": ref.e3, "seconds": round(seconds, 3), "cpu_seconds": round(cpu, 3),
+            "look_seconds": round(look, 3), "look_cpu_seconds": round(look_cpu, 3), "steps": pl.steps,
+            "drop_cpu_seconds": round(drop_cpu, 3), "drop_steps": ref.steps, "arm": pl.arm.to_dict()}
+
+
+def place_cases(inv: Inventory, cases: Sequence[str] | None, seeds: Sequence[int], attach: bool = False) -> dict:
+    """Every case at every seed; per case its success rate, failure classes, and cost medians."""
+    names = list(CASES) if cases is None else list(cases)
+    unknown = [c for c in names if c not in CASES]
+    if unknown:
+        from mogan_sym.errors import MoganError
+
+        raise MoganError("--cases", f"unknown case {unknown[0]!r} (known: {', '.join(CASES)})")
+    out: dict = {"grasp": "constraint attach" if attach else "friction", "seeds": list(seeds), "cases": {}}
+    all_runs = []
+    for name in names:
+        runs = [_run_case(inv, CASES[name], s, attach) for s in seeds]
+        all_runs += runs
+        fails: dict[str, int] = {}
+        for r in runs:
+            if not r["success"]:
+                key = r["outcome"] if r["outcome"] != "placed" else "outcome differs from the drop"
+                fails[key] = fails.get(key, 0) + 1
+        out["cases"][name] = {"success": sum(r["success"] for r in runs), "total": len(runs), "failures": fails,
+                              **_medians(runs), "runs": runs}
+    out["success"] = sum(r["success"] for r in all_runs)
+    out["total"] = len(all_runs)
+    out.update(_medians(all_runs))
+    return out
+
+
+def _medians(runs: list[dict]) -> dict:
+    """Cost medians: one pick-and-place (wall and CPU seconds, steps), the look before it, the drop."""
+    def med(key: str) -> float:
+        return round(float(np.median([r[key] for r in runs])), 3)
+
+    return {"median_seconds": med("seconds"), "median_cpu_seconds": med("cpu_seconds"),
+            "median_steps": int(med("steps")), "median_look_cpu_seconds": med("look_cpu_seconds"),
+            "drop_median_cpu_seconds": med("drop_cpu_seconds"), "drop_median_steps": int(med("drop_steps"))}

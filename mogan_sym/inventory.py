@@ -126,7 +126,8 @@ class ArmSpec(_Strict):
     """The arm that executes placements (``execute: arm``): a UR10 (its published kinematics,
     world/ur10.py) standing at ``base`` (x, y, z; turned ``base_yaw_deg``), parked at ``park``
     (joint angles, rad) out of the top camera's view, moving its joints at up to ``joint_speed``
-    (rad/s) and ``joint_accel`` (rad/s^2), with ``gripper`` and a ``grasps`` entry per kind.
+    (rad/s) and ``joint_accel`` (rad/s^2; ``carry_accel`` while it holds an object, which swings
+    between two pads), with ``gripper`` and a ``grasps`` entry per kind.
 
     Each pick-and-place: approach to ``approach`` m over the object's top, descend, grasp, lift
     to ``clearance`` m over everything in the way, transfer, descend to the release (the bottom
@@ -139,6 +140,7 @@ class ArmSpec(_Strict):
     park: tuple[float, float, float, float, float, float] = (0.0, -1.88, 1.68, -2.42, -1.5708, -1.7)
     joint_speed: Positive = 2.0
     joint_accel: Positive = 8.0
+    carry_accel: Positive = 4.0
     gripper: GripperSpec = GripperSpec()
     approach: Positive = 0.06
     clearance: Positive = 0.05

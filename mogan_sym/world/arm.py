@@ -77,14 +77,15 @@ class Arm:
                                           targetPosition=half, force=force, maxVelocity=g.speed)
 
     # ---------------------------------------------------------------- primitives
-    def follow(self, path: Sequence[np.ndarray], step: Step) -> int:
-        """Move along the joint waypoints ``path`` (starting where the arm is); the steps taken."""
+    def follow(self, path: Sequence[np.ndarray], step: Step, accel: float | None = None) -> int:
+        """Move along the joint waypoints ``path`` (starting where the arm is) at the spec's joint
+        speed and ``accel`` (default: the spec's); the steps taken."""
         qs = [np.asarray(q, float) for q in path]
         seg = [float(np.abs(b - a).max()) for a, b in zip(qs, qs[1:])]
         length = sum(seg)
         steps = 0
         if length > 1e-9:
-            v, a = self.spec.joint_speed, self.spec.joint_accel
+            v, a = self.spec.joint_speed, self.spec.joint_accel if accel is None else accel
             t_acc = min(v / a, math.sqrt(length / a))
             v_top = a * t_acc
             t_total = 2 * t_acc + max(0.0, length - a * t_acc ** 2) / v_top

@@ -65,17 +65,23 @@ class ArmDriver:
         """Pick-and-place ``name`` by ``cmd``: the record, the object's centre when the pads opened,
         the steps taken."""
         scene = self.scene
+        self._rest_waiting()
         watch = _Watch(scene, name, self.arm)
         self._touch = [scene._bodies[n].uid for n in scene.placed]
         self._touched = False
         self.parked = False
 
+        tilt: list[float] = []
+
         def on_phase(phase: str) -> None:
             if phase == "release":
                 watch.release_point = watch.position()
+                tilt.append(watch.tilt())
 
         with scene.sealed():
             rec = pick_and_place(self.arm, self.model, self.spec, cmd, self._step, watch, on_phase)
+        if tilt:
+            rec.grasp["tilt_at_release_deg"] = round(tilt[0], 2)
         if self._touched and not rec.failed:
             rec.outcome = TOUCHED
         rec.touched = self._touched
@@ -84,6 +90,17 @@ class ArmDriver:
         if rec.outcome in (NO_IK, NO_PATH):
             release = watch.position()
         return rec, np.asarray(release, float), rec.steps
+
+    def _rest_waiting(self) -> None:
+        """Let the waiting objects sleep (resting bodies cost most of a step); one wakes when
+        something touches it, and the picked one is kept awake from its grasp on (the compound
+        never sleeps, as in a drop)."""
+        c = self.scene.client
+        for n in self.scene.waiting:
+            uid = self.scene._bodies[n].uid
+            if uid >= 0:
+                c.changeDynamics(uid, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING)
+                c.changeDynamics(uid, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
 
     def close(self) -> None:
         self.model.close()
@@ -122,6 +139,9 @@ class _Watch:
             c = self.scene.client
             held = [b for b in self.scene._bodies.values() if b.uid >= 0 and c.getContactPoints(self.arm.uid, b.uid)]
             return WRONG if held else EMPTY
+        c = self.scene.client
+        c.changeDynamics(self.uid, -1, activationState=pybullet.ACTIVATION_STATE_WAKE_UP)
+        c.changeDynamics(self.uid, -1, activationState=pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
         self._grip = self._in_hand()
         return None
 

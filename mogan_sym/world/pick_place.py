@@ -184,7 +184,7 @@ def pick_and_place(arm: Arm, model: RobotModel, spec: ArmSpec, cmd: PickPlace, s
         half = cmd.held_half
         model.hold(Held(half, below=half[2] - grasp_height))
         up = _vertical(model, down[-1], cmd.pick, travel, cmd.pick_yaw)
-        steps += arm.follow(up, step)
+        steps += arm.follow(up, step, spec.carry_accel)
         if not watch.held():
             raise Fail(SLIPPED, "lift")
         phase("holding motion")
@@ -192,10 +192,10 @@ def pick_and_place(arm: Arm, model: RobotModel, spec: ArmSpec, cmd: PickPlace, s
         model.believe(cmd.obstacles)  # the target's old place is empty now
         q_over = _solve(model, (rx, ry, travel), cmd.release_yaw, up[-1], "over the release")
         carry = _connect(model, up[-1], q_over, "holding motion")
-        steps += arm.follow(carry, step)
+        steps += arm.follow(carry, step, spec.carry_accel)
         phase("descend")
         if travel > rz + 1e-4:
-            steps += arm.follow(_vertical(model, q_over, (rx, ry, travel), rz, cmd.release_yaw), step)
+            steps += arm.follow(_vertical(model, q_over, (rx, ry, travel), rz, cmd.release_yaw), step, spec.carry_accel)
         if not watch.held():
             raise Fail(DROPPED, "descend")
         offset = watch.release_offset((rx, ry))

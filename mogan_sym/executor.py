@@ -1,0 +1,208 @@
+"""Executing a plan's steps with the arm, seeing the world only through the top camera's depth frame.
+
+:class:`ArmExecutor` looks at the table (``Scene.look``: depth and camera, no mask), finds the objects
+by depth (``segment_by_depth``), tells which group is which named object (their footprints and
+depth crops against a catalogue of the objects' own views, an assignment), and turns a plan step
+(object, action, predicted top of the compound) into the arm's command: the grasp from the
+group's footprint and the object kind's grasp in the inventory, the release
+``physics.release_height`` over the predicted top at the slot, turned back to yaw 0 modulo the
+kind's symmetry, everything else it saw as obstacles. The scene is sealed while it does so;
+:meth:`ArmExecutor.step` hands the command to ``Scene.place_by_arm``, which the judge's
+measurement answers (a :class:`~mogan_sym.world.scene.Placement` with its arm record).
+
+Upside-down placements: the arm does not regrasp; a down action of a kind that looks the same
+upside-down (cubes, balls, rings) is executed upright, the others cannot be executed
+(:func:`can_execute`; a planner excludes those actions).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from mogan_sym.actions import Action, Orientation
+from mogan_sym.errors import MoganError
+from mogan_sym.inventory import GraspSpec, Inventory
+from mogan_sym.perception.camera import DepthFrame
+from mogan_sym.perception.crops import crop_one, segment_by_depth
+from mogan_sym.perception.identify import Footprint, assign, descriptor, measure
+from mogan_sym.world.pick_place import PickPlace
+from mogan_sym.world.robot_model import Box
+from mogan_sym.world.scene import Placement, Scene
+
+PALM_GAP = 0.005  # m: the palm stays this far over the object's top at the grasp
+SITE = 0.15  # m: groups whose centre lies this near the build site (x-y) belong to the compound
+CANDIDATE_YAWS = 12  # pad lines tried for a round object (over half a turn)
+
+
+class CannotExecute(MoganError):
+    """A plan step the arm cannot execute (an upside-down placement that needs a regrasp)."""
+
+
+def can_execute(inventory: Inventory, kind: str, action: Action) -> bool:
+    """Whether the arm executes ``action`` on an object of ``kind`` (a capability the planner respects)."""
+    arm = inventory.arm
+    if action.orientation in arm.orientations:
+        return True
+    g = arm.grasps.get(kind)
+    return g is not None and g.flip_symmetric
+
+
+def symmetry(inventory: Inventory, g: GraspSpec) -> int:
+    """How many ways a grasp's pad line may turn about the object (0: any way, it is round)."""
+    if g.polygon:
+        return inventory.physics.segments
+    return 0 if g.symmetry_deg == 0 else int(round(360.0 / g.symmetry_deg))
+
+
+@dataclass(frozen=True)
+class Reference:
+    """What the catalogue knows an object looks like from above: its descriptor and crop latent."""
+
+    descriptor: np.ndarray
+    latent: np.ndarray
+
+
+_CATALOGUES: dict[tuple[str, tuple[str, ...]], dict[str, Reference]] = {}
+
+
+def _catalogue(inventory: Inventory, specs: tuple[str, ...]) -> dict[str, Reference]:
+    key = (inventory.digest, specs)  # the objects' views do not depend on the arm
+    if key not in _CATALOGUES:
+        _CATALOGUES[key] = catalogue(inventory, specs)
+    return _CATALOGUES[key]
+
+
+def catalogue(inventory: Inventory, specs: Sequence[str]) -> dict[str, Reference]:
+    """Each spec's reference view: one instance of every spec rendered upright in a catalogue scene
+    of its own (the robot's models of its objects, made once; not the scene being executed)."""
+    from mogan_sym.oracles.crop_features import latents
+
+    names = [next(i.name for i in inventory.instances() if i.spec.name == s) for s in specs]
+    cam = inventory.camera
+    with Scene(inventory, names, seed=0) as scene:
+        frame = scene.render()
+        masks = {n: frame.mask == uid for uid, n in frame.labels.items()}
+    crops = [crop_one(frame, masks[n], cam.crop_window, cam.crop_size) for n in names]
+    z = latents(np.stack([c.image for c in crops]))
+    return {s: Reference(descriptor(measure(frame, masks[n])), z[k]) for k, (s, n) in enumerate(zip(specs, names))}
+
+
+class ArmExecutor:
+    """Executes placements of ``objects`` (instance names) by arm, from depth frames only."""
+
+    def __init__(self, inventory: Inventory, objects: Sequence[str], latent_scale: float = 2.0,
+                 attach: bool | None = None) -> None:
+        self.inventory = inventory
+        self.objects = tuple(objects)
+        self.latent_scale = latent_scale
+        self.attach = inventory.arm.attach if attach is None else attach
+        self.specs = {n: inventory.instance(n).spec for n in self.objects}
+        self.refs = _catalogue(inventory, tuple(sorted({s.name for s in self.specs.values()})))
+        self.seen: dict[str, Footprint] = {}
+        self.others: list[Footprint] = []  # groups seen that no waiting object was matched to
+        self.placed: list[str] = []  # what the executor has placed (the robot remembers what it did)
+
+    # ---------------------------------------------------------------- seeing
+    def observe(self, frame: DepthFrame, names: Sequence[str] | None = None) -> dict[str, Footprint]:
+        """Find ``names`` (default: all objects not yet placed) among the frame's depth groups away
+        from the build site; the footprint of each, by name."""
+        from mogan_sym.oracles.crop_features import latents
+
+        names = [n for n in (names if names is not None else self.objects)]
+        groups = [measure(frame, m) for m in segment_by_depth(frame).values()]
+        waiting = [g for g in groups if math.hypot(g.centre[0], g.centre[1]) > SITE]
+        self.others = [g for g in groups if g not in waiting]
+        if len(waiting) < len(names):
+            raise MoganError("perception", f"{len(waiting)} objects seen on the table, {len(names)} expected")
+        cam = self.inventory.camera
+        masks = list(segment_by_depth(frame).values())
+        crops = []
+        for g in waiting:
+            m = next(mm for mm, gg in zip(masks, groups) if gg is g)
+            crops.append(crop_one(frame, m, cam.crop_window, cam.crop_size).image)
+        z = latents(np.stack(crops)) if crops else np.zeros((0, 4))
+        refs = [self.refs[self.specs[n].name] for n in names]
+        pick = assign(np.stack([descriptor(g) for g in waiting]), np.stack([r.descriptor for r in refs]),
+                      z, np.stack([r.latent for r in refs]), self.latent_scale)
+        self.seen = {n: waiting[k] for n, k in zip(names, pick) if k >= 0}
+        used = set(pick)
+        self.others += [g for k, g in enumerate(waiting) if k not in used]
+        return self.seen
+
+    # ---------------------------------------------------------------- commanding
+    def command(self, name: str, action: Action, predicted_top: float,
+                compound: Sequence[Sequence[float]] = ()) -> PickPlace:
+        """The arm's command placing ``name`` by ``action`` on a compound whose top is predicted at
+        ``predicted_top`` (m; its objects' boxes in ``compound``, as planned or observed)."""
+        spec = self.specs[name]
+        arm = self.inventory.arm
+        if not can_execute(self.inventory, spec.kind, action):
+            raise CannotExecute("arm", f"{name}: the arm cannot place a {spec.kind} {action.orientation.value} "
+                                       f"(no regrasp; arm.orientations)")
+        if spec.kind not in arm.grasps:
+            raise MoganError(self.inventory.source, f"arm.grasps: no grasp for kind {spec.kind!r}")
+        g = arm.grasps[spec.kind]
+        f = self.seen[name]
+        pad = arm.gripper.pad[2]
+        pz = max(min(g.at * f.top, f.top - pad - PALM_GAP), pad + arm.gripper.pad_clearance)
+        n = symmetry(self.inventory, g)
+        psi = f.yaw(n) if n else 0.0
+        lines = ([psi + 2 * math.pi * k / n for k in range(n)] if n
+                 else [math.pi * k / CANDIDATE_YAWS for k in range(CANDIDATE_YAWS)])
+        others = [o for o in self._waiting_others(name)]
+        best = max(lines, key=lambda yaw: self._clearance(f, yaw, pz, g, others))
+        opening = min(arm.gripper.stroke, f.width(pz - pad, best) + 2 * g.margin)
+        turn = 0.0 if not n else _nearest_turn(-psi, 2 * math.pi / n)
+        half = max(f.box[3] - f.box[0], f.box[4] - f.box[1]) / 2
+        release = (action.slot.x, 0.0, predicted_top + self.inventory.physics.release_height + pz)
+        obstacles = tuple(Box.of(o.box) for o in others) + tuple(Box.of(b) for b in compound)
+        return PickPlace((f.centre[0], f.centre[1], pz), _wrap(best), opening, f.top, (half, half, f.top / 2),
+                         release, _wrap(best + turn), Box.of(f.box), obstacles, self.attach)
+
+    def _waiting_others(self, name: str) -> list[Footprint]:
+        return [g for n, g in self.seen.items() if n != name] + [g for g in self.others
+                                                                 if math.hypot(*g.centre) > SITE]
+
+    def _clearance(self, f: Footprint, yaw: float, pz: float, g: GraspSpec, others: list[Footprint]) -> float:
+        """The least x-y distance from the open pads (on the line ``yaw``) to another object's pixels."""
+        arm = self.inventory.arm
+        reach = min(arm.gripper.stroke, f.width(pz - arm.gripper.pad[2], yaw) + 2 * g.margin) / 2
+        reach += 2 * arm.gripper.pad[1]
+        d = np.array([math.cos(yaw), math.sin(yaw)])
+        pads = [np.asarray(f.centre) + s * reach * d for s in (1.0, -1.0)]
+        if not others:
+            return math.inf
+        pts = np.concatenate([o.points[:, :2] for o in others])
+        return float(min(np.hypot(*(pts - p).T).min() for p in pads))
+
+    # ---------------------------------------------------------------- acting
+    def step(self, scene: Scene, name: str, action: Action, predicted_top: float,
+             compound: Sequence[Sequence[float]] = ()) -> Placement:
+        """Place ``name`` by arm in ``scene``: look (if nothing is seen yet), command, execute; the
+        judge's measurement of it. The scene is sealed while the executor sees and decides."""
+        with scene.sealed():
+            if name not in self.seen:
+                self.observe(scene.look(), [n for n in self.objects if n not in self.placed])
+            cmd = self.command(name, action, predicted_top, compound)
+        placement = scene.place_by_arm(name, action, cmd)
+        self.seen.pop(name, None)
+        self.placed.append(name)
+        return placement
+
+    def compound(self) -> tuple[float, list[np.ndarray]]:
+        """The compound as the last look saw it: its top (0 when empty) and its groups' boxes."""
+        site = [g for g in self.others if math.hypot(*g.centre) <= SITE]
+        return max((g.top for g in site), default=0.0), [g.box for g in site]
+
+
+def _nearest_turn(turn: float, period: float) -> float:
+    """``turn`` plus the whole number of ``period`` that brings it nearest zero."""
+    return turn - period * round(turn / period)
+
+
+def _wrap(yaw: float) -> float:
+    return (yaw + math.pi) % (2 * math.pi) - math.pi
