@@ -45,7 +45,7 @@ arm:                                  # the robot that executes plans by arm (wo
   joint_speed: 2.0                    # rad/s (the UR10's limit on its big joints: 2.09)
   joint_accel: 8.0                    # rad/s^2 ...
   carry_accel: 4.0                    # ... and while holding (a cup held between two pads swings)
-  gripper: {stroke: 0.17, force: 40.0, speed: 0.25, pad: [0.012, 0.006, 0.03], pad_friction: 1.0,
+  gripper: {stroke: 0.17, force: 40.0, speed: 0.25, pad: [0.012, 0.006, 0.04], pad_friction: 1.0,
             pad_clearance: 0.003}     # pad half extents (m); pads stay 3 mm over the table
   approach: 0.06                      # m: straight down to the grasp from this far over the object
   clearance: 0.05                     # m: the held object's bottom clears everything in the way by this much
@@ -57,8 +57,8 @@ arm:                                  # the robot that executes plans by arm (wo
     cube: {at: 0.5, margin: 0.02, symmetry_deg: 90, flip_symmetric: true}
     ball: {at: 0.5, margin: 0.02, symmetry_deg: 0, flip_symmetric: true}
     ring: {at: 0.5, margin: 0.02, polygon: true, flip_symmetric: true}
-    cup: {at: 0.65, margin: 0.02, polygon: true}   # near the rim: lower, the tapered wall pivots between the pads
-    pole: {at: 1.0, margin: 0.02, symmetry_deg: 90}  # on the rod, as high as the palm allows; the base is square
+    cup: {at: 0.65, margin: 0.02, polygon: true}   # pads up to the rim: lower, the tapered wall pivots between them
+    pole: {at: 0.9, margin: 0.02, symmetry_deg: 90}  # on the rod near its top; the base is square
 
 scene:
   table_size: [1.5, 1.0]              # table top at z = 0, centred at x = 0.35

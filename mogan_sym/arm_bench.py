@@ -177,3 +177,42 @@ def _medians(runs: list[dict]) -> dict:
     return {"median_seconds": med("seconds"), "median_cpu_seconds": med("cpu_seconds"),
             "median_steps": int(med("steps")), "median_look_cpu_seconds": med("look_cpu_seconds"),
             "drop_median_cpu_seconds": med("drop_cpu_seconds"), "drop_median_steps": int(med("drop_steps"))}
+
+
+# ------------------------------------------------------------------ identification from depth
+def identify(inv: Inventory, scenes: int, objects: int, first_seed: int, latent_scale: float | None = None) -> dict:
+    """Random scenes of ``objects`` waiting objects (any yaw): the share of objects whose depth group
+    the executor matched to an object of the same spec (identical instances cannot be told apart),
+    with the footprint centre's error against the simulator's pose."""
+    from mogan_sym.executor import ArmExecutor
+    from mogan_sym.world.scene import Scene
+
+    pool = [i.name for i in inv.instances()]
+    rng = np.random.default_rng(first_seed)
+    right = total = 0
+    wrong: dict[str, int] = {}
+    centre_err: list[float] = []
+    t0 = time.process_time()
+    for k in range(scenes):
+        names = [str(n) for n in rng.choice(pool, size=objects, replace=False)]
+        kw = {} if latent_scale is None else {"latent_scale": latent_scale}
+        ex = ArmExecutor(inv, names, **kw)
+        with Scene(inv, names, seed=first_seed + k, park=False, spawn_yaw_deg=SPAWN_YAW) as scene:
+            with scene.sealed():
+                seen = ex.observe(scene.look())
+            truth = {n: scene.state(n).position for n in names}
+        for name, f in seen.items():
+            nearest = min(names, key=lambda n: float(np.hypot(*(truth[n][:2] - np.asarray(f.centre)))))
+            total += 1
+            if inv.instance(nearest).spec.name == inv.instance(name).spec.name:
+                right += 1
+                centre_err.append(float(np.hypot(*(truth[nearest][:2] - np.asarray(f.centre)))))
+            else:
+                key = f"{inv.instance(name).spec.name} taken for {inv.instance(nearest).spec.name}"
+                wrong[key] = wrong.get(key, 0) + 1
+        total += objects - len(seen)
+    return {"scenes": scenes, "objects": objects, "first_seed": first_seed, "matched": right, "total": total,
+            "accuracy": round(right / max(total, 1), 4), "confusions": wrong,
+            "centre_error_mm": {"median": round(1000 * float(np.median(centre_err)), 2),
+                                "max": round(1000 * float(np.max(centre_err)), 2)},
+            "cpu_seconds_per_scene": round((time.process_time() - t0) / scenes, 3)}

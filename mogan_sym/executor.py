@@ -113,17 +113,15 @@ class ArmExecutor:
         from mogan_sym.oracles.crop_features import latents
 
         names = [n for n in (names if names is not None else self.objects)]
-        groups = [measure(frame, m) for m in segment_by_depth(frame).values()]
-        waiting = [g for g in groups if math.hypot(g.centre[0], g.centre[1]) > SITE]
-        self.others = [g for g in groups if g not in waiting]
+        masks = list(segment_by_depth(frame).values())
+        groups = [measure(frame, m) for m in masks]
+        away = [k for k, g in enumerate(groups) if math.hypot(g.centre[0], g.centre[1]) > SITE]
+        waiting = [groups[k] for k in away]
+        self.others = [g for k, g in enumerate(groups) if k not in away]
         if len(waiting) < len(names):
             raise MoganError("perception", f"{len(waiting)} objects seen on the table, {len(names)} expected")
         cam = self.inventory.camera
-        masks = list(segment_by_depth(frame).values())
-        crops = []
-        for g in waiting:
-            m = next(mm for mm, gg in zip(masks, groups) if gg is g)
-            crops.append(crop_one(frame, m, cam.crop_window, cam.crop_size).image)
+        crops = [crop_one(frame, masks[k], cam.crop_window, cam.crop_size).image for k in away]
         z = latents(np.stack(crops)) if crops else np.zeros((0, 4))
         refs = [self.refs[self.specs[n].name] for n in names]
         pick = assign(np.stack([descriptor(g) for g in waiting]), np.stack([r.descriptor for r in refs]),
@@ -148,7 +146,8 @@ class ArmExecutor:
         g = arm.grasps[spec.kind]
         f = self.seen[name]
         pad = arm.gripper.pad[2]
-        pz = max(min(g.at * f.top, f.top - pad - PALM_GAP), pad + arm.gripper.pad_clearance)
+        # the pads hang below the palm: the object's top stays under the palm, the pads' bottom over the table
+        pz = max(g.at * f.top, f.top + PALM_GAP - pad, pad + arm.gripper.pad_clearance)
         n = symmetry(self.inventory, g)
         psi = f.yaw(n) if n else 0.0
         lines = ([psi + 2 * math.pi * k / n for k in range(n)] if n
@@ -206,3 +205,28 @@ def _nearest_turn(turn: float, period: float) -> float:
 
 def _wrap(yaw: float) -> float:
     return (yaw + math.pi) % (2 * math.pi) - math.pi
+
+
+def execute_by_arm(task, plan, seed: int, attach: bool | None = None):
+    """``plan`` (a :class:`~mogan_sym.planning.state.State`) executed by arm in a fresh scene seeded
+    ``seed``, judged as :func:`mogan_sym.verify.execute` judges the drop: the verification and the
+    arm record of every step. Each step releases over the plan's predicted top; the scene is sealed
+    whenever the executor sees or decides."""
+    from mogan_sym.verify import judge_measured, measured_child, step_of
+
+    kinds = task.info.identity
+    measured = task.root()
+    steps, records = [], []
+    with Scene(task.inventory, list(task.objects), seed=seed, park=False) as scene:
+        ex = ArmExecutor(task.inventory, task.objects, attach=attach)
+        for j, (name, action) in enumerate(zip(plan.names, plan.actions)):
+            top = float(plan.boxes[:j, 5].max()) if j else 0.0
+            pl = ex.step(scene, name, action, top, plan.boxes[:j])
+            measured = measured_child(measured, name, action, pl, kinds)
+            steps.append(step_of(plan, j, measured))
+            records.append(pl.arm)
+            if pl.e3:
+                break
+        scene.park_arm()
+        frame = scene.render()
+    return judge_measured(task, plan, measured, steps, frame, seed), records

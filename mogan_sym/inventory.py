@@ -117,7 +117,7 @@ class GripperSpec(_Strict):
     stroke: Annotated[float, Field(ge=0.15)] = 0.17
     force: Positive = 40.0
     speed: Positive = 0.25  # m/s of each finger
-    pad: tuple[Positive, Positive, Positive] = (0.012, 0.006, 0.03)
+    pad: tuple[Positive, Positive, Positive] = (0.012, 0.006, 0.04)
     pad_friction: Positive = 1.0
     pad_clearance: Annotated[float, Field(ge=0)] = 0.003
 

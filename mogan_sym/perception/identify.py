@@ -56,8 +56,8 @@ class Footprint:
         seen = outline > 0
         angles = -math.pi + (np.arange(bins) + 0.5) * 2 * math.pi / bins
         f = np.sum((outline[seen] - outline[seen].mean()) * np.exp(-1j * n * angles[seen]))
-        # corners lie half a face away from the face normals: n * (yaw + pi / n) = arg f
-        return float((np.angle(f) - math.pi) / n % (2 * math.pi / n))
+        # the outline peaks at the corners, phi0 = -arg(f) / n, half a face from the face normals
+        return float((-np.angle(f) / n - math.pi / n) % (2 * math.pi / n))
 
     def width(self, height: float, direction: float) -> float:
         """The footprint's extent along the world ``direction`` (rad), over its points at least
@@ -75,9 +75,10 @@ def measure(frame: DepthFrame, mask: np.ndarray) -> Footprint:
     cells = np.unique(np.floor(pts[:, :2] / GRID).astype(np.int64), axis=0)
     centre = (cells.mean(0) + 0.5) * GRID
     # every pixel near the centre, the group's or not: the table shows through a ring's hole
-    xy = frame.points[..., :2]
-    near = np.hypot(xy[..., 0] - centre[0], xy[..., 1] - centre[1]) <= CENTRE
-    centre_height = float(np.median(frame.points[..., 2][near])) if near.any() else 0.0
+    rows, cols = np.nonzero(mask)
+    window = frame.points[rows.min():rows.max() + 1, cols.min():cols.max() + 1]  # the group's image box
+    near = np.hypot(window[..., 0] - centre[0], window[..., 1] - centre[1]) <= CENTRE
+    centre_height = float(np.median(window[..., 2][near])) if near.any() else 0.0
     return Footprint((float(centre[0]), float(centre[1])), float(pts[:, 2].max()), len(cells) * GRID * GRID,
                      centre_height, pts)
 
