@@ -45,7 +45,7 @@ arm:                                  # the robot that executes plans by arm (wo
   joint_speed: 2.0                    # rad/s (the UR10's limit on its big joints: 2.09)
   joint_accel: 8.0                    # rad/s^2 ...
   carry_accel: 4.0                    # ... and while holding (a cup held between two pads swings)
-  gripper: {stroke: 0.17, force: 40.0, speed: 0.25, pad: [0.012, 0.006, 0.04], pad_friction: 1.0,
+  gripper: {stroke: 0.17, force: 10.0, speed: 0.25, pad: [0.012, 0.006, 0.04], pad_friction: 1.0,
             pad_clearance: 0.003}     # pad half extents (m); pads stay 3 mm over the table
   approach: 0.06                      # m: straight down to the grasp from this far over the object
   clearance: 0.05                     # m: the held object's bottom clears everything in the way by this much

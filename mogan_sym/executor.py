@@ -152,31 +152,44 @@ class ArmExecutor:
         psi = f.yaw(n) if n else 0.0
         lines = ([psi + 2 * math.pi * k / n for k in range(n)] if n
                  else [math.pi * k / CANDIDATE_YAWS for k in range(CANDIDATE_YAWS)])
-        others = [o for o in self._waiting_others(name)]
-        best = max(lines, key=lambda yaw: self._clearance(f, yaw, pz, g, others))
-        opening = min(arm.gripper.stroke, f.width(pz - pad, best) + 2 * g.margin)
+        others = self._waiting_others(name)
+        grasps = [self._grasp(f, yaw, pz, g) for yaw in lines]
+        yaw, xy, opening, offset = max(grasps, key=lambda gr: self._clearance(gr[1], gr[0], gr[2], others))
         turn = 0.0 if not n else _nearest_turn(-psi, 2 * math.pi / n)
-        half = max(f.box[3] - f.box[0], f.box[4] - f.box[1]) / 2
-        release = (action.slot.x, 0.0, predicted_top + self.inventory.physics.release_height + pz)
+        half = max(f.box[3] - f.box[0], f.box[4] - f.box[1]) / 2 + offset  # the hand's box, around the TCP
+        # the object's centre lies ``offset`` behind the TCP along the pad line, turned with the tool
+        rx = action.slot.x + offset * math.cos(yaw + turn)
+        ry = offset * math.sin(yaw + turn)
+        release = (rx, ry, predicted_top + self.inventory.physics.release_height + pz)
         obstacles = tuple(Box.of(o.box) for o in others) + tuple(Box.of(b) for b in compound)
-        return PickPlace((f.centre[0], f.centre[1], pz), _wrap(best), opening, f.top, (half, half, f.top / 2),
-                         release, _wrap(best + turn), Box.of(f.box), obstacles, self.attach)
+        return PickPlace((xy[0], xy[1], pz), _wrap(yaw), opening, f.top, (half, half, f.top / 2),
+                         release, _wrap(yaw + turn), Box.of(f.box), obstacles, self.attach)
+
+    def _grasp(self, f: Footprint, yaw: float, pz: float, g: GraspSpec) -> tuple[float, np.ndarray, float, float]:
+        """(pad line, TCP x-y, opening, TCP's distance from the object's centre) of one grasp along ``yaw``."""
+        arm = self.inventory.arm
+        stroke, pad = arm.gripper.stroke, arm.gripper.pad[2]
+        centre = np.asarray(f.centre)
+        if g.pinch:
+            inner, outer = f.inner(yaw), f.width(pz - pad, yaw) / 2
+            mid = (inner + outer) / 2
+            u = np.array([math.cos(yaw), math.sin(yaw)])
+            return yaw, centre + mid * u, min(stroke, outer - inner + 2 * g.margin), mid
+        return yaw, centre, min(stroke, f.width(pz - pad, yaw) + 2 * g.margin), 0.0
 
     def _waiting_others(self, name: str) -> list[Footprint]:
         return [g for n, g in self.seen.items() if n != name] + [g for g in self.others
                                                                  if math.hypot(*g.centre) > SITE]
 
-    def _clearance(self, f: Footprint, yaw: float, pz: float, g: GraspSpec, others: list[Footprint]) -> float:
-        """The least x-y distance from the open pads (on the line ``yaw``) to another object's pixels."""
-        arm = self.inventory.arm
-        reach = min(arm.gripper.stroke, f.width(pz - arm.gripper.pad[2], yaw) + 2 * g.margin) / 2
-        reach += 2 * arm.gripper.pad[1]
-        d = np.array([math.cos(yaw), math.sin(yaw)])
-        pads = [np.asarray(f.centre) + s * reach * d for s in (1.0, -1.0)]
+    def _clearance(self, xy: np.ndarray, yaw: float, opening: float, others: list[Footprint]) -> float:
+        """The least x-y distance from the open pads (on the line ``yaw`` through ``xy``) to another
+        object's pixels."""
         if not others:
             return math.inf
+        reach = opening / 2 + 2 * self.inventory.arm.gripper.pad[1]
+        d = np.array([math.cos(yaw), math.sin(yaw)])
         pts = np.concatenate([o.points[:, :2] for o in others])
-        return float(min(np.hypot(*(pts - p).T).min() for p in pads))
+        return float(min(np.hypot(*(pts - (xy + s * reach * d)).T).min() for s in (1.0, -1.0)))
 
     # ---------------------------------------------------------------- acting
     def step(self, scene: Scene, name: str, action: Action, predicted_top: float,

@@ -100,13 +100,15 @@ class GraspSpec(_Strict):
     opened ``margin`` wider each side than the width perception measures there. The pad line
     may turn by ``symmetry_deg`` (0: any yaw, the object is round) and by the object's polygon
     (``polygon``: the wall segments' 360 / segments); the release turns the object back to yaw 0
-    modulo the same symmetry. ``flip_symmetric``: the object looks the same upside-down, so a
-    down placement is executed upright."""
+    modulo the same symmetry. ``pinch``: the pads close across the wall of a ring (one pad in its
+    hole) instead of across its body: a thin ring held by its rim pivots between two pads.
+    ``flip_symmetric``: the object looks the same upside-down, so a down placement is executed upright."""
 
     at: Annotated[float, Field(gt=0, le=1)] = 0.5
     margin: Annotated[float, Field(ge=0.005)] = 0.02
     symmetry_deg: Annotated[float, Field(ge=0, le=360)] = 0.0
     polygon: bool = False
+    pinch: bool = False
     flip_symmetric: bool = False
 
 
@@ -115,7 +117,7 @@ class GripperSpec(_Strict):
     coupled by a gear constraint, each travelling ``stroke`` / 2; the squeeze is force-limited."""
 
     stroke: Annotated[float, Field(ge=0.15)] = 0.17
-    force: Positive = 40.0
+    force: Positive = 10.0
     speed: Positive = 0.25  # m/s of each finger
     pad: tuple[Positive, Positive, Positive] = (0.012, 0.006, 0.04)
     pad_friction: Positive = 1.0

@@ -27,8 +27,8 @@ CENTRE = 0.006  # m: radius of the footprint's centre patch
 
 @dataclass(frozen=True)
 class Footprint:
-    """One depth group as measured: table x-y of the centre, top, covered area, height at the centre,
-    and its points (table x, y, z; for outline harmonics and widths)."""
+    """One depth group as measured: table x-y of the centre (the middle of its extent), top, covered
+    area, height at the centre, and its points (table x, y, z; for outline harmonics and widths)."""
 
     centre: tuple[float, float]
     top: float
@@ -59,6 +59,14 @@ class Footprint:
         # the outline peaks at the corners, phi0 = -arg(f) / n, half a face from the face normals
         return float((-np.angle(f) / n - math.pi / n) % (2 * math.pi / n))
 
+    def inner(self, direction: float) -> float:
+        """How far from the centre the object's pixels begin along ``direction`` (a ring's hole; 0 if solid)."""
+        d = self.points[:, :2] - np.asarray(self.centre)
+        along = d[:, 0] * math.cos(direction) + d[:, 1] * math.sin(direction)
+        across = np.abs(-d[:, 0] * math.sin(direction) + d[:, 1] * math.cos(direction))
+        ray = along[(across <= GRID) & (along > 0)]
+        return float(ray.min()) if len(ray) else 0.0
+
     def width(self, height: float, direction: float) -> float:
         """The footprint's extent along the world ``direction`` (rad), over its points at least
         ``height`` above the table (a pole's rod near its top; a ball's full width at its equator)."""
@@ -73,8 +81,9 @@ def measure(frame: DepthFrame, mask: np.ndarray) -> Footprint:
     """The footprint of the pixels in ``mask`` (those at least ``MIN_HEIGHT`` over the table)."""
     pts = frame.points[mask & (frame.points[..., 2] >= MIN_HEIGHT)]
     cells = np.unique(np.floor(pts[:, :2] / GRID).astype(np.int64), axis=0)
-    centre = (cells.mean(0) + 0.5) * GRID
-    # every pixel near the centre, the group's or not: the table shows through a ring's hole
+    # every object here is centrally symmetric: the middle of its extent is its centre, whatever of its
+    # inside the perspective hides (a cup's far floor behind its near wall)
+    centre = (cells.min(0) + cells.max(0) + 1) / 2 * GRID
     rows, cols = np.nonzero(mask)
     window = frame.points[rows.min():rows.max() + 1, cols.min():cols.max() + 1]  # the group's image box
     near = np.hypot(window[..., 0] - centre[0], window[..., 1] - centre[1]) <= CENTRE

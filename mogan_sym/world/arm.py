@@ -43,7 +43,7 @@ class Arm:
         g = spec.gripper
         for f in ur10.FINGERS:
             client.resetJointState(self.uid, f, g.stroke / 2)
-            client.changeDynamics(self.uid, f, lateralFriction=g.pad_friction, spinningFriction=0.002,
+            client.changeDynamics(self.uid, f, lateralFriction=g.pad_friction, spinningFriction=1.0,
                                   jointLowerLimit=0.0, jointUpperLimit=g.stroke / 2)
         left, right = ur10.FINGERS
         gear = client.createConstraint(self.uid, left, self.uid, right, pybullet.JOINT_GEAR, (0, 1, 0),

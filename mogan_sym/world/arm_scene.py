@@ -23,6 +23,10 @@ ARM_GROUP = 1  # the table's collision group: object rays (E2) never hit the arm
 HELD_SHIFT = 0.02  # m: the object moved this far in the hand since the grasp ...
 HELD_TURN = 20.0  # ... or turned this far (deg): it slipped
 TOUCH_EVERY = 4  # steps between checks for contacts of the arm with the compound
+# Bullet resists a twist about a contact normal only by spinning friction (the product of the two bodies'
+# coefficients), not by a pad's area: while the pads hold an object, it gets this coefficient (m), about a
+# 2 cm patch's worth, and its own back as the pads open (everything after the release is as in a drop)
+PAD_TORSION = 0.02
 
 
 class ArmDriver:
@@ -71,17 +75,22 @@ class ArmDriver:
         self._touched = False
         self.parked = False
 
-        tilt: list[float] = []
+        tilt: dict[str, float] = {}
 
         def on_phase(phase: str) -> None:
+            # the object's tilt as each phase begins (after the squeeze: "lift"; at the slot: "release")
+            if phase in ("lift", "holding motion", "release"):
+                tilt[phase] = round(watch.tilt(), 2)
+                tilt[phase + " tool"] = round(watch.tool_tilt(), 2)
             if phase == "release":
                 watch.release_point = watch.position()
-                tilt.append(watch.tilt())
+                watch.own_friction()
 
         with scene.sealed():
             rec = pick_and_place(self.arm, self.model, self.spec, cmd, self._step, watch, on_phase)
+        watch.own_friction()
         if tilt:
-            rec.grasp["tilt_at_release_deg"] = round(tilt[0], 2)
+            rec.grasp["tilt_deg"] = tilt
         if self._touched and not rec.failed:
             rec.outcome = TOUCHED
         rec.touched = self._touched
@@ -142,8 +151,15 @@ class _Watch:
         c = self.scene.client
         c.changeDynamics(self.uid, -1, activationState=pybullet.ACTIVATION_STATE_WAKE_UP)
         c.changeDynamics(self.uid, -1, activationState=pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
+        c.changeDynamics(self.uid, -1, spinningFriction=PAD_TORSION)
         self._grip = self._in_hand()
         return None
+
+    def own_friction(self) -> None:
+        """The object's own spinning friction back (it had the pads' while held)."""
+        spec, ph = self.scene._bodies[self.name].instance.spec, self.scene.inventory.physics
+        own = ph.spinning_friction if spec.spinning_friction is None else spec.spinning_friction
+        self.scene.client.changeDynamics(self.uid, -1, spinningFriction=own)
 
     def _swap_for_identical(self) -> str | None:
         """If the pads hold an identical instance instead, it takes the name (the two cannot be told apart)."""
@@ -186,6 +202,11 @@ class _Watch:
     def release_offset(self, xy: Sequence[float]) -> float:
         p = self.position()
         return float(math.hypot(p[0] - xy[0], p[1] - xy[1]))
+
+    def tool_tilt(self) -> float:
+        """How far the tool axis leans from straight down (deg)."""
+        orn = self.scene.client.getLinkState(self.arm.uid, ur10.TCP_LINK, computeForwardKinematics=1)[5]
+        return tilt_deg(np.array(orn), -1.0)
 
     def tilt(self) -> float:
         _, orn = self.scene.client.getBasePositionAndOrientation(self.uid)

@@ -11,6 +11,7 @@ path). What then happens to the object is the judge's to say (:class:`Watch`, in
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Protocol, Sequence
@@ -34,6 +35,9 @@ PLACED = "placed"
 FAILURES = (NO_IK, NO_PATH, EMPTY, WRONG, SLIPPED, DROPPED, TOUCHED, OFF_SLOT)
 
 VERTICAL_STEP = 0.03  # m between IK waypoints of a straight vertical move
+LEVEL_STEP = 0.04  # m between IK waypoints of a level move holding an object ...
+LEVEL_TURN = math.radians(10)  # ... and at most this much turn of the tool's yaw
+LEVEL_JUMP = 0.5  # rad: a joint turning more than this between waypoints left its IK branch
 
 
 @dataclass(frozen=True)
@@ -122,6 +126,26 @@ def _vertical(model: RobotModel, q: np.ndarray, start: Sequence[float], z: float
     return path
 
 
+def _level(model: RobotModel, q: np.ndarray, start: Sequence[float], end: Sequence[float], yaw0: float,
+           yaw1: float) -> list[np.ndarray] | None:
+    """IK waypoints moving the TCP along the straight line ``start`` -> ``end`` with the tool kept
+    pointing down (its yaw turning from ``yaw0`` to ``yaw1``), or None where a waypoint has no IK or
+    the way collides: an object held between two pads slips when the tool leans, as a joint-space
+    line leans it."""
+    turn = (yaw1 - yaw0 + math.pi) % (2 * math.pi) - math.pi
+    dist = float(np.linalg.norm(np.subtract(end, start)))
+    n = max(1, int(np.ceil(max(dist / LEVEL_STEP, abs(turn) / LEVEL_TURN))))
+    path = [q]
+    for k in range(1, n + 1):
+        u = k / n
+        p = tuple(float(a + (b - a) * u) for a, b in zip(start, end))
+        nxt = model.ik(p, yaw0 + turn * u, seed=path[-1])
+        if nxt is None or np.abs(nxt - path[-1]).max() > LEVEL_JUMP or not model.segment_free(path[-1], nxt):
+            return None
+        path.append(nxt)
+    return path
+
+
 def _solve(model: RobotModel, p: Sequence[float], yaw: float, seed: np.ndarray | None, phase: str) -> np.ndarray:
     q = model.ik(p, yaw, seed=seed)
     if q is None:
@@ -190,8 +214,11 @@ def pick_and_place(arm: Arm, model: RobotModel, spec: ArmSpec, cmd: PickPlace, s
         phase("holding motion")
         rx, ry, rz = cmd.release
         model.believe(cmd.obstacles)  # the target's old place is empty now
-        q_over = _solve(model, (rx, ry, travel), cmd.release_yaw, up[-1], "over the release")
-        carry = _connect(model, up[-1], q_over, "holding motion")
+        carry = _level(model, up[-1], (px, py, travel), (rx, ry, travel), cmd.pick_yaw, cmd.release_yaw)
+        if carry is None:  # no level way: a planned one (the tool may lean on it)
+            q_over = _solve(model, (rx, ry, travel), cmd.release_yaw, up[-1], "over the release")
+            carry = _connect(model, up[-1], q_over, "holding motion")
+        q_over = carry[-1]
         steps += arm.follow(carry, step, spec.carry_accel)
         phase("descend")
         if travel > rz + 1e-4:
