@@ -85,10 +85,12 @@ class ArmDriver:
             if phase == "release":
                 watch.release_point = watch.position()
                 watch.own_friction()
+                self._wake(scene.placed)
 
         with scene.sealed():
             rec = pick_and_place(self.arm, self.model, self.spec, cmd, self._step, watch, on_phase)
         watch.own_friction()
+        self._wake(scene.placed)
         if tilt:
             rec.grasp["tilt_deg"] = tilt
         if self._touched and not rec.failed:
@@ -101,15 +103,22 @@ class ArmDriver:
         return rec, np.asarray(release, float), rec.steps
 
     def _rest_waiting(self) -> None:
-        """Let the waiting objects sleep (resting bodies cost most of a step); one wakes when
-        something touches it, and the picked one is kept awake from its grasp on (the compound
-        never sleeps, as in a drop)."""
+        """Let every object sleep while the arm goes to the pick and carries (resting bodies cost most
+        of a step, a compound of rings on a pole five times the rest); one wakes when something touches
+        it. The picked one is kept awake from its grasp on, the compound from the release on, so that
+        the compound waits for the object as it does for a drop, which comes at once."""
         c = self.scene.client
-        for n in self.scene.waiting:
+        for body in self.scene._bodies.values():
+            if body.uid >= 0:
+                c.changeDynamics(body.uid, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING)
+                c.changeDynamics(body.uid, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
+
+    def _wake(self, names: Sequence[str]) -> None:
+        c = self.scene.client
+        for n in names:
             uid = self.scene._bodies[n].uid
-            if uid >= 0:
-                c.changeDynamics(uid, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING)
-                c.changeDynamics(uid, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
+            c.changeDynamics(uid, -1, activationState=pybullet.ACTIVATION_STATE_WAKE_UP)
+            c.changeDynamics(uid, -1, activationState=pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
 
     def close(self) -> None:
         self.model.close()

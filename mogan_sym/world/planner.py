@@ -15,18 +15,25 @@ from mogan_sym.world import ur10
 if TYPE_CHECKING:
     from mogan_sym.world.robot_model import RobotModel
 
-RESOLUTION = 0.01  # share of the space's extent between collision checks along an edge
+SEED = 1  # OMPL's planners draw their own random numbers: seeded once per process
+_seeded = False
 
 
-def _quiet(ompl_util) -> None:
+def _prepare(ompl_util) -> None:
+    global _seeded
     ompl_util.setLogLevel(ompl_util.LogLevel.LOG_NONE)
+    if not _seeded:
+        ompl_util.RNG.setSeed(SEED)
+        _seeded = True
 
 
 def rrt_connect(model: "RobotModel", q0: np.ndarray, q1: np.ndarray, seconds: float) -> list[np.ndarray] | None:
     """A collision-free joint path from ``q0`` to ``q1`` (waypoints), or None within ``seconds``."""
     from ompl import base as ob, geometric as og, util as ou
 
-    _quiet(ou)
+    from mogan_sym.world.robot_model import CHECK_STEP
+
+    _prepare(ou)
     n = len(ur10.ARM_JOINTS)
     space = ob.RealVectorStateSpace(n)
     bounds = ob.RealVectorBounds(n)
@@ -36,7 +43,8 @@ def rrt_connect(model: "RobotModel", q0: np.ndarray, q1: np.ndarray, seconds: fl
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
     setup.setStateValidityChecker(lambda s: not model.collides([s[j] for j in range(n)]))
-    setup.getSpaceInformation().setStateValidityCheckingResolution(RESOLUTION)
+    # edges are checked as finely as the robot model checks a straight line
+    setup.getSpaceInformation().setStateValidityCheckingResolution(CHECK_STEP / space.getMaximumExtent())
     start, goal = space.allocState(), space.allocState()
     for j in range(n):
         start[j], goal[j] = float(q0[j]), float(q1[j])
@@ -46,4 +54,5 @@ def rrt_connect(model: "RobotModel", q0: np.ndarray, q1: np.ndarray, seconds: fl
         return None
     setup.simplifySolution(min(0.2, seconds))
     path = setup.getSolutionPath()
-    return [np.array([path.getState(i)[j] for j in range(n)]) for i in range(path.getStateCount())]
+    out = [np.array([path.getState(i)[j] for j in range(n)]) for i in range(path.getStateCount())]
+    return out if all(model.segment_free(a, b) for a, b in zip(out, out[1:])) else None
