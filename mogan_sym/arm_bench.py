@@ -216,3 +216,40 @@ def identify(inv: Inventory, scenes: int, objects: int, first_seed: int, latent_
             "centre_error_mm": {"median": round(1000 * float(np.median(centre_err)), 2),
                                 "max": round(1000 * float(np.max(centre_err)), 2)},
             "cpu_seconds_per_scene": round((time.process_time() - t0) / scenes, 3)}
+
+
+# ------------------------------------------------------------------ collapse from depth
+SITE_WINDOW = (-0.25, -0.35, 0.17, 0.35)  # m: the build site's part of the table, short of the inventory area
+
+
+def collapse(inv: Inventory, sequences: int, first_seed: int, length: int = 5) -> dict:
+    """Random drop sequences of the linear set: after every placement, the collapse seen in the depth
+    frame (the compound's boxes before it as belief) against the simulator's E3."""
+    from mogan_sym.actions import Action
+    from mogan_sym.perception.compound import collapse_seen
+    from mogan_sym.world.scene import Scene
+
+    rng = np.random.default_rng(first_seed)
+    pool = [i.name for i in inv.instances("linear")]
+    slot = inv.slots("linear")[0]
+    counts = {"true_positive": 0, "false_positive": 0, "true_negative": 0, "false_negative": 0}
+    misses: list[str] = []
+    for k in range(sequences):
+        names = [str(n) for n in rng.choice(pool, size=length, replace=False)]
+        with Scene(inv, names, seed=first_seed + k) as scene:
+            for name in names:
+                before = np.array([s.aabb for s in scene.snapshot().states]).reshape(-1, 6)
+                pl = scene.place(name, Action(slot))
+                spec = inv.instance(name).spec
+                seen = collapse_seen(scene.render(), before, (slot.x, 0.0, max(spec.width, spec.depth) / 2),
+                                     SITE_WINDOW)
+                key = ("true_" if seen == pl.e3 else "false_") + ("positive" if seen else "negative")
+                counts[key] += 1
+                if seen != pl.e3:
+                    misses.append(f"{'+'.join(scene.placed)} (e3 {pl.e3})")
+                if pl.e3:
+                    break
+    n = sum(counts.values())
+    return {"sequences": sequences, "first_seed": first_seed, "placements": n, **counts,
+            "agreement": round((counts["true_positive"] + counts["true_negative"]) / max(n, 1), 4),
+            "disagreements": misses[:20]}

@@ -136,46 +136,46 @@ class ArmExecutor:
                 compound: Sequence[Sequence[float]] = ()) -> PickPlace:
         """The arm's command placing ``name`` by ``action`` on a compound whose top is predicted at
         ``predicted_top`` (m; its objects' boxes in ``compound``, as planned or observed)."""
-        spec = self.specs[name]
-        arm = self.inventory.arm
-        if not can_execute(self.inventory, spec.kind, action):
-            raise CannotExecute("arm", f"{name}: the arm cannot place a {spec.kind} {action.orientation.value} "
-                                       f"(no regrasp; arm.orientations)")
-        if spec.kind not in arm.grasps:
-            raise MoganError(self.inventory.source, f"arm.grasps: no grasp for kind {spec.kind!r}")
-        g = arm.grasps[spec.kind]
+        g = self._grasp_of(name, action)
         f = self.seen[name]
-        pad = arm.gripper.pad[2]
-        # the pads hang below the palm: the object's top stays under the palm, the pads' bottom over the table
-        pz = max(g.at * f.top, f.top + PALM_GAP - pad, pad + arm.gripper.pad_clearance)
+        pz = self._grasp_height(f, g)
+        yaw, opening, turn = self._pad_line(name, f, g, pz)
+        half = max(f.box[3] - f.box[0], f.box[4] - f.box[1]) / 2
+        release = (action.slot.x, 0.0, predicted_top + self.inventory.physics.release_height + pz)
+        obstacles = tuple(Box.of(o.box) for o in self._waiting_others(name)) + tuple(Box.of(b) for b in compound)
+        return PickPlace((f.centre[0], f.centre[1], pz), _wrap(yaw), opening, f.top, (half, half, f.top / 2),
+                         release, _wrap(yaw + turn), Box.of(f.box), obstacles, self.attach)
+
+    def _grasp_of(self, name: str, action: Action) -> GraspSpec:
+        kind, arm = self.specs[name].kind, self.inventory.arm
+        if not can_execute(self.inventory, kind, action):
+            raise CannotExecute("arm", f"{name}: the arm cannot place a {kind} {action.orientation.value} "
+                                       f"(no regrasp; arm.orientations)")
+        if kind not in arm.grasps:
+            raise MoganError(self.inventory.source, f"arm.grasps: no grasp for kind {kind!r}")
+        return arm.grasps[kind]
+
+    def _grasp_height(self, f: Footprint, g: GraspSpec) -> float:
+        """The TCP's height at the grasp: ``g.at`` of the object's height, the palm over its top and the
+        pads' bottom over the table (the pads hang below the palm)."""
+        gripper = self.inventory.arm.gripper
+        pad = gripper.pad[2]
+        return max(g.at * f.top, f.top + PALM_GAP - pad, pad + gripper.pad_clearance)
+
+    def _pad_line(self, name: str, f: Footprint, g: GraspSpec, pz: float) -> tuple[float, float, float]:
+        """(the pads' line, their opening, the turn of the tool that brings the object back to yaw 0):
+        among the lines the object's symmetry allows, the one whose open pads keep farthest from the
+        other objects."""
+        gripper = self.inventory.arm.gripper
         n = symmetry(self.inventory, g)
         psi = f.yaw(n) if n else 0.0
         lines = ([psi + 2 * math.pi * k / n for k in range(n)] if n
                  else [math.pi * k / CANDIDATE_YAWS for k in range(CANDIDATE_YAWS)])
+        # the object's width over the pads' height, and room each side
+        openings = {y: min(gripper.stroke, f.width(pz - gripper.pad[2], y) + 2 * g.margin) for y in lines}
         others = self._waiting_others(name)
-        grasps = [self._grasp(f, yaw, pz, g) for yaw in lines]
-        yaw, xy, opening, offset = max(grasps, key=lambda gr: self._clearance(gr[1], gr[0], gr[2], others))
-        turn = 0.0 if not n else _nearest_turn(-psi, 2 * math.pi / n)
-        half = max(f.box[3] - f.box[0], f.box[4] - f.box[1]) / 2 + offset  # the hand's box, around the TCP
-        # the object's centre lies ``offset`` behind the TCP along the pad line, turned with the tool
-        rx = action.slot.x + offset * math.cos(yaw + turn)
-        ry = offset * math.sin(yaw + turn)
-        release = (rx, ry, predicted_top + self.inventory.physics.release_height + pz)
-        obstacles = tuple(Box.of(o.box) for o in others) + tuple(Box.of(b) for b in compound)
-        return PickPlace((xy[0], xy[1], pz), _wrap(yaw), opening, f.top, (half, half, f.top / 2),
-                         release, _wrap(yaw + turn), Box.of(f.box), obstacles, self.attach)
-
-    def _grasp(self, f: Footprint, yaw: float, pz: float, g: GraspSpec) -> tuple[float, np.ndarray, float, float]:
-        """(pad line, TCP x-y, opening, TCP's distance from the object's centre) of one grasp along ``yaw``."""
-        arm = self.inventory.arm
-        stroke, pad = arm.gripper.stroke, arm.gripper.pad[2]
-        centre = np.asarray(f.centre)
-        if g.pinch:
-            inner, outer = f.inner(yaw), f.width(pz - pad, yaw) / 2
-            mid = (inner + outer) / 2
-            u = np.array([math.cos(yaw), math.sin(yaw)])
-            return yaw, centre + mid * u, min(stroke, outer - inner + 2 * g.margin), mid
-        return yaw, centre, min(stroke, f.width(pz - pad, yaw) + 2 * g.margin), 0.0
+        yaw = max(lines, key=lambda y: self._clearance(np.asarray(f.centre), y, openings[y], others))
+        return yaw, openings[yaw], (0.0 if not n else _nearest_turn(-psi, 2 * math.pi / n))
 
     def _waiting_others(self, name: str) -> list[Footprint]:
         return [g for n, g in self.seen.items() if n != name] + [g for g in self.others

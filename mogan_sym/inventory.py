@@ -100,15 +100,12 @@ class GraspSpec(_Strict):
     opened ``margin`` wider each side than the width perception measures there. The pad line
     may turn by ``symmetry_deg`` (0: any yaw, the object is round) and by the object's polygon
     (``polygon``: the wall segments' 360 / segments); the release turns the object back to yaw 0
-    modulo the same symmetry. ``pinch``: the pads close across the wall of a ring (one pad in its
-    hole) instead of across its body: a thin ring held by its rim pivots between two pads.
-    ``flip_symmetric``: the object looks the same upside-down, so a down placement is executed upright."""
+    modulo the same symmetry. ``flip_symmetric``: the object looks the same upside-down, so a down placement is executed upright."""
 
     at: Annotated[float, Field(gt=0, le=1)] = 0.5
     margin: Annotated[float, Field(ge=0.005)] = 0.02
     symmetry_deg: Annotated[float, Field(ge=0, le=360)] = 0.0
     polygon: bool = False
-    pinch: bool = False
     flip_symmetric: bool = False
 
 
@@ -227,6 +224,9 @@ class InventoryFile(_Strict):
             for j, member in enumerate(members):
                 if member not in seen:
                     raise ValueError(f"sets.{set_name}[{j}]: unknown object {member!r}")
+        for kind in self.arm.grasps:
+            if kind not in _KINDS:
+                raise ValueError(f"arm.grasps.{kind}: unknown kind (known: {', '.join(_KINDS)})")
         for mode_name, mode in self.modes.items():
             if mode.set not in self.sets:
                 raise ValueError(f"modes.{mode_name}.set: unknown set {mode.set!r}")

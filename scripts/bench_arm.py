@@ -4,6 +4,7 @@ cases against the drop (per case success, failure classes, cost), as JSON.
   python scripts/bench_arm.py reach [--base X Y Z]
   python scripts/bench_arm.py place [--seeds 10] [--cases all] [--attach]
   python scripts/bench_arm.py identify [--scenes 100]
+  python scripts/bench_arm.py collapse [--sequences 100]
 """
 
 from __future__ import annotations
@@ -28,7 +29,10 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 (one sub-command e
     i.add_argument("--scenes", type=int, default=100)
     i.add_argument("--objects", type=int, default=10)
     i.add_argument("--first-seed", type=int, default=1000)
-    for q in (r, p, i):
+    k = sub.add_parser("collapse", help="collapse seen in the depth frame against the simulator's E3 (drop)")
+    k.add_argument("--sequences", type=int, default=100)
+    k.add_argument("--first-seed", type=int, default=2000)
+    for q in (r, p, i, k):
         q.add_argument("--json", help="also write the figures to this file")
     args = ap.parse_args(argv)
 
@@ -42,8 +46,10 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 (one sub-command e
         elif args.what == "place":
             cases = None if args.cases == "all" else args.cases.split(",")
             out = arm_bench.place_cases(inv, cases, range(args.first_seed, args.first_seed + args.seeds), args.attach)
-        else:
+        elif args.what == "identify":
             out = arm_bench.identify(inv, args.scenes, args.objects, args.first_seed)
+        else:
+            out = arm_bench.collapse(inv, args.sequences, args.first_seed)
         text = json.dumps(out, indent=1)
         print(text)
         if args.json:

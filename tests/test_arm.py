@@ -48,6 +48,7 @@ def test_the_park_pose_is_out_of_the_top_cameras_view(inventory, model):
 
 def test_the_planner_goes_around_a_tower_the_straight_line_hits(inventory, model):
     """From over a 0.45 m tower down to a low pick beside it: the straight joint line sweeps through it."""
+    pytest.importorskip("ompl")
     a = model.ik((0.0, 0.0, 0.62), 0.0)
     b = model.ik((0.30, 0.0, 0.05), 0.0)
     model.believe([Box((-0.06, -0.06, 0.0, 0.06, 0.06, 0.45))])
@@ -152,3 +153,60 @@ def test_the_arm_section_leaves_the_inventory_digest_alone(inventory):
     assert isinstance(moved, InventoryFile)
     assert _digest(moved) == inventory.digest
     assert isinstance(inventory, Inventory)
+
+
+@pytest.mark.slow
+def test_a_tallest_plan_executed_by_arm_in_a_sealed_scene_gets_the_drops_verdict(inventory):
+    """The seam: a plan of tallest.yaml (the learned model's order, predicted here by the simulator)
+    executed by arm from depth alone, judged as the drop's execution is."""
+    from pathlib import Path
+
+    from mogan_sym.executor import execute_by_arm
+    from mogan_sym.oracles.sim import SimOracle
+    from mogan_sym.planning.oracle import Query
+    from mogan_sym.planning.spec import load_spec
+    from mogan_sym.verify import execute
+
+    task = load_spec(Path(__file__).resolve().parent.parent / "domains" / "tallest.yaml")
+    oracle = SimOracle(task.inventory, task.objects, seed=task.seed)
+    plan, a = task.root(), task.actions[0]
+    for name in ("cup_6_5", "cup_10_5", "ring_12", "pole", "ball_1"):
+        plan = plan.then(name, a, oracle.predict([Query(plan, name, a)])[0], task.info.identity)
+    oracle.close()
+    drop = execute(task, plan, task.seed)
+    arm, records = execute_by_arm(task, plan, task.seed)
+    assert [r.outcome for r in records] == [PLACED] * 5
+    assert (arm.success, arm.goal_met, arm.promise_kept) == (drop.success, drop.goal_met, drop.promise_kept)
+    assert arm.value == pytest.approx(drop.value, abs=0.01)
+
+
+def test_an_unknown_grasp_kind_is_one_line_naming_the_key(tmp_path):
+    from pathlib import Path
+
+    from mogan_sym.errors import InventoryError
+    from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
+
+    text = Path(DEFAULT_INVENTORY).read_text().replace("    ball: {at: 0.5,", "    bal: {at: 0.5,")
+    (tmp_path / "inv.yaml").write_text(text)
+    with pytest.raises(InventoryError, match=r"arm\.grasps\.bal: unknown kind"):
+        load_inventory(tmp_path / "inv.yaml")
+
+
+def test_a_collapse_is_seen_in_the_depth_frame_and_a_standing_compound_is_not(inventory):
+    from mogan_sym.arm_bench import SITE_WINDOW
+    from mogan_sym.perception.compound import collapse_seen
+
+    slot = _centre(inventory)
+    with Scene(inventory, ["cube", "cube_8_1"], seed=4) as scene:
+        scene.place("cube", slot)
+        before = np.array([s.aabb for s in scene.snapshot().states])
+        scene.place("cube_8_1", slot)
+        assert not collapse_seen(scene.render(), before, (0.0, 0.0, 0.04), SITE_WINDOW)
+        # knock the top cube off onto the table beside the compound
+        c, uid = scene.client, scene._bodies["cube_8_1"].uid
+        c.resetBasePositionAndOrientation(uid, (0.0, 0.16, 0.04), (0, 0, 0, 1))
+        assert collapse_seen(scene.render(), before, (0.0, 0.0, 0.04), SITE_WINDOW)
+        # or the bottom one gone from under its believed top
+        c.resetBasePositionAndOrientation(scene._bodies["cube"].uid, (0.0, -0.2, 0.05), (0, 0, 0, 1))
+        c.resetBasePositionAndOrientation(uid, (-0.12, 0.16, 0.04), (0, 0, 0, 1))
+        assert collapse_seen(scene.render(), before, (0.0, 0.0, 0.04), (-0.25, -0.1, 0.17, 0.1))

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from mogan_sym.perception.camera import DepthFrame
+from mogan_sym.perception.crops import MIN_HEIGHT
 
 MARGIN = 0.003  # m: footprints shrink by at least this much, so that pixels at an edge do not mix neighbours
 SHRINK = 0.15  # ... or by this share of their half extent
@@ -75,3 +76,38 @@ def with_observed_tops(boxes: np.ndarray, tops: list[float | None]) -> np.ndarra
         if t is not None:
             out[j, [2, 5]] += t - out[j, 5]
     return out
+
+
+FALLEN = 0.03  # m: a compound object seen this much lower than believed has fallen
+BESIDE = 0.03  # m: pixels this far outside the compound's footprints lie beside it ...
+BESIDE_PIXELS = 30  # ... and this many of them are an object there
+
+
+def collapse_seen(frame: DepthFrame, boxes: np.ndarray, new: tuple[float, float, float],
+                  site: tuple[float, float, float, float]) -> bool:
+    """Whether the depth frame after a placement shows a collapse: an object of the compound as it
+    stood before (``boxes`` (k, 6), as observed or predicted) now seen ``FALLEN`` lower than its top,
+    or ``BESIDE_PIXELS`` pixels above the table inside ``site`` (xmin, ymin, xmax, ymax) outside the
+    compound's footprints, grown by ``BESIDE`` and by as much as the new object (``new`` = (x, y, half
+    extent), released at x, y) overhangs the top one; on an empty table, outside the new object's.
+    Only depth, the camera and the boxes are used."""
+    boxes = np.asarray(boxes, dtype=float).reshape(-1, 6)
+    pts = DepthFrame(frame.depth, frame.camera).points
+    xy, z = pts[..., :2], pts[..., 2]
+    for b in boxes:
+        half = min(b[3] - b[0], b[4] - b[1]) / 2
+        foot = _inside(xy, b, max(MARGIN, SHRINK * half))
+        if foot.any() and z[foot].max() < b[5] - FALLEN:
+            return True
+    x, y, h = new
+    if len(boxes):
+        top = boxes[int(np.argmax(boxes[:, 5]))]
+        grow = BESIDE + max(0.0, h - min(top[3] - top[0], top[4] - top[1]) / 2)
+        claimed = np.zeros(z.shape, dtype=bool)
+        for b in boxes:
+            claimed |= _inside(xy, b, -grow)
+    else:
+        claimed = _inside(xy, np.array([x - h, y - h, 0.0, x + h, y + h, 0.0]), -BESIDE)
+    fg = (z >= MIN_HEIGHT) & ~claimed & (xy[..., 0] >= site[0]) & (xy[..., 0] <= site[2]) \
+        & (xy[..., 1] >= site[1]) & (xy[..., 1] <= site[3])
+    return int(fg.sum()) >= BESIDE_PIXELS

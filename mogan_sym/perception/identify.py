@@ -59,14 +59,6 @@ class Footprint:
         # the outline peaks at the corners, phi0 = -arg(f) / n, half a face from the face normals
         return float((-np.angle(f) / n - math.pi / n) % (2 * math.pi / n))
 
-    def inner(self, direction: float) -> float:
-        """How far from the centre the object's pixels begin along ``direction`` (a ring's hole; 0 if solid)."""
-        d = self.points[:, :2] - np.asarray(self.centre)
-        along = d[:, 0] * math.cos(direction) + d[:, 1] * math.sin(direction)
-        across = np.abs(-d[:, 0] * math.sin(direction) + d[:, 1] * math.cos(direction))
-        ray = along[(across <= GRID) & (along > 0)]
-        return float(ray.min()) if len(ray) else 0.0
-
     def width(self, height: float, direction: float) -> float:
         """The footprint's extent along the world ``direction`` (rad), over its points at least
         ``height`` above the table (a pole's rod near its top; a ball's full width at its equator)."""

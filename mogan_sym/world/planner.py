@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mogan_sym.errors import MoganError
 from mogan_sym.world import ur10
 
 if TYPE_CHECKING:
@@ -29,7 +30,10 @@ def _prepare(ompl_util) -> None:
 
 def rrt_connect(model: "RobotModel", q0: np.ndarray, q1: np.ndarray, seconds: float) -> list[np.ndarray] | None:
     """A collision-free joint path from ``q0`` to ``q1`` (waypoints), or None within ``seconds``."""
-    from ompl import base as ob, geometric as og, util as ou
+    try:
+        from ompl import base as ob, geometric as og, util as ou
+    except ImportError:
+        raise MoganError("arm", "a path around an obstacle needs OMPL: pip install -e '.[arm]'") from None
 
     from mogan_sym.world.robot_model import CHECK_STEP
 
