@@ -120,7 +120,7 @@ def _vertical(model: RobotModel, q: np.ndarray, start: Sequence[float], z: float
     for k in range(1, n + 1):
         p = (start[0], start[1], start[2] + (z - start[2]) * k / n)
         nxt = model.ik(p, yaw, seed=path[-1])
-        if nxt is None:
+        if nxt is None or np.abs(nxt - path[-1]).max() > LEVEL_JUMP:  # none, or off the branch (a wrist spin)
             raise Fail(NO_IK, "vertical")
         path.append(nxt)
     return path

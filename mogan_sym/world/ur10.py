@@ -25,8 +25,8 @@ ALPHA = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 # link masses (kg) and collision radii (m): the real arm's, rounded
 MASS = (7.778, 12.93, 3.87, 1.96, 1.96, 0.202)
 RADIUS = (0.075, 0.06, 0.05, 0.045, 0.045, 0.045)
-# joint limits (rad) and speed limits (rad/s): +-360 deg on the wrist's last joint, +-180 elsewhere
-LIMIT = (math.pi, math.pi, math.pi, math.pi, math.pi, 2 * math.pi)
+# joint limits (rad): the UR10's +-360 deg, the elbow's +-180 (beyond it the arm meets itself); speeds (rad/s)
+LIMIT = (2 * math.pi, 2 * math.pi, math.pi, 2 * math.pi, 2 * math.pi, 2 * math.pi)
 SPEED = (2.094, 2.094, 3.142, 3.142, 3.142, 3.142)
 TORQUE = (330.0, 330.0, 150.0, 56.0, 56.0, 56.0)  # Nm
 JOINTS = 6
