@@ -189,7 +189,7 @@ def identify(inv: Inventory, scenes: int, objects: int, first_seed: int, latent_
 
     pool = [i.name for i in inv.instances()]
     rng = np.random.default_rng(first_seed)
-    right = total = 0
+    right = total = short = 0  # short: objects left without a group (two touching objects make one)
     wrong: dict[str, int] = {}
     centre_err: list[float] = []
     t0 = time.process_time()
@@ -211,7 +211,9 @@ def identify(inv: Inventory, scenes: int, objects: int, first_seed: int, latent_
                 key = f"{inv.instance(name).spec.name} taken for {inv.instance(nearest).spec.name}"
                 wrong[key] = wrong.get(key, 0) + 1
         total += objects - len(seen)
+        short += objects - len(seen)
     return {"scenes": scenes, "objects": objects, "first_seed": first_seed, "matched": right, "total": total,
+            "unseen": short,
             "accuracy": round(right / max(total, 1), 4), "confusions": wrong,
             "centre_error_mm": {"median": round(1000 * float(np.median(centre_err)), 2),
                                 "max": round(1000 * float(np.max(centre_err)), 2)},
@@ -253,3 +255,34 @@ def collapse(inv: Inventory, sequences: int, first_seed: int, length: int = 5) -
     return {"sequences": sequences, "first_seed": first_seed, "placements": n, **counts,
             "agreement": round((counts["true_positive"] + counts["true_negative"]) / max(n, 1), 4),
             "disagreements": misses[:20]}
+
+
+# ------------------------------------------------------------------ which arm model
+def compare_model(inv: Inventory, urdf: str | None, queries: int = 2000) -> dict:
+    """The arm as we build it (primitive shapes from the UR10's DH parameters) against another URDF
+    (e.g. a packaged UR10 with mesh collisions): load seconds, and the cost of the collision query the
+    motion planner makes most (every link's closest points to a box near the arm), per query."""
+    from mogan_sym.world.client import pybullet, quiet_client
+    from mogan_sym.world.robot_model import urdf_path
+
+    out = {}
+    for name, path in (("ours", urdf_path(inv.arm)), ("other", urdf)):
+        if path is None:
+            continue
+        c = quiet_client()
+        t0 = time.process_time()
+        uid = c.loadURDF(path, (0.0, 0.0, 0.0), useFixedBase=True)
+        load = time.process_time() - t0
+        box = c.createMultiBody(0, c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=(0.05, 0.05, 0.2)),
+                                basePosition=(0.5, 0.3, 0.2))
+        rng = np.random.default_rng(0)
+        revolute = [j for j in range(c.getNumJoints(uid)) if c.getJointInfo(uid, j)[2] == pybullet.JOINT_REVOLUTE][:6]
+        t0 = time.process_time()
+        for _ in range(queries):
+            for j in revolute:
+                c.resetJointState(uid, j, float(rng.uniform(-math.pi, math.pi)))
+            c.getClosestPoints(uid, box, 0.005)
+        out[name] = {"urdf": path, "links": c.getNumJoints(uid), "load_cpu_seconds": round(load, 4),
+                     "query_cpu_ms": round(1000 * (time.process_time() - t0) / queries, 4)}
+        c.disconnect()
+    return out

@@ -109,7 +109,8 @@ class ArmExecutor:
     # ---------------------------------------------------------------- seeing
     def observe(self, frame: DepthFrame, names: Sequence[str] | None = None) -> dict[str, Footprint]:
         """Find ``names`` (default: all objects not yet placed) among the frame's depth groups away
-        from the build site; the footprint of each, by name."""
+        from the build site; the footprint of each, by name (with fewer groups than names, the names
+        matched worst are left out: two objects touching make one group)."""
         from mogan_sym.oracles.crop_features import latents
 
         names = [n for n in (names if names is not None else self.objects)]
@@ -118,8 +119,6 @@ class ArmExecutor:
         away = [k for k, g in enumerate(groups) if math.hypot(g.centre[0], g.centre[1]) > SITE]
         waiting = [groups[k] for k in away]
         self.others = [g for k, g in enumerate(groups) if k not in away]
-        if len(waiting) < len(names):
-            raise MoganError("perception", f"{len(waiting)} objects seen on the table, {len(names)} expected")
         cam = self.inventory.camera
         crops = [crop_one(frame, masks[k], cam.crop_window, cam.crop_size).image for k in away]
         z = latents(np.stack(crops)) if crops else np.zeros((0, 4))
@@ -137,6 +136,8 @@ class ArmExecutor:
         """The arm's command placing ``name`` by ``action`` on a compound whose top is predicted at
         ``predicted_top`` (m; its objects' boxes in ``compound``, as planned or observed)."""
         g = self._grasp_of(name, action)
+        if name not in self.seen:
+            raise MoganError("perception", f"{name} is not among the objects the camera tells apart")
         f = self.seen[name]
         pz = self._grasp_height(f, g)
         yaw, opening, turn = self._pad_line(name, f, g, pz)

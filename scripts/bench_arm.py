@@ -5,6 +5,7 @@ cases against the drop (per case success, failure classes, cost), as JSON.
   python scripts/bench_arm.py place [--seeds 10] [--cases all] [--attach]
   python scripts/bench_arm.py identify [--scenes 100]
   python scripts/bench_arm.py collapse [--sequences 100]
+  python scripts/bench_arm.py model [--urdf PATH]
 """
 
 from __future__ import annotations
@@ -32,7 +33,9 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 (one sub-command e
     k = sub.add_parser("collapse", help="collapse seen in the depth frame against the simulator's E3 (drop)")
     k.add_argument("--sequences", type=int, default=100)
     k.add_argument("--first-seed", type=int, default=2000)
-    for q in (r, p, i, k):
+    m = sub.add_parser("model", help="our primitive-shape UR10 against another URDF: load and collision-query cost")
+    m.add_argument("--urdf", help="another arm's URDF (e.g. a packaged UR10 with mesh collisions)")
+    for q in (r, p, i, k, m):
         q.add_argument("--json", help="also write the figures to this file")
     args = ap.parse_args(argv)
 
@@ -48,8 +51,10 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 (one sub-command e
             out = arm_bench.place_cases(inv, cases, range(args.first_seed, args.first_seed + args.seeds), args.attach)
         elif args.what == "identify":
             out = arm_bench.identify(inv, args.scenes, args.objects, args.first_seed)
-        else:
+        elif args.what == "collapse":
             out = arm_bench.collapse(inv, args.sequences, args.first_seed)
+        else:
+            out = arm_bench.compare_model(inv, args.urdf)
         text = json.dumps(out, indent=1)
         print(text)
         if args.json:

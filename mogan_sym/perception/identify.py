@@ -95,7 +95,8 @@ SCALES = np.array([0.004, 0.004, 0.01])  # m: the descriptor's spread for one ob
 def assign(groups: np.ndarray, refs: np.ndarray, group_latent: np.ndarray | None = None,
            ref_latent: np.ndarray | None = None, latent_scale: float = 1.0) -> list[int]:
     """For each reference (row of ``refs``: an object to find), the index of its group (row of
-    ``groups``), or -1 when there are fewer groups; the assignment of least total distance."""
+    ``groups``), or -1 when there are fewer groups (the references matched worst go without);
+    the assignment of least total distance."""
     cost = np.abs(groups[:, None, :] - refs[None, :, :]) / SCALES
     cost = np.sqrt((cost ** 2).sum(-1))
     if group_latent is not None and ref_latent is not None:
