@@ -143,15 +143,23 @@ def _run_case(inv: Inventory, case: tuple, seed: int, attach: bool) -> dict:
             "drop_cpu_seconds": round(drop_cpu, 3), "drop_steps": ref.steps, "arm": pl.arm.to_dict()}
 
 
-def place_cases(inv: Inventory, cases: Sequence[str] | None, seeds: Sequence[int], attach: bool = False) -> dict:
-    """Every case at every seed; per case its success rate, failure classes, and cost medians."""
+def place_cases(inv: Inventory, cases: Sequence[str] | None, seeds: Sequence[int], attach: bool = False,
+                gear: bool = True) -> dict:
+    """Every case at every seed; per case its success rate, failure classes, and cost medians
+    (``gear=False``: the fingers on motors of their own, without the gear constraint)."""
+    if not gear:
+        from dataclasses import replace as _replace
+
+        arm = inv.arm.model_copy(update={"gripper": inv.arm.gripper.model_copy(update={"gear": False})})
+        inv = _replace(inv, data=inv.data.model_copy(update={"arm": arm}))
     names = list(CASES) if cases is None else list(cases)
     unknown = [c for c in names if c not in CASES]
     if unknown:
         from mogan_sym.errors import MoganError
 
         raise MoganError("--cases", f"unknown case {unknown[0]!r} (known: {', '.join(CASES)})")
-    out: dict = {"grasp": "constraint attach" if attach else "friction", "seeds": list(seeds), "cases": {}}
+    out: dict = {"grasp": "constraint attach" if attach else "friction", "gear": gear, "seeds": list(seeds),
+                 "cases": {}}
     all_runs = []
     for name in names:
         runs = [_run_case(inv, CASES[name], s, attach) for s in seeds]

@@ -23,7 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
-from mogan_sym.actions import Action, Orientation
+from mogan_sym.actions import Action
 from mogan_sym.errors import MoganError
 from mogan_sym.inventory import GraspSpec, Inventory
 from mogan_sym.perception.camera import DepthFrame

@@ -111,7 +111,9 @@ class GraspSpec(_Strict):
 
 class GripperSpec(_Strict):
     """A parallel gripper: two pads (half extents x, y = thickness, z) on prismatic fingers
-    coupled by a gear constraint, each travelling ``stroke`` / 2; the squeeze is force-limited."""
+    coupled by a gear constraint, each travelling ``stroke`` / 2; the squeeze is force-limited.
+    ``gear: false`` drives each finger by its own motor instead (what a URDF's ``mimic`` gives in
+    PyBullet, which ignores it: the benchmark's comparison)."""
 
     stroke: Annotated[float, Field(ge=0.15)] = 0.17
     force: Positive = 10.0
@@ -119,6 +121,7 @@ class GripperSpec(_Strict):
     pad: tuple[Positive, Positive, Positive] = (0.012, 0.006, 0.04)
     pad_friction: Positive = 1.0
     pad_clearance: Annotated[float, Field(ge=0)] = 0.003
+    gear: bool = True
 
 
 class ArmSpec(_Strict):

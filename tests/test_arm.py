@@ -147,7 +147,7 @@ def test_upside_down_only_for_kinds_that_look_the_same_turned_over(inventory):
 
 
 def test_the_arm_section_leaves_the_inventory_digest_alone(inventory):
-    from mogan_sym.inventory import InventoryFile, Inventory, _digest
+    from mogan_sym.inventory import Inventory, InventoryFile, _digest
 
     moved = inventory.data.model_copy(update={"arm": inventory.arm.model_copy(update={"joint_speed": 1.0})})
     assert isinstance(moved, InventoryFile)

@@ -46,10 +46,11 @@ class Arm:
             client.changeDynamics(self.uid, f, lateralFriction=g.pad_friction, spinningFriction=1.0,
                                   jointLowerLimit=0.0, jointUpperLimit=g.stroke / 2)
         left, right = ur10.FINGERS
-        gear = client.createConstraint(self.uid, left, self.uid, right, pybullet.JOINT_GEAR, (0, 1, 0),
-                                       (0, 0, 0), (0, 0, 0))
-        client.changeConstraint(gear, gearRatio=-1, erp=0.2, maxForce=10 * g.force)
-        client.setJointMotorControl2(self.uid, right, pybullet.VELOCITY_CONTROL, targetVelocity=0, force=0)
+        if g.gear:
+            gear = client.createConstraint(self.uid, left, self.uid, right, pybullet.JOINT_GEAR, (0, 1, 0),
+                                           (0, 0, 0), (0, 0, 0))
+            client.changeConstraint(gear, gearRatio=-1, erp=0.2, maxForce=10 * g.force)
+            client.setJointMotorControl2(self.uid, right, pybullet.VELOCITY_CONTROL, targetVelocity=0, force=0)
         self.target = np.array(spec.park, dtype=float)
         self._finger_target = g.stroke / 2
         self._drive(self.target, np.zeros(6))
@@ -73,8 +74,9 @@ class Arm:
 
     def _drive_fingers(self, half: float, force: float) -> None:
         g = self.spec.gripper
-        self.client.setJointMotorControl2(self.uid, ur10.FINGERS[0], pybullet.POSITION_CONTROL,
-                                          targetPosition=half, force=force, maxVelocity=g.speed)
+        for f in ur10.FINGERS if not g.gear else ur10.FINGERS[:1]:  # with the gear the right finger follows
+            self.client.setJointMotorControl2(self.uid, f, pybullet.POSITION_CONTROL, targetPosition=half, force=force,
+                                              maxVelocity=g.speed)
 
     # ---------------------------------------------------------------- primitives
     def follow(self, path: Sequence[np.ndarray], step: Step, accel: float | None = None) -> int:

@@ -13,8 +13,18 @@ from mogan_sym.world import ur10
 from mogan_sym.world.arm import Arm
 from mogan_sym.world.client import pybullet
 from mogan_sym.world.effects import tilt_deg
-from mogan_sym.world.pick_place import (DROPPED, EMPTY, NO_IK, NO_PATH, SLIPPED, TOUCHED, WRONG, ArmRecord,
-                                        PickPlace, pick_and_place)
+from mogan_sym.world.pick_place import (
+    DROPPED,
+    EMPTY,
+    NO_IK,
+    NO_PATH,
+    SLIPPED,
+    TOUCHED,
+    WRONG,
+    ArmRecord,
+    PickPlace,
+    pick_and_place,
+)
 
 if TYPE_CHECKING:
     from mogan_sym.world.scene import Scene

@@ -31,7 +31,9 @@ def _prepare(ompl_util) -> None:
 def rrt_connect(model: "RobotModel", q0: np.ndarray, q1: np.ndarray, seconds: float) -> list[np.ndarray] | None:
     """A collision-free joint path from ``q0`` to ``q1`` (waypoints), or None within ``seconds``."""
     try:
-        from ompl import base as ob, geometric as og, util as ou
+        from ompl import base as ob
+        from ompl import geometric as og
+        from ompl import util as ou
     except ImportError:
         raise MoganError("arm", "a path around an obstacle needs OMPL: pip install -e '.[arm]'") from None
 

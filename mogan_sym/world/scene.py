@@ -1,5 +1,6 @@
 """The simulated table: objects waiting in the inventory area, a top-down depth camera, and
-the kinematic "magic gripper" place action with its measured effects.
+the place action with its measured effects: the kinematic "magic gripper" (the drop, ``place``)
+or the UR10 arm (``place_by_arm``), measured by the same code.
 
 A :class:`Scene` is one PyBullet DIRECT client. Identically built scenes give bit-identical
 results, so every exploration episode builds its own scene from (inventory, objects, seed).
