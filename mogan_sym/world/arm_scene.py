@@ -206,6 +206,11 @@ class _Watch:
         turn = math.degrees(2 * math.acos(min(1.0, abs(dq[3]))))
         return shift <= HELD_SHIFT and turn <= HELD_TURN
 
+    def lost(self) -> bool:
+        c = self.scene.client
+        return self._constraint is None and not any(c.getContactPoints(self.arm.uid, self.uid, f, -1)
+                                                    for f in ur10.FINGERS)
+
     def attach(self) -> None:
         c = self.scene.client
         pos, orn = self._in_hand()

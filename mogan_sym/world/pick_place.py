@@ -102,6 +102,7 @@ class Watch(Protocol):
 
     def grasped(self) -> str | None: ...  # right after the squeeze: None if the pads hold the object, else why not
     def held(self) -> bool: ...  # whether the object still moves with the hand as grasped
+    def lost(self) -> bool: ...  # whether the pads no longer touch it
     def attach(self) -> None: ...  # fix the object to the palm (the constraint option)
     def detach(self) -> None: ...
     def release_offset(self, xy: Sequence[float]) -> float: ...  # m, object centre to the commanded release
@@ -223,8 +224,8 @@ def pick_and_place(arm: Arm, model: RobotModel, spec: ArmSpec, cmd: PickPlace, s
         phase("descend")
         if travel > rz + 1e-4:
             steps += arm.follow(_vertical(model, q_over, (rx, ry, travel), rz, cmd.release_yaw), step, spec.carry_accel)
-        if not watch.held():
-            raise Fail(DROPPED, "descend")
+        if not watch.held():  # fallen from the pads, or moved in them
+            raise Fail(DROPPED if watch.lost() else SLIPPED, "descend")
         offset = watch.release_offset((rx, ry))
         rec.grasp["release_offset"] = round(offset, 4)
         phase("release")
