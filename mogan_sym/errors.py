@@ -14,6 +14,9 @@ class MoganError(Exception):
         self.message = message
         super().__init__(f"{where}: {message}")
 
+    def __reduce__(self):  # a worker process's error reaches the parent as itself (one line, not a broken pool)
+        return type(self), (self.where, self.message)
+
 
 class InventoryError(MoganError):
     """The object inventory cannot be read or asks for an object the builder cannot make."""
