@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import sys
+import time
+from pathlib import Path
 from typing import Callable
 
 from mogan_sym.errors import MoganError
@@ -11,19 +14,48 @@ from mogan_sym.errors import MoganError
 EXIT_CODES = ("exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); "
               "130 interrupted (Ctrl-C)")
 RESUMES = "interrupted: the chunks written so far are kept; re-run the same command to resume"
+_IMPORTED = time.perf_counter()
 
 
-def run_main(main: Callable[[], int], interrupted: str = "interrupted: nothing was finished") -> None:
-    """Run a script's ``main``; a :class:`MoganError` prints one line and exits 2, Ctrl-C prints
-    ``interrupted`` (what the script leaves behind) and exits 130."""
+def process_start() -> float:
+    """The ``time.perf_counter()`` reading at which this process started: a user's wait counts the
+    interpreter and every import (Linux: from /proc; elsewhere: when this module was imported)."""
+    try:
+        ticks = int(Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()[19])
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
+        return time.perf_counter() - (uptime - ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return _IMPORTED
+
+
+def run_main(main: Callable[[], int], interrupted: str = "interrupted: nothing was finished",
+             where: Callable[[], str] | None = None) -> None:
+    """Run a script's ``main``; a :class:`MoganError`, or an exception raised in a user's plugin
+    (:func:`~mogan_sym.planning.plugins.blame`), prints one line and exits 2; Ctrl-C prints
+    ``interrupted`` (what the script leaves behind) and exits 130. With ``where`` (the file the
+    script works on) Ctrl-C prints ``error: WHERE: interrupted (...)`` and the process leaves at
+    once, without tearing down the libraries it loaded (the script's own ``finally`` blocks
+    have run)."""
     try:
         code = main()
     except MoganError as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
     except KeyboardInterrupt:
-        print(interrupted, file=sys.stderr)
-        sys.exit(130)
+        if where is None:
+            print(interrupted, file=sys.stderr)
+            sys.exit(130)
+        print(f"error: {where()}: interrupted ({interrupted})", file=sys.stderr)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    except Exception as e:
+        plugins = sys.modules.get("mogan_sym.planning.plugins")
+        err = plugins.blame(e) if plugins is not None else None
+        if err is None:
+            raise
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
     sys.exit(code)
 
 

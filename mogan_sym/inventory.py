@@ -15,13 +15,13 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from mogan_sym.actions import Action, Orientation, Slot, action_grid
 from mogan_sym.errors import InventoryError
-from mogan_sym.yaml_io import read_yaml
+from mogan_sym.yaml_io import first_error, keys_at, read_yaml, unknown_key
 
 DEFAULT_INVENTORY = Path(__file__).resolve().parent.parent / "domains" / "inventory.yaml"
 
@@ -383,11 +383,13 @@ def _check_scene(inv: InventoryFile) -> None:
 _KINDS = ("pole", "ring", "cup", "ball", "cube")
 
 
-def _one_line(err: ValidationError, raw: dict) -> str:
-    """The first validation error as ``objects[2] (cube).colour_name: unknown key``."""
-    first = err.errors()[0]
+def _one_line(err: ValidationError, raw: dict, model: Any) -> str:
+    """The first validation error of ``model`` (an unknown key before any other) as
+    ``objects[2] (cube).colour_name: unknown key 'colour_name' (did you mean 'colour'?)``."""
+    first = first_error(err)
     parts: list[str] = []
     loc = list(first["loc"])
+    unknown = first["type"] == "extra_forbidden"
     for i, p in enumerate(loc):
         if isinstance(p, int):
             parts.append(f"[{p}]")
@@ -403,8 +405,8 @@ def _one_line(err: ValidationError, raw: dict) -> str:
             parts.append(("." if parts else "") + str(p))
     where = "".join(parts)
     msg = first["msg"]
-    if first["type"] == "extra_forbidden":
-        msg = "unknown key"
+    if unknown:
+        msg = unknown_key(loc[-1], keys_at(model, tuple(loc[:-1])))
     elif first["type"] == "union_tag_invalid":
         msg = f"unknown kind {first.get('ctx', {}).get('tag')!r} (known: {', '.join(_KINDS)})"
         where += ".kind"
@@ -427,7 +429,7 @@ def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:
         first = e.errors()[0]
         if first["type"] == "value_error" and not first["loc"]:
             raise InventoryError(where, str(first["ctx"]["error"])) from None
-        raise InventoryError(where, _one_line(e, raw)) from None
+        raise InventoryError(where, _one_line(e, raw, InventoryFile)) from None
     try:
         _check_buildable(data)
         _check_scene(data)
@@ -449,7 +451,7 @@ def extend_inventory(inv: Inventory, objects: list, where: str, key: str = "defi
         try:
             spec = _OBJECT.validate_python(raw)
         except ValidationError as e:
-            text = _one_line(e, {"objects": [raw]})
+            text = _one_line(e, {"objects": [raw]}, ObjectSpec)
             field, _, msg = text.partition(": ")
             parts = [p for p in field.split(".") if p and p not in _KINDS]
             raise InventoryError(where, f"{'.'.join([label, *parts])}: {msg}" if msg else f"{label}: {text}") from None

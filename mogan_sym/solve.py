@@ -15,10 +15,12 @@ from mogan_sym.closed_loop import SIM, run_closed_loop
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.oracles.sim import ParallelSimOracle, SimOracle
+from mogan_sym.outputs import check_outputs
 from mogan_sym.planning.oracle import Oracle
 from mogan_sym.planning.search import SearchResult, SearchStats, search
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
+from mogan_sym.reporting.text import number, plural
 from mogan_sym.verify import Verification, execute
 
 
@@ -79,7 +81,8 @@ class Report:
     result: SearchResult
     verifications: list[Verification] = field(default_factory=list)
     against_sim: dict | None = None
-    seconds: float = 0.0
+    seconds: float = 0.0  # wall time of the solve (from_start: of the command, its imports included)
+    from_start: bool = False
     loops: list = field(default_factory=list)  # closed-loop runs (one per verification seed), if any
     files: list[Path] = field(default_factory=list)  # pictures and pages written (--render, --report)
 
@@ -149,16 +152,43 @@ def gap(task: Task, measured: float | None, optimum: float | None) -> float | No
 def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
           graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False,
           closed_loop: bool = False, report_dir: str | Path | None = None, planner: str = "search",
-          pddl_dir: str | Path | None = None) -> Report:
+          pddl_dir: str | Path | None = None, started: float | None = None) -> Report:
     """Plan ``task`` with the learned (or ``"sim"``) oracle, verify the plan in PyBullet and write
     what was asked for: ``render`` (top view there, side view beside it), ``graph`` (GraphML, the
     chosen plan marked), ``report_dir`` (an HTML page with its images), ``pddl_dir`` (the learned
-    symbols' domain.pddl and problem.pddl); ``planner``: ``search`` or ``bilevel``."""
-    t0 = time.perf_counter()
+    symbols' domain.pddl and problem.pddl); ``planner``: ``search`` or ``bilevel``. Every output
+    path is checked first (:func:`~mogan_sym.outputs.check_outputs`). ``Report.seconds`` counts
+    from ``started`` (a ``time.perf_counter()``: a script's start, its imports included), else
+    from the call."""
+    t0 = time.perf_counter() if started is None else started
+    check_outputs(render, graph, report_dir, pddl_dir)
     for out in (render, graph):  # where the user asked for files, make room before the work
         if out is not None:
             Path(out).parent.mkdir(parents=True, exist_ok=True)
     oracle = make_oracle(task, oracle_kind)
+    try:
+        report = _solve_with(task, oracle, oracle_kind, verify, render, graph, against_sim, via_up, closed_loop,
+                             report_dir, planner, pddl_dir)
+    finally:  # the simulator's worker processes end with the solve, however it ends (Ctrl-C too)
+        close = getattr(oracle, "close", None)
+        if close is not None:
+            close()
+    report.seconds, report.from_start = time.perf_counter() - t0, started is not None
+    first = report.verifications[0] if report.verifications else None
+    if render is not None and first is not None:
+        from mogan_sym.reporting.pictures import write_render
+
+        report.files += write_render(render, first.pictures, first_plan(report), first.state)
+    if report_dir is not None:
+        from mogan_sym.reporting.html import write_report
+
+        report.files += write_report(report, report_dir)
+    return report
+
+
+def _solve_with(task: Task, oracle: Oracle, oracle_kind: str, verify: bool, render, graph, against_sim: bool,
+                via_up: bool, closed_loop: bool, report_dir, planner: str, pddl_dir) -> Report:
+    """The plan, its files (PDDL, graph) and its verdicts under ``oracle`` (:func:`solve`)."""
     if via_up:
         from mogan_sym.up.engine import solve_with_up  # unified-planning loads only when asked
 
@@ -180,19 +210,6 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     # closed loop with the simulator: the ceiling, its re-plans over the executed scene itself
     judge(report, verify, render is not None or report_dir is not None, against_sim,
           (SIM if oracle_kind == SIM else oracle) if closed_loop else None)
-    close = getattr(oracle, "close", None)
-    if close is not None:
-        close()
-    report.seconds = time.perf_counter() - t0
-    first = report.verifications[0] if report.verifications else None
-    if render is not None and first is not None:
-        from mogan_sym.reporting.pictures import write_render
-
-        report.files += write_render(render, first.pictures, first_plan(report), first.state)
-    if report_dir is not None:
-        from mogan_sym.reporting.html import write_report
-
-        report.files += write_report(report, report_dir)
     return report
 
 
@@ -250,68 +267,92 @@ def judge(report: Report, verify: bool = True, pictures: bool = False, against_s
 def text(report: Report) -> str:
     """The human-readable report."""
     d = report.to_dict()
-    t = report.task
-    lines = [f"task {t.name} ({t.source}): {d['objective']}; {len(t.objects)} objects, {len(t.actions)} actions; "
-             f"oracle {d['oracle']}"]
-    for c in d["constraints"]:
-        lines.append(f"  constraint: {c}")
-    st = d["stats"]
+    lines = _head(report, d)
     if report.result.state is None:
+        st = d["stats"]
         lines.append(f"no plan: {report.result.reason}")
         lines.append(f"  ({st['expanded']} states expanded, {st['generated']} children evaluated, {st['seconds']} s)")
-        return "\n".join(lines)
-    lines.append(f"plan ({d['status']}; {st['expanded']} states expanded, {st['generated']} children evaluated, "
-                 f"{st['oracle_calls']} oracle calls, {st['seconds']} s):")
-    s = report.result.state
+    else:
+        lines += _plan_lines(report, d)
+        if report.verifications:
+            lines += _verification_lines(report)
+        if report.against_sim is not None:
+            lines += _against_sim_lines(report)
+    lines.append(f"total {report.seconds:.2f} s wall" + (" (from the command's start: loading the libraries and the "
+                                                          "model included)" if report.from_start else ""))
+    return "\n".join(lines)
+
+
+def _unit(task: Task) -> str:
+    return task.goal.objective.quantity.unit if task.goal.objective.quantity else ""
+
+
+def _head(report: Report, d: dict) -> list[str]:
+    t = report.task
+    lines = [f"task {t.name} ({t.source}): {d['objective']}; {plural(len(t.objects), 'object')}, "
+             f"{plural(len(t.actions), 'action')}; oracle {d['oracle']}"]
+    return lines + [f"  constraint: {c}" for c in d["constraints"]]
+
+
+def _plan_lines(report: Report, d: dict) -> list[str]:
+    """The plan, step by step, and what it promises."""
+    t, s, st = report.task, report.result.state, d["stats"]
+    lines = [f"plan ({d['status']}; {st['expanded']} states expanded, {st['generated']} children evaluated, "
+             f"{st['oracle_calls']} oracle calls, {st['seconds']} s):"]
     if report.result.up_valid is not None:
         lines.append("  via unified-planning: OneshotPlanner(name='mogan-bfs'); PlanValidator (replays the model's "
                      "effects): " + ("VALID" if report.result.up_valid else "INVALID " + report.result.reason))
     for j, step in enumerate(d["plan"]):
         lines.append(f"  {j + 1}. {step['object']:<10} {step['slot']}/{step['orientation']:<5} "
-                     f"predicted top {s.boxes[j, 5]:.3f} m, p(collapse) {s.p_steps[j]:.2f}")
+                     f"predicted top {number(s.boxes[j, 5])} m, p(collapse) {number(s.p_steps[j], 2)}")
     p = d["predicted"]
-    unit = t.goal.objective.quantity.unit if t.goal.objective.quantity else ""
     lines.append(f"predicted: {t.goal.objective.describe()} -> "
-                 + (f"{p['value']:.3f} {unit}; " if p["value"] is not None else "")
-                 + f"height {p['height']:.3f} m, collapse risk {p['risk']:.2f}")
-    if report.verifications:
-        for v in report.verifications:
-            verdict = "SUCCESS" if v.success else "FAILED (" + "; ".join(v.violated) + ")"
-            val = f"measured {v.value:.3f} {unit} (predicted {v.predicted:.3f}), " if v.value is not None else ""
-            kept = {None: "n/a", True: "yes", False: "NO"}[v.promise_kept]
-            lines.append(f"verified in PyBullet (noise seed {v.seed}): {verdict}; goal met: "
-                         f"{'yes' if v.goal_met else 'NO'}, promise kept: {kept}; {val}height "
-                         f"{v.state.height:.3f} m, {v.visible}/{len(v.state.names)} objects visible from the top")
-            for c in v.constraints:
-                val = "" if c["measured"] is None else f", measured {c['measured']:g} (predicted {c['predicted']:g})"
-                lines.append(f"  constraint {c['constraint']}: {'holds' if c['holds'] else 'FAILS'}{val}")
-        if report.loops:
-            run = report.loops[0]
-            lines.append(f"  closed loop (seed {run.verification.seed}): {run.replans} re-plans, "
-                         f"{run.plan_changes} changed the plan")
-            lines.append("  step object     action       top predicted / observed / measured (m)  p(col)  plan changed")
-            for j, stp in enumerate(run.steps):
-                seen = "hidden" if stp.observed_top is None else f"{stp.observed_top:.3f}"
-                lines.append(f"  {j + 1:>4} {stp.object:<10} {stp.action:<12} {stp.predicted_top:.3f} / {seen:>6} / "
-                             f"{stp.measured_top:.3f}                {stp.p_collapse:.2f}    "
-                             f"{'yes' if stp.plan_changed else 'no'}")
-        else:
-            lines.append("  step object     top pred/meas (m)  bottom pred/meas   max|E1 err|  p(col)  collapsed")
-            for j, stp in enumerate(report.verifications[0].steps):
-                lines.append(f"  {j + 1:>4} {stp.object:<10} {stp.predicted_top:.3f} / {stp.measured_top:.3f}      "
-                             f"{stp.predicted_bottom:.3f} / {stp.measured_bottom:.3f}    {stp.e1_error:.3f}        "
-                             f"{stp.p_collapse:.2f}    {'yes' if stp.collapsed else 'no'}")
-    if report.against_sim is not None:
-        a = report.against_sim
-        if t.goal.objective.quantity is None:
-            lines.append(f"against the simulator's own search ({a['status']}, {a['seconds']} s): "
-                         f"{'a plan exists' if a['feasible'] else 'no plan found'} (no objective to compare)")
-        else:
-            verdict = {None: "optimal: unknown", True: "optimal: yes", False: "optimal: NO"}[a["optimal"]]
-            if a["optimum_holds"] is False:
-                verdict += " (the simulator's optimum does not hold under the verification seeds)"
-            lines.append(f"against the simulator's own search ({a['status']}, {a['seconds']} s): optimum "
-                         f"{a['optimum']}, gap {a['gap']} (measured value short of the optimum); {verdict} "
-                         f"(tolerance {t.goal.objective.tolerance:g} {unit})")
-    lines.append(f"total {report.seconds:.2f} s")
-    return "\n".join(lines)
+                 + (f"{number(p['value'])} {_unit(t)}; " if p["value"] is not None else "")
+                 + f"height {number(p['height'])} m, collapse risk {number(p['risk'], 2)}")
+    return lines
+
+
+def _verification_lines(report: Report) -> list[str]:
+    """Each verification's verdict and constraints, then the first one's (or the closed loop's) steps."""
+    unit, lines = _unit(report.task), []
+    for v in report.verifications:
+        verdict = "SUCCESS" if v.success else "FAILED (" + "; ".join(v.violated) + ")"
+        val = f"measured {number(v.value)} {unit} (predicted {number(v.predicted)}), " if v.value is not None else ""
+        kept = {None: "n/a", True: "yes", False: "NO"}[v.promise_kept]
+        lines.append(f"verified in PyBullet (noise seed {v.seed}): {verdict}; goal met: "
+                     f"{'yes' if v.goal_met else 'NO'}, promise kept: {kept}; {val}height "
+                     f"{number(v.state.height)} m, {v.visible}/{len(v.state.names)} objects visible from the top")
+        for c in v.constraints:
+            val = "" if c["measured"] is None else (f", measured {c['measured'] + 0.0:g} "
+                                                    f"(predicted {c['predicted'] + 0.0:g})")
+            lines.append(f"  constraint {c['constraint']}: {'holds' if c['holds'] else 'FAILS'}{val}")
+    if report.loops:
+        run = report.loops[0]
+        lines.append(f"  closed loop (seed {run.verification.seed}): {run.replans} re-plans, "
+                     f"{run.plan_changes} changed the plan")
+        lines.append("  step object     action       top predicted / observed / measured (m)  p(col)  plan changed")
+        for j, stp in enumerate(run.steps):
+            seen = "hidden" if stp.observed_top is None else number(stp.observed_top)
+            lines.append(f"  {j + 1:>4} {stp.object:<10} {stp.action:<12} {number(stp.predicted_top)} / {seen:>6} / "
+                         f"{number(stp.measured_top)}                {number(stp.p_collapse, 2)}    "
+                         f"{'yes' if stp.plan_changed else 'no'}")
+        return lines
+    lines.append("  step object     top pred/meas (m)  bottom pred/meas   max|E1 err|  p(col)  collapsed")
+    for j, stp in enumerate(report.verifications[0].steps):
+        lines.append(f"  {j + 1:>4} {stp.object:<10} {number(stp.predicted_top)} / {number(stp.measured_top)}      "
+                     f"{number(stp.predicted_bottom)} / {number(stp.measured_bottom)}    {number(stp.e1_error)}        "
+                     f"{number(stp.p_collapse, 2)}    {'yes' if stp.collapsed else 'no'}")
+    return lines
+
+
+def _against_sim_lines(report: Report) -> list[str]:
+    t, a = report.task, report.against_sim
+    if t.goal.objective.quantity is None:
+        return [f"against the simulator's own search ({a['status']}, {a['seconds']} s): "
+                f"{'a plan exists' if a['feasible'] else 'no plan found'} (no objective to compare)"]
+    verdict = {None: "optimal: unknown", True: "optimal: yes", False: "optimal: NO"}[a["optimal"]]
+    if a["optimum_holds"] is False:
+        verdict += " (the simulator's optimum does not hold under the verification seeds)"
+    return [f"against the simulator's own search ({a['status']}, {a['seconds']} s): optimum "
+            f"{a['optimum']}, gap {a['gap']} (measured value short of the optimum); {verdict} "
+            f"(tolerance {t.goal.objective.tolerance:g} {_unit(t)})"]

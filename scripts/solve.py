@@ -20,7 +20,9 @@ import argparse
 import json
 import sys
 
-from mogan_sym.cli import run_main
+from mogan_sym.cli import process_start, run_main
+
+SPEC = "solve.py"  # what an interrupt names: the spec, once the arguments are read
 
 
 def main() -> int:
@@ -49,7 +51,12 @@ def main() -> int:
     ap.add_argument("--closed-loop", action="store_true",
                     help="execute one placement at a time, look with the depth camera, re-plan the rest")
     args = ap.parse_args()
+    global SPEC
+    SPEC = args.spec
 
+    from mogan_sym.outputs import check_outputs
+
+    check_outputs(render=args.render, graph=args.graph, report_dir=args.report, pddl_dir=args.pddl)
     from mogan_sym.planning.plugins import load_plugin
     from mogan_sym.planning.spec import load_spec  # no torch, PyG or PyBullet: a spec error is fast
 
@@ -58,13 +65,14 @@ def main() -> int:
     task = load_spec(args.spec)
     if args.seed is not None:
         task = task.with_seed(args.seed)
-    from mogan_sym.solve import solve, text
     if args.render and args.no_verify:
         print("note: --render shows the compound the verification builds; with --no-verify nothing is built",
               file=sys.stderr)
+    print(f"{task.source}: loading the model and the simulator (torch, PyG, PyBullet) ...", file=sys.stderr, flush=True)
+    from mogan_sym.solve import solve, text
     report = solve(task, args.oracle, verify=not args.no_verify, render=args.render, graph=args.graph,
                    against_sim=args.against_sim, via_up=args.up, closed_loop=args.closed_loop, report_dir=args.report,
-                   planner=args.planner, pddl_dir=args.pddl)
+                   planner=args.planner, pddl_dir=args.pddl, started=process_start())
     for path in report.files:
         print(f"wrote {path}", file=sys.stderr)
     if args.json:
@@ -77,4 +85,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    run_main(main, "interrupted: the search or verification was stopped; no plan was reported")
+    run_main(main, "the search or verification was stopped; no plan was reported", where=lambda: SPEC)

@@ -1,5 +1,5 @@
-"""Every user mistake a new user made (issue "users"): one line on stderr naming the file and the
-key, exit code 2, no traceback -- through scripts/solve.py, before any simulation."""
+"""The mistakes new users make: one line on stderr naming the file and the key, exit code 2, no
+traceback -- through scripts/solve.py, before the model or the simulator loads."""
 
 from __future__ import annotations
 
@@ -34,6 +34,19 @@ def _inverted(tmp: Path) -> Path:
     return _spec(tmp, inventory="inv.yaml")
 
 
+def _misspelt_inventory(tmp: Path) -> Path:
+    inv = yaml.safe_load(yaml.safe_dump(INVENTORY))
+    inv["physcs"] = inv.pop("physics")
+    (tmp / "inv.yaml").write_text(yaml.safe_dump(inv))
+    return _spec(tmp, inventory="inv.yaml")
+
+
+def _typo(tmp: Path) -> Path:
+    p = tmp / "spec.yaml"
+    p.write_text("objcts: [pole, ring_12]\nobjective: {maximize: height}\n")
+    return p
+
+
 CASES = {
     "binary file": (lambda t: _raw(t, bytes(range(256)) * 8), "spec.yaml: not a text file"),
     "deep nesting": (lambda t: _raw(t, b"objects: " + b"[" * 3000 + b"]" * 3000), "nested too deeply"),
@@ -55,7 +68,36 @@ CASES = {
                          "objective.maximize: unknown quantity 'resting'"),
     "range no object set can reach": (lambda t: _spec(t, constraints=[{"quantity": "height", "min": 2.0}]),
                                       "constraints[0].min: 2 m is outside what these objects allow"),
+    # a misspelt key is named, with the key it was meant to be (the key it leaves missing is not the mistake)
+    "misspelt key": (_typo, "spec.yaml: objcts: unknown key 'objcts' (did you mean 'objects'?)"),
+    "misspelt budget key": (lambda t: _spec(t, budget={"improve_expansion": 10}),
+                            "budget.improve_expansion: unknown key 'improve_expansion' (did you mean "
+                            "'improve_expansions'?)"),
+    "misspelt inventory key": (_misspelt_inventory, "inv.yaml: physcs: unknown key 'physcs' (did you mean 'physics'?)"),
+    "misspelt object key": (lambda t: _spec(t, define=[{**BALL, "name": "b", "colr": [1, 0, 0, 1]}], objects=["pole", "b"]),
+                            "define[0] (b).colr: unknown key 'colr' (did you mean 'colour'?)"),
+    "closest below zero": (lambda t: _spec(t, objective={"closest": "height", "value": -0.5}),
+                           "objective.value: -0.5 m is below 0, and height is never negative"),
+    # what the inventory's shapes alone rule out is refused before the model loads: only rings and cups
+    # have an opening for something to pass into or over (a pole's plate and a cube enclose nothing)
+    "occluding more than the rings": (lambda t: _spec(t, objects=["pole", "ring_12", "cube"],
+                                                      constraints=[{"quantity": "occluding", "min": 2}]),
+                                      "constraints[0].min: 2 objects is outside what these objects allow for "
+                                      "occluding (0.000 to 1.000)"),
+    "three balls inside nothing": (lambda t: _spec(t, objects=["cube", "ball_1", "ball_2", "ball_3"],
+                                                   constraints=[{"quantity": "occluded", "min": 3}]),
+                                   "constraints[0].min: 3 objects is outside what these objects allow for occluded"),
+    "in a solid object": (lambda t: _spec(t, objects=["cube", "ball_1"], constraints=[{"in": ["ball_1", "cube"]}]),
+                          "constraints[0].in.container: ball_1 (0.05 m across) cannot go inside cube: it is solid"),
 }
+
+
+def _one_line_before_the_model(r: subprocess.CompletedProcess, where: Path | str, expected: str) -> None:
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
+    assert r.stderr.startswith(f"error: {where}"), r.stderr
+    assert expected in r.stderr, r.stderr
+    assert "pybullet build time" not in r.stderr + r.stdout  # refused before torch, PyG and PyBullet load
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -64,11 +106,23 @@ def test_bad_input_is_one_line_exit_2(tmp_path, case):
     spec = make(tmp_path)
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "solve.py"), str(spec)], capture_output=True,
                        text=True, cwd=tmp_path, timeout=60)
-    assert r.returncode == 2, r.stderr
-    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
-    assert r.stderr.startswith(f"error: {spec}") or r.stderr.startswith(f"error: {tmp_path}"), r.stderr
-    assert expected in r.stderr, r.stderr
-    assert "pybullet build time" not in r.stderr + r.stdout
+    where = spec if r.stderr.startswith(f"error: {spec}") else tmp_path
+    _one_line_before_the_model(r, where, expected)
+
+
+@pytest.mark.parametrize("flag, path, expected", [
+    ("--report", "taken", "taken: --report: is a file; --report names a folder"),
+    ("--render", "taken/out.png", "taken/out.png: --render: taken is a file, not a folder"),
+    ("--graph", "taken/deeper/g.graphml", "taken/deeper/g.graphml: --graph: taken is a file, not a folder"),
+    ("--pddl", "taken", "taken: --pddl: is a file; --pddl names a folder"),
+    ("--render", ".", ".: --render: is a folder; --render names a file"),
+])
+def test_an_output_that_cannot_be_written_is_refused_before_the_solve(tmp_path, flag, path, expected):
+    (tmp_path / "taken").write_text("a file the user has")
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "solve.py"), str(ROOT / "domains" / "tallest.yaml"),
+                        flag, path], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    _one_line_before_the_model(r, path, expected)
+    assert (tmp_path / "taken").read_text() == "a file the user has"
 
 
 @pytest.mark.parametrize("script", ["calibrate.py", "fit_noise.py"])

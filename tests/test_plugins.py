@@ -66,3 +66,22 @@ def test_broken_plugins_are_one_line(tmp_path, body, message):
     r = _solve(tmp_path, "spec.yaml")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, r.stderr
     assert r.stderr.startswith("error: spec.yaml: ") and message in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("method", ["value", "bounds"])
+def test_a_plugin_that_fails_in_the_search_is_one_line_naming_it(tmp_path, method):
+    body = {"value": "        return 1.0 / 0.0", "bounds": "        raise KeyError('no such sensor')"}
+    (tmp_path / "boom.py").write_text(
+        "from mogan_sym.planning import Quantity, register_quantity\n\n\n@register_quantity\nclass Boom(Quantity):\n"
+        "    name = 'boom'\n\n    def value(self, s):\n" + (body["value"] if method == "value" else "        return 1.0")
+        + "\n\n    def bounds(self, s, reach):\n" + (body["bounds"] if method == "bounds" else "        return 0.0, 1.0")
+        + "\n")
+    (tmp_path / "spec.yaml").write_text("plugins: [boom.py]\nobjects: [cube, ring_12]\nobjective: {maximize: boom}\n")
+    r = _solve(tmp_path, "spec.yaml")
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    expected = {"value": "error: boom.py: line 9: Boom.value (quantity 'boom') raised ZeroDivisionError: float "
+                         "division by zero",
+                "bounds": "error: boom.py: line 12: Boom.bounds (quantity 'boom') raised KeyError: 'no such sensor'"}
+    assert last == expected[method], r.stderr
+    assert r.stderr.count("error:") == 1

@@ -5,16 +5,16 @@ plan is marked in the search graph."""
 
 from __future__ import annotations
 
-from dataclasses import replace
 from html.parser import HTMLParser
 from pathlib import Path
 
 import html5lib
+import numpy as np
 import networkx as nx
 import pytest
 
 from mogan_sym.planning.spec import load_spec
-from mogan_sym.reporting.pictures import side_path
+from mogan_sym.outputs import side_path
 from mogan_sym.solve import solve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,9 +36,7 @@ class _Refs(HTMLParser):
 
 @pytest.mark.parametrize("path", DOMAINS, ids=lambda p: p.stem)
 def test_side_view_frames_the_compound_and_the_report_validates(path, tmp_path):
-    task = load_spec(path)
-    task = replace(task, budget=replace(task.budget, improve_seconds=min(task.budget.improve_seconds or 1.0, 1.0)))
-    report = solve(task, render=tmp_path / "out.png", report_dir=tmp_path / "report")
+    report = solve(load_spec(path), render=tmp_path / "out.png", report_dir=tmp_path / "report")
     v = report.verifications[0]
     side = v.pictures.sides[-1]
     masks = side.masks()
@@ -71,3 +69,55 @@ def test_the_chosen_plan_is_marked_in_the_graph(tmp_path):
     assert max(chosen, key=lambda d: d["size"])["plan"] == " ".join(
         f"{s['object']}@{s['slot']}/{s['orientation']}" for s in report.result.plan)
     assert sum(d["chosen"] for _, _, d in g.edges(data=True)) == len(report.result.plan)
+
+
+def _executed(spec: dict, order: list[str]):
+    """``order`` replayed by the simulator oracle as a plan, executed once in PyBullet with pictures."""
+    from mogan_sym.oracles.sim import SimOracle
+    from mogan_sym.planning.spec import task_from_dict
+    from mogan_sym.symbols.bilevel import replay
+    from mogan_sym.verify import execute
+
+    task = task_from_dict(spec, "case.yaml")
+    plan = replay(task, SimOracle(task.inventory, task.objects, seed=task.seed), [(n, task.actions[0]) for n in order])[-1]
+    return plan, execute(task, plan, seed=1000, pictures=True)
+
+
+def test_the_side_view_marks_a_collapse_and_what_was_never_placed():
+    from mogan_sym.reporting.pictures import COLLAPSED, side_labels, side_view
+
+    plan, v = _executed({"objects": ["ball_1", "cube", "ring_12"]}, ["ball_1", "cube", "ring_12"])
+    assert v.state.collapsed and v.state.size == 2  # the cube topples off the ball; the ring is never placed
+    side = v.pictures.sides[-1]
+    labels = [text for text, *_ in side_labels(side, plan, v.state, plan.size)]
+    assert labels[1].endswith(": collapsed") and labels[2] == "ring_12 (not placed)", labels
+    framed = (np.asarray(side_view(side, plan, v.state)) == COLLAPSED).all(axis=2)
+    assert framed[0].all() and framed[-1].all() and framed[:, 0].all()  # a red frame around the picture
+    fine, w = _executed({"objects": ["cube", "ring_12"]}, ["cube", "ring_12"])
+    assert not (np.asarray(side_view(w.pictures.sides[-1], fine, w.state)) == COLLAPSED).all(axis=2)[0].any()
+
+
+def test_the_top_view_of_a_tall_tower_keeps_every_label_inside():
+    from mogan_sym.reporting.pictures import top_labels, top_view
+
+    order = ["cup_6_5", "cup_10_5", "ring_12", "pole", "ball_1"]  # 42 cm: its top leaves the camera's view
+    _, v = _executed({"objects": order}, order)
+    assert ("ball_1 (partly out of view)" in [t for t, _, _ in top_labels(v.pictures.top, v.state.names)])
+    img = np.asarray(top_view(v.pictures.top, v.state.names))
+    white = (img == 255).all(axis=2)  # label boxes are the only pure white in the picture
+    assert white.any() and not (white[0].any() or white[-1].any() or white[:, 0].any() or white[:, -1].any())
+
+
+def test_a_report_without_objective_says_so_and_shows_each_step_collapsed_or_not(tmp_path):
+    from mogan_sym.planning.spec import task_from_dict
+    from mogan_sym.solve import text
+
+    task = task_from_dict({"objects": ["cube", "ring_12"], "constraints": [{"first": "cube"}]}, "safe.yaml")
+    report = solve(task, report_dir=tmp_path / "report")
+    page = (tmp_path / "report" / "index.html").read_text()
+    assert "None" not in page and "<th>collapsed</th>" in page
+    assert page.count('<span class="good">no</span>') == len(report.result.plan)  # no step collapsed
+    out = text(report)
+    assert "2 objects, 1 action;" in out
+    report.verifications[0].steps[0].measured_bottom = -0.0002  # a box a hair under the table
+    assert "-0.000" not in text(report) and " 0.000" in text(report)

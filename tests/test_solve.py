@@ -4,8 +4,11 @@ PyBullet, and within tolerance of the simulator oracle's own optimum."""
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -72,3 +75,66 @@ def test_solve_closed_loop_json_reports_each_step():
     assert loop["replans"] == len(d["plan"]) - 1
     assert abs(loop["steps"][0]["observed_top"] - loop["steps"][0]["measured_top"]) < 0.003
     assert d["verified"]["success"] and d["verified"]["promise_kept"]
+
+
+def test_every_shipped_spec_budgets_in_states_not_seconds():
+    # a wall-clock budget gives another plan on a slower or busier machine; seconds stay a user's cap
+    for path in DOMAINS:
+        b = load_spec(path).budget
+        assert b.improve_seconds is None, path.name
+
+
+def test_the_bridge_gives_the_same_plan_on_three_runs():
+    from mogan_sym.solve import make_oracle, plan
+
+    task = load_spec(ROOT / "domains" / "bridge.yaml")
+    plans = [plan(task, make_oracle(task)).plan for _ in range(3)]
+    assert plans[0] and plans[1] == plans[0] and plans[2] == plans[0]
+
+
+def _started(args: list[str], cwd: Path | None = None) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=cwd, start_new_session=True)
+
+
+def test_the_loading_line_comes_before_the_slow_imports_and_the_total_counts_them():
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-X", "importtime", str(ROOT / "scripts" / "solve.py"),
+                        str(ROOT / "domains" / "occluded.yaml"), "--no-verify", "--json"], capture_output=True,
+                       text=True)
+    wall = time.perf_counter() - t0
+    assert r.returncode == 0, r.stderr
+    lines = r.stderr.splitlines()
+    loading = next(i for i, line in enumerate(lines) if "loading the model" in line)
+    torch = next(i for i, line in enumerate(lines) if line.rstrip().endswith("| torch"))
+    assert loading < torch  # said at once, before torch, PyG and PyBullet load
+    seconds = json.loads(r.stdout)["seconds"]
+    assert 0.7 * wall < seconds < wall, (seconds, wall)  # the wall time from the start, the imports included
+
+
+SLOW = ("import time\nfrom pathlib import Path\nfrom mogan_sym.planning import Quantity, register_quantity\n\n\n"
+        "@register_quantity\nclass Slow(Quantity):\n    name = 'slow'\n\n    def value(self, s):\n        return 0.0\n\n"
+        "    def bounds(self, s, reach):\n        Path('searching').touch()\n        time.sleep(0.05)\n"
+        "        return 0.0, 1.0\n")
+
+
+@pytest.mark.parametrize("when", ["importing", "searching"])
+def test_ctrl_c_leaves_within_a_second_with_one_error_line(tmp_path, when):
+    (tmp_path / "slow.py").write_text(SLOW)
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("plugins: [slow.py]\nobjects: [cube, ring_12, cup_10_5, ball_1]\nobjective: {maximize: slow}\n")
+    p = _started([str(ROOT / "scripts" / "solve.py"), str(spec)], cwd=tmp_path)
+    if when == "importing":
+        assert "loading the model" in p.stderr.readline()
+        time.sleep(0.5)  # torch is loading
+    else:
+        deadline = time.perf_counter() + 120
+        while not (tmp_path / "searching").exists() and time.perf_counter() < deadline:
+            time.sleep(0.05)
+    t0 = time.perf_counter()
+    os.killpg(p.pid, signal.SIGINT)  # what Ctrl-C at a terminal does
+    _, err = p.communicate(timeout=30)
+    assert time.perf_counter() - t0 < 1.0
+    assert p.returncode == 130, err
+    assert err.strip().splitlines()[-1].startswith(f"error: {spec}: interrupted"), err
+    assert "Traceback" not in err

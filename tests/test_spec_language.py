@@ -118,3 +118,59 @@ def test_example_sentences_solve_and_verify(domain):
     if domain != "cube_bottom":
         assert all(c["measured"] is not None for c in checks)  # the measured quantity is shown
     assert "constraint " in text(report) and "holds" in text(report)
+
+
+def test_on_is_read_unquoted(tmp_path):
+    # YAML 1.1 reads a bare `on` (like yes / no / off) as a boolean: the key of the README's example
+    spec = tmp_path / "on.yaml"
+    spec.write_text("objects: [cup_7_5, cup_10_5, ball_1]\nuse_all: yes\nconstraints:\n  - {on: [cup_10_5, cup_7_5]}\n")
+    task = load_spec(spec)
+    (c,) = task.goal.constraints
+    assert c.describe() == "cup_10_5 directly on cup_7_5" and task.goal.use_all is True
+
+
+CUPS = ["cup_10_5", "cup_7_5"]
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_in_equals_brute_force(seed):
+    rng = random.Random(2000 + seed)
+    container = rng.choice(CUPS)
+    inner = rng.choice([n for n in POOL if n in ("ball_1", "ball_2", "cup_7_5") and n != container])
+    rest = rng.sample([n for n in POOL if n not in (container, inner)], rng.randint(1, 2))
+    objective = rng.choice([{"maximize": "height"}, {"minimize": "height"}, {"maximize": "visible"}, None])
+    spec = {"objects": [container, inner, *rest], "use_all": rng.random() < 0.6,
+            "constraints": [{"in": [inner, container]}]}
+    if objective:
+        spec["objective"] = objective
+    task, oracle, r = run(spec)
+    best, _ = brute_force(task, oracle)
+    if best is None:
+        assert r.status == "no-plan", (spec, r.plan)
+    else:
+        assert r.status == "optimal" and r.score == pytest.approx(best), (spec, r.plan)
+        assert task.goal.accepts(r.state)
+        assert r.state.index(inner) > r.state.index(container)
+
+
+IN_TASK = {"objects": ["cube", "cup_10_5", "ball_1"], "use_all": False, "objective": {"maximize": "height"},
+           "constraints": [{"in": ["ball_1", "cup_10_5"]}]}
+
+
+def test_in_reaches_unified_planning_and_the_pddl(tmp_path):
+    from mogan_sym.solve import make_oracle, solve
+    from mogan_sym.symbols.bilevel import replay
+    from mogan_sym.symbols.domain import build
+    from mogan_sym.symbols.effects import discover
+    from tests.test_symbols import _fd
+
+    task = task_from_dict(IN_TASK, "in.yaml")
+    # the tallest plan without the constraint does not put the ball in the cup
+    free = solve(task_from_dict({**IN_TASK, "constraints": []}, "free.yaml"), verify=False)
+    assert not task.goal.constraints[0].holds(free.result.state)
+    report = solve(task, verify=False, via_up=True)
+    assert report.result.up_valid and task.goal.accepts(report.result.state)
+    oracle = make_oracle(task)
+    sp = build(discover(task, oracle))
+    steps = sp.steps(_fd(sp.problem))
+    assert task.goal.constraints[0].holds(replay(task, oracle, steps)[-1]), steps

@@ -336,7 +336,8 @@ class OnParams(BaseModel):
 @register_constraint
 class On(Constraint):
     """``{on: [A, B]}`` (or ``{on: {object: A, support: B}}``): A is placed after B and rests
-    directly on B's top (within 1 cm, footprints overlapping)."""
+    directly on B's top (within 1 cm, footprints overlapping, nothing between: a ball in a cup that
+    stands on B is in the cup, not on B)."""
 
     name = "on"
     Params = OnParams
@@ -359,6 +360,55 @@ class On(Constraint):
 
     def describe(self) -> str:
         return f"{self.params.object} directly on {self.params.support}"
+
+
+class InParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    object: str
+    container: str
+
+    @model_validator(mode="before")
+    @classmethod
+    def _pair(cls, v):
+        if isinstance(v, (list, tuple)) and len(v) == 2:
+            return {"object": v[0], "container": v[1]}
+        return v
+
+
+@register_constraint
+class In(Constraint):
+    """``{in: [A, B]}`` (or ``{in: {object: A, container: B}}``): A is placed after B and is inserted
+    inside it (its sides within B's, its top below B's top: a ball in a cup, a cup in a larger cup,
+    a thin ring in a ring's hole; inside a cup nested in B counts)."""
+
+    name = "in"
+    Params = InParams
+
+    def check(self) -> list[tuple[str, str]]:
+        p = self.params
+        out = unknown_names((p.object,), self.task, "object") + unknown_names((p.container,), self.task, "container")
+        if out:
+            return out
+        if p.object == p.container:
+            return [("container", "an object cannot be inside itself")]
+        a, b = self.task.sizes[p.object], self.task.sizes[p.container]
+        if b.opening <= a.narrowest:
+            what = (f"its opening is {b.opening:g} m" if b.opening else
+                    "it is solid (only cups and rings hold objects)")
+            return [("container", f"{p.object} ({a.narrowest:g} m across) cannot go inside {p.container}: {what}")]
+        return []
+
+    def names(self) -> tuple[str, ...]:
+        return self.params.object, self.params.container
+
+    def holds(self, s: State) -> bool:
+        return pr.inside(s, self.params.object, self.params.container)
+
+    def possible(self, s: State, reach: Reach) -> bool:
+        return self.params.object not in s.names or self.holds(s)  # a placed object's effects do not change
+
+    def describe(self) -> str:
+        return f"{self.params.object} in {self.params.container}"
 
 
 class OrderParams(BaseModel):

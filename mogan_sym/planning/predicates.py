@@ -9,6 +9,9 @@ the objects below it by the effects of the placement that put it there.
 * encloses(j, i): all four rays met i, j's faces lie outside i's (E2 > tol), and j's bottom is
   below i's top: a ring over a pole, an upside-down cup over a cube.
 * resting_on(j, i): j's bottom within ``tol`` of i's top, and their x-y boxes overlap.
+* directly_on(j, i): resting on i with nothing between: no object placed before j stands on i's
+  top (or higher) under j and rises above i's top (a ball in a cup that stands on a cube is in the
+  cup, not on the cube, though its bottom may lie within ``tol`` of the cube's top).
 """
 
 from __future__ import annotations
@@ -47,6 +50,14 @@ def resting_on(s: State, j: int, i: int, tol: float = REST_TOL) -> bool:
     return abs(s.boxes[j, 2] - s.boxes[i, 5]) <= tol and xy_overlap(s.boxes[j], s.boxes[i])
 
 
+def directly_on(s: State, j: int, i: int, tol: float = REST_TOL) -> bool:
+    if not resting_on(s, j, i, tol):
+        return False
+    top = s.boxes[i, 5]
+    return not any(s.boxes[k, 2] >= top - tol and s.boxes[k, 5] > top + tol and xy_overlap(s.boxes[k], s.boxes[j])
+                   for k in range(j) if k != i)
+
+
 def height(s: State) -> float:
     return s.height
 
@@ -73,11 +84,20 @@ def covered(s: State, i: int, opaque: list[bool] | None = None, margin: float = 
 
 
 def rests_on(s: State, a: str, b: str, tol: float = REST_TOL) -> bool:
-    """Object ``a`` was placed after ``b`` and rests directly on its top."""
+    """Object ``a`` was placed after ``b`` and rests directly on its top (:func:`directly_on`)."""
     if a not in s.names or b not in s.names:
         return False
     ia, ib = s.index(a), s.index(b)
-    return ia > ib and resting_on(s, ia, ib, tol)
+    return ia > ib and directly_on(s, ia, ib, tol)
+
+
+def inside(s: State, a: str, b: str) -> bool:
+    """Object ``a`` was placed after ``b`` and is inserted inside it (:func:`inserted`; a ball in a
+    cup nested in ``b`` is inside ``b`` too)."""
+    if a not in s.names or b not in s.names:
+        return False
+    ia, ib = s.index(a), s.index(b)
+    return ia > ib and inserted(s, ia, ib)
 
 
 def in_order(s: State, names) -> bool:

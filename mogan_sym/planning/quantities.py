@@ -33,6 +33,12 @@ class Size:
     height: float
     width: float
     depth: float
+    opening: float = 0.0  # m: the widest object that can pass into or over it (a ring's hole, a cup's rim); 0: solid
+    core: float | None = None  # m: its narrowest horizontal section (a pole's rod); None: min(width, depth)
+
+    @property
+    def narrowest(self) -> float:
+        return min(self.width, self.depth) if self.core is None else self.core
 
 
 @dataclass(frozen=True)
@@ -216,13 +222,17 @@ class Height(Quantity):
 
 
 def _could_fit_inside(task: TaskInfo, name: str) -> bool:
-    me = task.sizes[name]
-    return any(o.width > me.width and o.depth > me.depth for n, o in task.sizes.items() if n != name)
+    """Whether some other object's opening (a cup's rim, a ring's hole) is wider than this one's
+    narrowest section: else it can never be inside another."""
+    me = task.sizes[name].narrowest
+    return any(o.opening > me for n, o in task.sizes.items() if n != name)
 
 
 def _could_enclose(task: TaskInfo, name: str) -> bool:
-    me = task.sizes[name]
-    return any(o.width < me.width or o.depth < me.depth for n, o in task.sizes.items() if n != name)
+    """Whether this object's opening is wider than some other object's narrowest section (a ring
+    over a pole's rod, a cup turned over a ball): solid objects enclose nothing."""
+    me = task.sizes[name].opening
+    return any(o.narrowest < me for n, o in task.sizes.items() if n != name)
 
 
 @register_quantity

@@ -12,18 +12,22 @@ max_risk: 0.5                      # cut placements predicted to collapse with t
 max_plan_risk: 0.5                 # cut plans whose risk 1 - prod(1 - p_i) would pass this (MAX_PLAN_RISK)
 constraint_doubt: false            # true: a plan's risk also counts the chance, under the model's spread, that a
                                    # constraint (a bridge's even legs) does not hold after all
-objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01};
+objective: {maximize: height}      # or {minimize: ...}, {target: height, value: 0.3, tolerance: 0.01},
+                                   # {closest: height, value: 0.3};
                                    # tolerance: how far measured may differ from predicted (1 cm; counts exact);
                                    # confidence: 0.9 optimises the value's 90 % one-sided bound, not its mean;
                                    # slack: plans predicted within it of the best count as equally good and the
                                    # least risky of them is chosen (default: the tolerance; a target's: 0)
 constraints:                       # any number
   - {quantity: occluded, min: 1}
+  - {on: [ball_1, cup_10_5]}       # directly on its top; {in: [ball_1, cup_10_5]}: inside it
   - {bridge: {legs: [left, right], top: center, tolerance: 0.01}}
 model: mogan                       # a model under learned/<mode>/, or a path to a model.pt
-budget: {expansions: 500000, seconds: 60, width: 64}   # improve_seconds / improve_expansions: N stops N s /
-                                   # N expanded states after the first plan; dive: true finds a first plan
-                                   # depth first (large tasks, short budgets), then searches best bound first
+budget: {expansions: 500000, seconds: 60, width: 64}   # improve_expansions: N stops N expanded states after
+                                   # the first plan (the same plan on every run and machine); seconds and
+                                   # improve_seconds: wall-clock caps (a busier machine gets another plan);
+                                   # dive: true finds a first plan depth first (large tasks, short budgets),
+                                   # then searches best bound first
 seed: 0                            # the search's (simulator oracle) placement-noise seed
 verify: {seeds: [1000]}            # placement-noise seeds of the verification (never the search's)
 ```
@@ -47,13 +51,13 @@ from mogan_sym.planning.plugins import load_plugin
 from mogan_sym.planning.quantities import QUANTITIES, Quantity, Size, TaskInfo
 from mogan_sym.planning.search import Budget
 from mogan_sym.planning.state import State
-from mogan_sym.yaml_io import read_yaml
+from mogan_sym.yaml_io import first_error, keys_at, read_yaml, unknown_key, unknown_name
 
 LEARNED = Path(__file__).resolve().parents[2] / "learned"
-# the default plan-risk limit: chosen on seed 0 (1.0: 203/240, 0.5: 205/240); with the slack, 0.3 / 0.4 / 0.5 / 0.7 / 1.0:
-# 215 / 218 / 217 / 216 / 216, kept (README "Results")
+# the defaults of max_plan_risk and of objective.slack (as a share of the objective's tolerance): of the values
+# tried on seed 0 of the planning evaluation, those under which the most plans verified (README, "Results")
 MAX_PLAN_RISK = 0.5
-SLACK = 1.0  # the default objective.slack as a share of the tolerance: chosen on seed 0 (0: 209/240, 0.5 and 1: 217), README "Results"
+SLACK = 1.0
 
 
 class SpecError(MoganError):
@@ -147,10 +151,17 @@ class Task:
         return replace(self, seed=seed)
 
 
-def _loc(err: ValidationError) -> str:
-    first = err.errors()[0]
-    where = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in first["loc"]).lstrip(".")
-    msg = "unknown key" if first["type"] == "extra_forbidden" else first["msg"]
+def _loc(err: ValidationError, model: type[BaseModel], also: tuple[str, ...] = (), prefix: str = "") -> str:
+    """``prefix.key.path: what is wrong`` of a failed validation of ``model``; an unknown key is named
+    with the nearest key ``model`` (or ``also``: keys read beside it) accepts there."""
+    first = first_error(err)
+    loc = first["loc"]
+    if first["type"] == "extra_forbidden":
+        known = keys_at(model, loc[:-1]) + (list(also) if len(loc) == 1 else [])
+        msg = unknown_key(loc[-1], known)
+    else:
+        msg = first["msg"]
+    where = (prefix + "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in loc)).lstrip(".")
     return f"{where}: {msg}" if where else msg
 
 
@@ -162,14 +173,14 @@ def model_path(name: str, mode: str, base: Path = Path(".")) -> Path:
     return LEARNED / mode / name / "model.pt"
 
 
-def _quantity(where: str, key: str, name: str, params: dict, info: TaskInfo) -> Quantity:
+def _quantity(where: str, key: str, name: str, params: dict, info: TaskInfo, also: tuple[str, ...] = ()) -> Quantity:
     if name not in QUANTITIES:
-        raise SpecError(where, f"{key}: unknown quantity {name!r} (known: {', '.join(sorted(QUANTITIES))})")
+        raise SpecError(where, f"{key}: {unknown_name('quantity', name, QUANTITIES)}")
     cls = QUANTITIES[name]
     try:
         p = cls.Params.model_validate(params)
     except ValidationError as e:
-        raise SpecError(where, f"{key.rsplit('.', 1)[0]}.{_loc(e)}") from None
+        raise SpecError(where, _loc(e, cls.Params, also, key.rsplit('.', 1)[0])) from None
     q = cls(p, info)
     for sub, problem in q.check():
         raise SpecError(where, f"{key.rsplit('.', 1)[0]}.{sub}: {problem}")
@@ -184,7 +195,7 @@ def parse_objective(where: str, spec: ObjectiveSpec | None, info: TaskInfo) -> O
         raise SpecError(where, "objective: give exactly one of maximize, minimize, target, closest")
     sense = senses[0]
     params = dict(spec.model_extra or {})
-    q = _quantity(where, f"objective.{sense}", getattr(spec, sense), params, info)
+    q = _quantity(where, f"objective.{sense}", getattr(spec, sense), params, info, tuple(ObjectiveSpec.model_fields))
     tol = q.default_tolerance if spec.tolerance is None else spec.tolerance
     # a target's tolerance already makes every plan within it equally good
     slack = (0.0 if sense == "target" else SLACK * tol) if spec.slack is None else spec.slack
@@ -194,9 +205,12 @@ def parse_objective(where: str, spec: ObjectiveSpec | None, info: TaskInfo) -> O
         return Objective(sense, q, tolerance=tol, confidence=spec.confidence, slack=slack)
     if spec.value is None:
         raise SpecError(where, f"objective.value: {'a target' if sense == 'target' else 'closest'} needs a value")
-    if sense == "closest":  # any value can be approached; the tolerance is only the promise's
-        return Objective("closest", q, spec.value, tol, spec.confidence, slack)
     lo, hi = q.limits()
+    if sense == "closest":  # any value it can take can be approached; the tolerance is only the promise's
+        if spec.value < 0 <= lo:
+            raise SpecError(where, f"objective.value: {spec.value:g} {q.unit} is below 0, and {q.label()} is never "
+                                   f"negative")
+        return Objective("closest", q, spec.value, tol, spec.confidence, slack)
     if not lo - tol <= spec.value <= hi + tol:
         raise SpecError(where, f"objective.value: {spec.value:g} {q.unit} is outside what these objects allow "
                                f"for {q.label()} ({lo:.3f} to {hi:.3f}, e.g. all of them stacked)")
@@ -207,11 +221,11 @@ def parse_constraint(where: str, i: int, raw: dict, info: TaskInfo, slots: tuple
     key = f"constraints[{i}]"
     if "quantity" in raw:
         params = {k: v for k, v in raw.items() if k not in ("quantity", "min", "max")}
-        q = _quantity(where, f"{key}.quantity", raw["quantity"], params, info)
+        q = _quantity(where, f"{key}.quantity", raw["quantity"], params, info, ("quantity", "min", "max"))
         try:
             rng = RangeParams.model_validate({k: raw[k] for k in ("min", "max") if k in raw})
         except ValidationError as e:
-            raise SpecError(where, f"{key}.{_loc(e)}") from None
+            raise SpecError(where, _loc(e, RangeParams, prefix=key)) from None
         if rng.min is None and rng.max is None:
             raise SpecError(where, f"{key}: a quantity constraint needs min or max")
         if rng.min is not None and rng.max is not None and rng.min > rng.max:
@@ -223,19 +237,23 @@ def parse_constraint(where: str, i: int, raw: dict, info: TaskInfo, slots: tuple
                 raise SpecError(where, f"{key}.{side}: {v:g} {q.unit} is outside what these objects allow for "
                                        f"{q.label()} ({lo:.3f} to {hi:.3f})")
         return QuantityRange(rng, q)
+    names = ["quantity", *CONSTRAINTS]
     if len(raw) != 1:
+        stray = [k for k in raw if k not in names and k not in ("min", "max")]
+        if stray:
+            raise SpecError(where, f"{key}: {unknown_key(stray[0], names)}")
         raise SpecError(where, f"{key}: expected {{quantity: ..., min/max: ...}} or one constraint name "
                                f"(known: {', '.join(sorted(CONSTRAINTS))})")
     (name, params), = raw.items()
     if name not in CONSTRAINTS:
-        raise SpecError(where, f"{key}: unknown constraint {name!r} (known: quantity, {', '.join(sorted(CONSTRAINTS))})")
+        raise SpecError(where, f"{key}: {unknown_name('constraint', name, names)}")
     cls = CONSTRAINTS[name]
     if cls.shorthand is not None and not isinstance(params, dict):
         params = {cls.shorthand: params}
     try:
         p = cls.Params.model_validate(params if params is not None else {})
     except ValidationError as e:
-        raise SpecError(where, f"{key}.{name}.{_loc(e)}") from None
+        raise SpecError(where, _loc(e, cls.Params, prefix=f"{key}.{name}")) from None
     c = cls(p, info, slots)
     for sub, problem in c.check():
         raise SpecError(where, f"{key}.{name}.{sub}: {problem}")
@@ -246,6 +264,12 @@ def load_spec(path: str | Path, inventory: Inventory | None = None) -> Task:
     """The validated task of a goal-spec file; every problem is one :class:`SpecError` line."""
     path = Path(path)
     return task_from_dict(read_yaml(path, SpecError), str(path), path.parent, inventory)
+
+
+def _size(s) -> Size:
+    """An inventory object's size, with what can pass into or over it and its narrowest section."""
+    opening = {"ring": getattr(s, "hole_diameter", 0.0), "cup": s.width}.get(s.kind, 0.0)
+    return Size(s.height, s.width, s.depth, opening, getattr(s, "rod_diameter", None))
 
 
 INVENTORY_KEYS = {"physics", "effects", "camera", "scene", "slots", "modes", "sets"}
@@ -263,7 +287,7 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
     try:
         spec = SpecFile.model_validate(raw)
     except ValidationError as e:
-        raise SpecError(where, _loc(e)) from None
+        raise SpecError(where, _loc(e, SpecFile)) from None
     for i, ref in enumerate(spec.plugins):
         load_plugin(ref, where, f"plugins[{i}]", base)
     if inventory is None:
@@ -285,7 +309,7 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
         if name in kinds:
             raise SpecError(where, f"objects[{i}]: {name!r} is listed twice")
         s = names[name].spec
-        sizes[name], kinds[name] = Size(s.height, s.width, s.depth), s.name
+        sizes[name], kinds[name] = _size(s), s.name
     mode_slots = inventory.slots(spec.mode)
     slot_names = [s.name for s in mode_slots]
     chosen = spec.actions.slots or slot_names

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import networkx as nx
 
 from mogan_sym.reporting.pictures import side_view, top_view
+from mogan_sym.reporting.text import number, plural
 from mogan_sym.reporting.search_graph import draw_best_branches
 
 if TYPE_CHECKING:
@@ -42,7 +43,7 @@ def write_report(report: "Report", folder: str | Path) -> list[Path]:
     spec_path = Path(task.source)
     spec_text = spec_path.read_text() if spec_path.is_file() else str(task.raw)
     body = [f"<h1>{e(task.name)}</h1>", f"<p>spec <code>{e(task.source)}</code>, oracle <code>{e(d['oracle'])}</code>, "
-            f"{len(task.objects)} objects, {len(task.actions)} actions, {d['seconds']} s</p>",
+            f"{plural(len(task.objects), 'object')}, {plural(len(task.actions), 'action')}, {d['seconds']} s</p>",
             f"<pre>{e(spec_text)}</pre>", "<h2>Goal</h2>", f"<p>{e(d['objective'])}</p>"]
     if d["constraints"]:
         body.append("<ul>" + "".join(f"<li>{e(c)}</li>" for c in d["constraints"]) + "</ul>")
@@ -51,13 +52,17 @@ def write_report(report: "Report", folder: str | Path) -> list[Path]:
         body.append(f'<p class="bad">no plan: {e(result.reason)}</p>')
     else:
         v = d["verified"]
-        rows = [_row("search", e(result.status)), _row("predicted value", e(str(d["predicted"]["value"]))),
-                _row("plan risk (predicted)", f"{d['predicted']['risk']:.3f}")]
+        objective = task.goal.objective.quantity is not None
+        rows = [_row("search", e(result.status))]
+        if objective:
+            rows.append(_row("predicted value", e(str(d["predicted"]["value"]))))
+        rows.append(_row("plan risk (predicted)", number(d["predicted"]["risk"])))
         if v is not None:
-            rows += [_row("success", _verdict(v["success"])), _row("goal met", _verdict(v["goal_met"])),
-                     _row("promise kept", _verdict(v["promise_kept"])),
-                     _row("measured value", e(str(v["measured"]["value"]))),
-                     _row("objects visible from the top", str(v["measured"]["visible"]))]
+            rows += [_row("success", _verdict(v["success"])), _row("goal met", _verdict(v["goal_met"]))]
+            if objective:
+                rows += [_row("promise kept", _verdict(v["promise_kept"])),
+                         _row("measured value", e(str(v["measured"]["value"])))]
+            rows.append(_row("objects visible from the top", str(v["measured"]["visible"])))
             rows += [_row(f"constraint {e(c['constraint'])}",
                           _verdict(c["holds"]) + ("" if c["measured"] is None else
                                                   f" (measured {c['measured']:g}, predicted {c['predicted']:g})"))
@@ -89,19 +94,22 @@ def _steps(report: "Report", folder: Path, written: list[Path]) -> list[str]:
     plan = report.result.state
     ver = report.verifications[0] if report.verifications else None
     pics = ver.pictures if ver is not None else None
-    head = _row("step", "object", "action", "predicted top (m)", "measured top (m)", "p(collapse)", "side view",
-                head=True)
+    head = _row("step", "object", "action", "predicted top (m)", "measured top (m)", "p(collapse)", "collapsed",
+                "side view", head=True)
     rows = []
     for j, (name, action) in enumerate(zip(plan.names, plan.actions)):
-        measured = f"{ver.steps[j].measured_top:.3f}" if ver is not None and j < len(ver.steps) else "not placed"
+        done = ver is not None and j < len(ver.steps)
+        measured = number(ver.steps[j].measured_top) if done else ("not placed" if ver is not None else "not verified")
+        collapsed = "" if not done else ('<span class="bad">yes</span>' if ver.steps[j].collapsed
+                                         else '<span class="good">no</span>')
         img = ""
         if pics is not None and j < len(pics.sides):
             p = folder / f"step_{j + 1}.png"
             side_view(pics.sides[j], plan, ver.state, upto=j + 1).save(p)
             written.append(p)
             img = f'<img src="{p.name}" alt="side view after step {j + 1}" width="420">'
-        rows.append(_row(str(j + 1), html.escape(name), html.escape(str(action)), f"{plan.boxes[j, 5]:.3f}", measured,
-                         f"{plan.p_steps[j]:.2f}", img))
+        rows.append(_row(str(j + 1), html.escape(name), html.escape(str(action)), number(plan.boxes[j, 5]), measured,
+                         number(plan.p_steps[j], 2), collapsed, img))
     out = ["<h2>Plan</h2>", "<table>" + head + "".join(rows) + "</table>"]
     if pics is not None:
         p = folder / "top.png"

@@ -170,6 +170,7 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
     closed = fluent("closed") if closing else None
     members = ab.members()
     on = fluent("on", o=obj_t, u=obj_t) if any(type(c).name == "on" for c in goal.constraints) else None
+    inside = fluent("inside", o=obj_t, u=obj_t) if any(type(c).name == "in" for c in goal.constraints) else None
     bridge = ab.bridge
     bridged = fluent("bridged") if bridge else None
     spanning = fluent("spanning", o=obj_t) if bridge else None
@@ -278,6 +279,8 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
             eff += [(cnt[i](a_), False), (cnt[i](b_), True)]
         if on is not None:
             eff += [(on(o, ctx[j]), True) for j in s.rests]
+        if inside is not None:
+            eff += [(inside(o, ctx[j]), True) for j in s.inside]
         for p_ in pre:
             act.add_precondition(p_)
         for f, v in eff:
@@ -311,6 +314,8 @@ def build(ab: Abstraction, banned: set[str] | frozenset = frozenset(), exact: bo
             problem.add_goal(And(*(placed(objs[x]) for x in c.params.objects)))
         elif name == "on":
             problem.add_goal(on(objs[c.params.object], objs[c.params.support]))
+        elif name == "in":
+            problem.add_goal(inside(objs[c.params.object], objs[c.params.container]))
     if bridged is not None:
         problem.add_goal(bridged())
     for f, c in zip(cnt, ab.counters):

@@ -55,6 +55,7 @@ class Summary:
     gain: int  # the objective's change, in its unit steps (0 without an additive objective)
     rests: tuple[int, ...]  # positions in the context the new object rests directly on
     risk: int  # -100 ln(1 - p(collapse)): summed along a plan, 100 x -ln(1 - the plan's risk)
+    inside: tuple[int, ...] = ()  # positions in the context the new object is inserted inside
 
     @property
     def rises(self) -> bool:
@@ -157,7 +158,7 @@ def goal_counters(task: Task) -> tuple[list[Counter], Bridge | None, list[str]]:
             lo = None if c.params.min is None else int(-(-round(c.params.min / u, 6) // 1))
             hi = None if c.params.max is None else int(round(c.params.max / u, 6) // 1)
             counters.append(Counter(q, u, lo, hi, c.describe()))
-        elif type(c).name not in ("first", "last", "order", "on"):
+        elif type(c).name not in ("first", "last", "order", "on", "in"):
             left.append(c.describe())
     obj = goal.objective
     if obj.sense == "target":
@@ -209,10 +210,11 @@ def discover(task: Task, oracle: Oracle) -> Abstraction:
             collapsed = after.collapsed or p >= goal.max_risk
             code = f"r{int(rises)}e{int(enters)}c{int(collapsed)}"
             rise = max(0, round((box[5] - top) / GRID)) if rises else 0
-            rests = tuple(j for j in range(before.size) if pr.resting_on(after, after.size - 1, j))
+            rests = tuple(j for j in range(before.size) if pr.directly_on(after, after.size - 1, j))
+        inside = tuple(j for j in range(before.size) if pr.inserted(after, after.size - 1, j))
         deltas = tuple(round((_value(c.quantity, after) - _value(c.quantity, before)) / c.unit) for c in counters)
         gain = round((_value(obj.quantity, after) - _value(obj.quantity, before)) / ounit) if additive else 0
-        return Summary(code, int(rise), deltas, int(gain), rests, round(-100 * math.log(max(1e-6, 1.0 - p))))
+        return Summary(code, int(rise), deltas, int(gain), rests, round(-100 * math.log(max(1e-6, 1.0 - p))), inside)
 
     def ask(kind: str, contexts: list[tuple[Step, ...]], places) -> list[Record]:
         """Summaries of every (context, object, action) asked, one oracle query per new key."""
