@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -34,21 +35,18 @@ def run_main(main: Callable[[], int], interrupted: str = "interrupted: nothing w
     (:func:`~mogan_sym.planning.plugins.blame`), prints one line and exits 2; Ctrl-C prints
     ``interrupted`` (what the script leaves behind) and exits 130. With ``where`` (the file the
     script works on) Ctrl-C prints ``error: WHERE: interrupted (...)`` and the process leaves at
-    once, without tearing down the libraries it loaded (the script's own ``finally`` blocks
-    have run)."""
+    once, wherever it is (an import, a search, a verification): it keeps nothing half-done, and
+    its worker processes are ended with it."""
+    if where is not None:
+        signal.signal(signal.SIGINT, _leave_at_once(where, interrupted))
     try:
         code = main()
     except MoganError as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
     except KeyboardInterrupt:
-        if where is None:
-            print(interrupted, file=sys.stderr)
-            sys.exit(130)
-        print(f"error: {where()}: interrupted ({interrupted})", file=sys.stderr)
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(130)
+        print(interrupted, file=sys.stderr)
+        sys.exit(130)
     except Exception as e:
         plugins = sys.modules.get("mogan_sym.planning.plugins")
         err = plugins.blame(e) if plugins is not None else None
@@ -57,6 +55,25 @@ def run_main(main: Callable[[], int], interrupted: str = "interrupted: nothing w
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
     sys.exit(code)
+
+
+def _leave_at_once(where: Callable[[], str], interrupted: str):
+    """A SIGINT handler that prints the interrupt's one line and ends the process and its children
+    at once; a raised KeyboardInterrupt would wait for torch's or PyBullet's current call, and
+    could be swallowed where it lands in a finaliser. Forked workers raise KeyboardInterrupt as usual."""
+    owner = os.getpid()
+
+    def handler(signum, frame) -> None:
+        if os.getpid() != owner:
+            raise KeyboardInterrupt
+        print(f"error: {where()}: interrupted ({interrupted})", file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        multiprocessing = sys.modules.get("multiprocessing")
+        for child in multiprocessing.active_children() if multiprocessing is not None else ():
+            child.terminate()
+        os._exit(130)
+
+    return handler
 
 
 def size_range(text: str) -> list[int]:

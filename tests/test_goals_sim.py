@@ -203,12 +203,14 @@ def test_the_parallel_simulator_oracle_finds_the_same_optimum(objective):
 def test_a_ball_in_a_cup_on_a_cup_is_in_the_upper_cup_not_on_the_lower():
     task = task_from_dict({"objects": ["cup_7_5", "cup_10_5", "ball_1"],
                            "constraints": [{"on": ["ball_1", "cup_7_5"]}, {"in": ["ball_1", "cup_10_5"]},
-                                           {"on": ["cup_10_5", "cup_7_5"]}]}, "case.yaml")
+                                           {"on": ["cup_10_5", "cup_7_5"]}, {"in": ["ball_1", "cup_7_5"]}]},
+                          "case.yaml")
     from mogan_sym.symbols.bilevel import replay
 
     oracle = SimOracle(task.inventory, task.objects, seed=task.seed)
     plan_ = replay(task, oracle, [(n, task.actions[0]) for n in ("cup_7_5", "cup_10_5", "ball_1")])[-1]
     v = execute(task, plan_, seed=1000)
     assert pr.resting_on(v.state, 2, 0)  # the ball's bottom lies within 1 cm of the lower cup's top...
-    on, inside, cups = v.constraints
+    on, inside, cups, lower = v.constraints
     assert not on["holds"] and inside["holds"] and cups["holds"], v.constraints  # ... but it is in the upper cup
+    assert not lower["holds"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -106,7 +107,7 @@ def test_the_loading_line_comes_before_the_slow_imports_and_the_total_counts_the
     assert r.returncode == 0, r.stderr
     lines = r.stderr.splitlines()
     loading = next(i for i, line in enumerate(lines) if "loading the model" in line)
-    torch = next(i for i, line in enumerate(lines) if line.rstrip().endswith("| torch"))
+    torch = next(i for i, line in enumerate(lines) if re.search(r"\|\s+torch(\.|$)", line))  # its first module
     assert loading < torch  # said at once, before torch, PyG and PyBullet load
     seconds = json.loads(r.stdout)["seconds"]
     assert 0.7 * wall < seconds < wall, (seconds, wall)  # the wall time from the start, the imports included
