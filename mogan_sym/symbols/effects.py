@@ -184,6 +184,7 @@ def discover(task: Task, oracle: Oracle) -> Abstraction:
     for a in task.actions:
         by_slot[a.slot.name].append(a)
     top_slot = bridge.params.top if bridge is not None else None
+    wants_in = any(type(c).name == "in" for c in goal.constraints)  # else summaries (and categories) as without it
     cache: dict[tuple, Summary] = {}
     prefixes: dict[tuple[Step, ...], State] = {(): root}
     records: list[Record] = []
@@ -211,7 +212,7 @@ def discover(task: Task, oracle: Oracle) -> Abstraction:
             code = f"r{int(rises)}e{int(enters)}c{int(collapsed)}"
             rise = max(0, round((box[5] - top) / GRID)) if rises else 0
             rests = tuple(j for j in range(before.size) if pr.directly_on(after, after.size - 1, j))
-        inside = tuple(j for j in range(before.size) if pr.inserted(after, after.size - 1, j))
+        inside = tuple(j for j in range(before.size) if pr.inserted(after, after.size - 1, j)) if wants_in else ()
         deltas = tuple(round((_value(c.quantity, after) - _value(c.quantity, before)) / c.unit) for c in counters)
         gain = round((_value(obj.quantity, after) - _value(obj.quantity, before)) / ounit) if additive else 0
         return Summary(code, int(rise), deltas, int(gain), rests, round(-100 * math.log(max(1e-6, 1.0 - p))), inside)
