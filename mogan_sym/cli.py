@@ -6,11 +6,10 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from mogan_sym.errors import MoganError
-
 
 EXIT_CODES = ("exit codes: 0 done; 2 bad input (one line on stderr naming the file and key); "
               "130 interrupted (Ctrl-C)")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -12,31 +11,15 @@ import networkx as nx
 from tqdm import tqdm
 
 from mogan_sym.closed_loop import SIM, run_closed_loop
-from mogan_sym.oracles.learned import LearnedOracle
-from mogan_sym.oracles.observe import photograph
-from mogan_sym.oracles.sim import ParallelSimOracle, SimOracle
+from mogan_sym.oracles.registry import make_oracle, sim_oracle
 from mogan_sym.outputs import check_outputs
+from mogan_sym.planners import planner as registered_planner
 from mogan_sym.planning.oracle import Oracle
-from mogan_sym.planning.search import SearchResult, SearchStats, search
+from mogan_sym.planning.search import SearchResult, SearchStats
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.reporting.text import number, plural
 from mogan_sym.verify import Verification, execute
-
-
-def make_oracle(task: Task, kind: str = "learned") -> Oracle:
-    """The learned oracle (the spec's model, fed by a photograph of the table) or the simulator."""
-    if kind == "sim":
-        return sim_oracle(task)
-    frame = photograph(task.inventory, task.objects, seed=task.seed)
-    return LearnedOracle(task.model, task.inventory, task.objects, task.actions, frame)
-
-
-def sim_oracle(task: Task) -> Oracle:
-    """The simulator oracle of ``task``, on both cores where there are two."""
-    if (os.cpu_count() or 1) > 1:
-        return ParallelSimOracle(task.inventory, task.objects, seed=task.seed, workers=2)
-    return SimOracle(task.inventory, task.objects, seed=task.seed)
 
 
 class SearchProgress:
@@ -54,22 +37,13 @@ class SearchProgress:
         self.bar.close()
 
 
-PLANNERS = ("search", "bilevel")
-
-
 def plan(task: Task, oracle: Oracle, planner: str = "search") -> SearchResult:
-    """The search of ``task`` under ``oracle`` (with a status line on a terminal), or with
-    ``planner="bilevel"`` Fast Downward's proposals over the learned symbols, checked and
-    refined by the search (:mod:`mogan_sym.symbols.bilevel`)."""
-    if planner not in PLANNERS:
-        raise ValueError(f"unknown planner {planner!r} (known: {', '.join(PLANNERS)})")
-    if planner == "bilevel":
-        from mogan_sym.symbols.bilevel import plan_bilevel  # unified-planning loads only when asked
-
-        return plan_bilevel(task, oracle)
-    progress = SearchProgress(f"search ({oracle.name})")
+    """The plan of ``task`` under ``oracle`` by the planner registered as ``planner``
+    (:mod:`mogan_sym.planners`), with a status line on a terminal."""
+    how = registered_planner(planner)
+    progress = SearchProgress(f"{planner} ({oracle.name})")
     try:
-        return search(task.root(), task.goal, oracle, task.actions, task.info.identity, task.budget, progress)
+        return how(task, oracle, progress)
     finally:
         progress.close()
 
@@ -151,15 +125,15 @@ def gap(task: Task, measured: float | None, optimum: float | None) -> float | No
 
 def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
           graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False,
-          closed_loop: bool = False, report_dir: str | Path | None = None, planner: str = "search",
+          closed_loop: bool = False, report_dir: str | Path | None = None, planner: str = "auto",
           pddl_dir: str | Path | None = None, started: float | None = None) -> Report:
     """Plan ``task`` with the learned (or ``"sim"``) oracle, verify the plan in PyBullet and write
     what was asked for: ``render`` (top view there, side view beside it), ``graph`` (GraphML, the
     chosen plan marked), ``report_dir`` (an HTML page with its images), ``pddl_dir`` (the learned
-    symbols' domain.pddl and problem.pddl); ``planner``: ``search`` or ``bilevel``. Every output
-    path is checked first (:func:`~mogan_sym.outputs.check_outputs`). ``Report.seconds`` counts
-    from ``started`` (a ``time.perf_counter()``: a script's start, its imports included), else
-    from the call."""
+    symbols' domain.pddl and problem.pddl); ``planner``: a name of :mod:`mogan_sym.planners`.
+    Every output path is checked first (:func:`~mogan_sym.outputs.check_outputs`).
+    ``Report.seconds`` counts from ``started`` (a ``time.perf_counter()``: a script's start, its
+    imports included), else from the call."""
     t0 = time.perf_counter() if started is None else started
     check_outputs(render, graph, report_dir, pddl_dir)
     for out in (render, graph):  # where the user asked for files, make room before the work
@@ -169,10 +143,8 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     try:
         report = _solve_with(task, oracle, oracle_kind, verify, render, graph, against_sim, via_up, closed_loop,
                              report_dir, planner, pddl_dir)
-    finally:  # the simulator's worker processes end with the solve, however it ends (Ctrl-C too)
-        close = getattr(oracle, "close", None)
-        if close is not None:
-            close()
+    finally:  # the simulator's worker processes end with the solve, however it ends
+        oracle.close()
     report.seconds, report.from_start = time.perf_counter() - t0, started is not None
     first = report.verifications[0] if report.verifications else None
     if render is not None and first is not None:

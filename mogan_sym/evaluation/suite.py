@@ -1,26 +1,27 @@
 """What ``scripts/evaluate.py`` runs: prediction error, plan success, the bridge ablation, larger
-sizes, and the one results report (results/REPORT.md with its plots)."""
+sizes, and the one results report (docs/results.md with its plots)."""
 
 from __future__ import annotations
 
-import datetime
 import json
 import time
 from pathlib import Path
 
-from mogan_sym.learning.fit import LEARNED
+from mogan_sym.models.paths import LEARNED
 from mogan_sym.models.metrics import overall
 from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
 from mogan_sym.collection.testset import DEFAULT_TEST
-from mogan_sym.evaluation.plan_report import bridge_text, plan_markdown, plot_plans, robust_text
-from mogan_sym.evaluation.plan_runs import run_bridges, run_plans
+from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
+from mogan_sym.evaluation.draws import DRAWS, majority
+from mogan_sym.evaluation.plan_report import bridge_text, paired_text, plan_markdown, plot_plans, robust_text
+from mogan_sym.evaluation.plan_runs import ONE_DRAW, OPTIMUM, ROBUST, PlanRun, pooled, run_plans
+from mogan_sym.evaluation.tiers import BRIDGE_SETS, TIERS
 from mogan_sym.evaluation.prediction_report import plot_tables, table_text
 
 PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
 FOLDER = {"linear": "linear", "bridge": "nonlinear"}
-# the gate: MOGAN reached 51/54 = 94.4 % on this set (2026-12-15, 48/54 before the steered data); 0.88 leaves
-# it three tasks of margin (47/54 = 87.0 % fails)
-QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "threshold": 0.88}
+# CI's gate: the robust protocol with 4 draws on 54 tasks; the threshold is what MOGAN measures there less a margin
+QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "draws": 4, "threshold": 0.88}
 
 
 def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:
@@ -112,55 +113,101 @@ def success_rate(results: dict, model: str) -> float:
     return sum(c["success"] for c in cells) / max(sum(c["total"] for c in cells), 1)
 
 
-def report(out_dir: Path, quick: bool = False, seed: int = 0, configs: int = 10, larger_configs: int = 3,
-           workers: int = 2) -> dict:
-    """Run everything and write ``out_dir/REPORT.md`` (+ plots, + report.json); returns the numbers."""
+def _plan_section(title: str, r: dict, about: str, plot: Path | None) -> list[str]:
+    lines = [f"## {title}", "", about, "", plan_markdown(r["results"]), "", "```", paired_text(r["stats"]), "```", ""]
+    if r["protocol"] == ONE_DRAW:
+        lines += ["Robustness: " + robust_text(r["results"]).replace("\n", "; "), ""]
+    s = r["seconds"]
+    lines += [f"Time: sets {s['sets']} s, enumeration {s['enumerate']} s, planning {s['plan']} s, execution "
+              f"{s['verify']} s.", ""]
+    if plot is not None:
+        plot_plans(plot, r["results"])
+        lines += [f"![{title}]({plot.name})", ""]
+    return lines
+
+
+ROBUST_ABOUT = ("Robust protocol: every order of a set executed under the same {n} fresh-scene noise draws as the "
+                "plans; a plan succeeds when it meets the goal in at least {k} of them and its median is within 1 cm "
+                "(counts: exactly) of the best such median; tasks no order meets in {k} draws have no reference and "
+                "are counted apart. Cells: successes/tasks [no plan, failure]; the total with its Wilson 95 % "
+                "interval. `optimum` is the one-draw enumeration's best order (perfect physics, other draws); "
+                "`random` a random order of the same objects.")
+ONE_DRAW_ABOUT = ("One-draw protocol (the paper's table): each set enumerated by the simulator oracle under three "
+                  "noise draws; a plan succeeds when, executed under one unseen noise seed, nothing collapses and "
+                  "its value is at least the best three-draw median less 1 cm (counts exactly; a target within 1 cm). "
+                  "Paper: MOGAN 223/240 = 92.9 %, MDS 160/240 = 66.7 %.")
+
+
+def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12), cache: Path | None = None,
+           workers: int = 2, draws: int = DRAWS) -> dict:
+    """Run every table into ``out_dir/results.md`` (+ plots, + results.json); returns the numbers.
+
+    The paper tier runs under both protocols at every seed of ``seeds`` (pooled, tasks paired within
+    each seed); the larger sets and the bridges at the first seed. ``quick``: CI's gate, the robust
+    protocol with 4 draws on 54 tasks and 3 bridges (:data:`QUICK`)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    doc = [f"# mogan_sym results ({datetime.date.today().isoformat()})", ""]
+    cmd = "python scripts/evaluate.py all" + (" --quick" if quick else f" --seed {','.join(map(str, seeds))}")
+    doc = ["# mogan_sym results", "", f"Generated by `{cmd}`; every plan is judged in PyBullet.", ""]
     numbers: dict = {}
-    cmd = "python scripts/evaluate.py all" + (" --quick" if quick else "")
-    doc += [f"Made by `{cmd}` on this machine; every plan judged in PyBullet.", ""]
     if quick:
-        sizes, configs, seed = QUICK["sizes"], QUICK["configs"], QUICK["seed"]
+        q = QUICK
+        r = run_plans(PlanRun(("mogan", "mds", "random"), tuple(q["sizes"]), q["configs"], q["seed"],
+                              protocol=ROBUST, draws=q["draws"], workers=workers, cache=cache))
+        numbers["plans"] = r
+        doc += _plan_section(f"Plan success, quick set (robust protocol, {q['draws']} draws, seed {q['seed']})", r,
+                             ROBUST_ABOUT.format(n=q["draws"], k=majority(q["draws"])), out_dir / "plans.png")
+        b = run_bridges(BridgeRun(("mogan", "mogaan", "moffan"), q["bridges"], q["seed"], protocol=ROBUST,
+                                  draws=q["draws"], workers=workers))
+        numbers["bridge"] = b
+        doc += ["## Bridges, quick set", "", "```", bridge_text(b["results"]), "```", ""]
+        rate_of = r["results"]
     else:
-        sizes = [2, 3, 4, 5]
         details = prediction_details()
         pred = prediction(details=details)
         numbers["prediction"] = keyed(pred)
-        numbers["prediction_breakdown"] = {p: {m: {"pairs": s["pairs"], "depth": s["depth"]} for m, s in ms.items()}
-                                           for p, ms in details.items()}
         plot_tables(out_dir / "prediction.png", pred)
         doc += ["## Prediction error on the fixed test sets (paper Table IV layout)", "", "```",
                 prediction_text(details), "```", "", "![prediction error](prediction.png)", ""]
-        doc += learning_curve_section(out_dir)
-    plans = run_plans(["mogan", "mds", "random"], sizes, configs, seed, workers)
-    numbers["plans"] = plans
-    plot_plans(out_dir / "plans.png", plans["results"])
-    rate = success_rate(plans["results"], "mogan")
-    doc += ["## Plan success (paper Table III layout)", "",
-            f"{configs} object sets per size from the linear set (seed {seed}), each enumerated in simulation "
-            "and shared by its six tasks; success = executed under unseen placement noise, no collapse, and at "
-            "least as good as the simulator's optimum less 1 cm (counts exactly; a target within 1 cm). "
-            "`random` is a random order of the same objects, judged the same way. Paper: MOGAN 223/240 = "
-            "92.9 %, MDS 160/240 = 66.7 %.", "", plan_markdown(plans["results"]), "",
-            "Robustness: " + robust_text(plans["results"]).replace("\n", "; "), "",
-            f"Time: enumeration {plans['seconds']['enumerate']} s, planning {plans['seconds']['plan']} s, "
-            f"verification {plans['seconds']['verify']} s.", "", "![plan success](plans.png)", ""]
-    bridges = run_bridges(["mogan", "mogaan", "moffan"], QUICK["bridges"] if quick else 10, seed, workers)
-    numbers["bridge"] = bridges
-    doc += ["## Bridge ablation (paper Table V layout)", "", "```", bridge_text(bridges["results"]), "```", ""]
-    if not quick:
-        larger = run_plans(["mogan"], [6, 7, 8], larger_configs, seed, workers, exhaustive=False)
-        numbers["larger"] = larger
-        doc += ["## Larger than the paper (sizes 6-8, MOGAN)", "",
-                f"{larger_configs} sets per size; the optimum comes from the simulator oracle's branch-and-bound "
-                "with a 12 s budget, and a task whose optimum it could not prove counts as unproven, never as a "
-                "success. Search seconds per cell are in report.json.", "", plan_markdown(larger["results"]), ""]
-    numbers["mogan_success"] = rate
-    numbers["random_success"] = success_rate(plans["results"], "random")
+        paper = TIERS["paper"]
+        rows = ("mogan", "mds", "random", OPTIMUM, "sim")
+        by_protocol = {}
+        for protocol in (ROBUST, ONE_DRAW):
+            per_seed = [run_plans(PlanRun(rows, paper.sizes, paper.configs, sd, protocol=protocol, draws=draws,
+                                          workers=workers, cache=cache)) for sd in seeds]
+            by_protocol[protocol] = per_seed[0] if len(per_seed) == 1 else pooled(per_seed)
+        numbers["plans"] = by_protocol
+        seed_text = ", ".join(map(str, seeds))
+        doc += _plan_section(f"Plan success, sizes 2-5 (robust protocol, {draws} draws; seeds {seed_text} pooled)",
+                             by_protocol[ROBUST], ROBUST_ABOUT.format(n=draws, k=majority(draws)),
+                             out_dir / "plans_robust.png")
+        doc += _plan_section(f"Plan success, sizes 2-5 (one-draw protocol; seeds {seed_text} pooled)",
+                             by_protocol[ONE_DRAW], ONE_DRAW_ABOUT, out_dir / "plans_one_draw.png")
+        large = TIERS["large"]
+        big = run_plans(PlanRun(("mogan", "mds", "random", "sim"), large.sizes, large.configs, seeds[0],
+                                protocol=ROBUST, draws=draws, exhaustive=False, workers=workers, cache=cache))
+        numbers["large"] = big
+        doc += _plan_section(f"Plan success, sizes 6-8 (robust protocol, {draws} draws, seed {seeds[0]})", big,
+                             large.about[0].upper() + large.about[1:] + ".", out_dir / "plans_large.png")
+        bridge_rows = ("mogan", "mogaan", "moffan", "random", "sim")
+        b = run_bridges(BridgeRun(bridge_rows, BRIDGE_SETS[ROBUST], seeds[0], protocol=ROBUST, draws=draws,
+                                  workers=workers))
+        b1 = run_bridges(BridgeRun(bridge_rows[:3], BRIDGE_SETS[ONE_DRAW], seeds[0], protocol=ONE_DRAW,
+                                   workers=workers))
+        numbers["bridge"] = {ROBUST: b, ONE_DRAW: b1}
+        doc += [f"## Bridges (paper Table V layout), seed {seeds[0]}", "",
+                f"Robust protocol, {BRIDGE_SETS[ROBUST]} tasks, {draws} draws: a success when all six objects are "
+                f"placed, nothing collapses and the bridge holds in at least {majority(draws)} draws.", "", "```",
+                bridge_text(b["results"]), paired_text(b["stats"]), "```", "",
+                f"One-draw protocol, the paper's {BRIDGE_SETS[ONE_DRAW]} tasks:", "", "```",
+                bridge_text(b1["results"]), "```", ""]
+        rate_of = by_protocol[ROBUST]["results"]
+    numbers["mogan_success"] = success_rate(rate_of, "mogan")
+    numbers["random_success"] = success_rate(rate_of, "random")
     numbers["seconds"] = round(time.perf_counter() - t0, 1)
-    doc += [f"Total wall time: {numbers['seconds']} s.", ""]
-    (out_dir / "REPORT.md").write_text("\n".join(doc))
-    (out_dir / "report.json").write_text(json.dumps(numbers, indent=1, default=str))
+    doc += [f"Total wall time: {numbers['seconds']:.0f} s on this machine.", ""]
+    path = out_dir / "results.md"
+    path.write_text("\n".join(doc))
+    (out_dir / "results.json").write_text(json.dumps(numbers, indent=1, default=str))
+    numbers["path"] = str(path)
     return numbers
