@@ -269,6 +269,7 @@ def _head(report: Report, d: dict) -> list[str]:
 def _plan_lines(report: Report, d: dict) -> list[str]:
     """The plan, step by step, and what it promises."""
     t, s, st = report.task, report.result.state, d["stats"]
+    assert s is not None  # called only with a plan
     lines = [f"plan ({d['status']}; {st['expanded']} states expanded, {st['generated']} children evaluated, "
              f"{st['oracle_calls']} oracle calls, {st['seconds']} s):"]
     if report.result.up_valid is not None:
@@ -289,7 +290,8 @@ def _verification_lines(report: Report) -> list[str]:
     unit, lines = _unit(report.task), []
     for v in report.verifications:
         verdict = "SUCCESS" if v.success else "FAILED (" + "; ".join(v.violated) + ")"
-        val = f"measured {number(v.value)} {unit} (predicted {number(v.predicted)}), " if v.value is not None else ""
+        val = (f"measured {number(v.value)} {unit} (predicted {number(v.predicted)}), "
+               if v.value is not None and v.predicted is not None else "")
         kept = {None: "n/a", True: "yes", False: "NO"}[v.promise_kept]
         lines.append(f"verified in PyBullet (noise seed {v.seed}): {verdict}; goal met: "
                      f"{'yes' if v.goal_met else 'NO'}, promise kept: {kept}; {val}height "
@@ -319,6 +321,7 @@ def _verification_lines(report: Report) -> list[str]:
 
 def _against_sim_lines(report: Report) -> list[str]:
     t, a = report.task, report.against_sim
+    assert a is not None  # called only with a comparison
     if t.goal.objective.quantity is None:
         return [f"against the simulator's own search ({a['status']}, {a['seconds']} s): "
                 f"{'a plan exists' if a['feasible'] else 'no plan found'} (no objective to compare)"]

@@ -15,6 +15,7 @@ from typing import Annotated, Any, Union, get_args, get_origin
 
 import yaml
 from pydantic import BaseModel, ValidationError
+from pydantic_core import ErrorDetails
 
 from mogan_sym.errors import MoganError
 
@@ -58,7 +59,7 @@ def read_yaml(path: str | Path, error: type[MoganError]) -> Any:
         raise error(where, "nested too deeply to be a spec or an inventory") from None
 
 
-def first_error(err: ValidationError) -> dict:
+def first_error(err: ValidationError) -> ErrorDetails:
     """The error to report of a failed validation: an unknown key first (a misspelt key also
     leaves the key it meant missing: naming the typo says what to fix)."""
     errors = err.errors()

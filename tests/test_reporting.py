@@ -9,12 +9,12 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import html5lib
-import numpy as np
 import networkx as nx
+import numpy as np
 import pytest
 
-from mogan_sym.planning.spec import load_spec
 from mogan_sym.outputs import side_path
+from mogan_sym.planning.spec import load_spec
 from mogan_sym.solve import solve
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -383,6 +383,7 @@ class In(Constraint):
 
     name = "in"
     Params = InParams
+    params: InParams
 
     def check(self) -> list[tuple[str, str]]:
         p = self.params

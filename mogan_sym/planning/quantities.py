@@ -15,8 +15,9 @@ can move the compound's top). Register a new one with :func:`register_quantity`:
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import ClassVar, Mapping
+from typing import ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
@@ -72,13 +73,13 @@ class Reach:
     most: int | None = None  # the most objects a plan may place (a ``placed`` range's max; None: all)
 
     @staticmethod
-    def exact(sizes: Mapping[str, Size]) -> "Reach":
+    def exact(sizes: Mapping[str, Size]) -> Reach:
         """Oracles whose boxes keep each object's height and rest at most on the compound's top
         (the learned oracle's geometry): an object raises the top by at most its height."""
         return Reach({n: s.height + SETTLE for n, s in sizes.items()}, {n: s.height - SETTLE for n, s in sizes.items()})
 
     @staticmethod
-    def tilted(sizes: Mapping[str, Size]) -> "Reach":
+    def tilted(sizes: Mapping[str, Size]) -> Reach:
         """Any physical outcome without collapse: a box tilted up to 60 degrees stands at most
         h cos t + w sin t tall (balls: their diameter) -- what the simulator oracle can measure."""
         rise, stand = {}, {}

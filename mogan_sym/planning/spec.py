@@ -141,7 +141,7 @@ class Task:
     def root(self) -> State:
         return State.empty(self.objects, self.info.identity)
 
-    def with_seed(self, seed: int) -> "Task":
+    def with_seed(self, seed: int) -> Task:
         """The same task searched with another placement-noise seed (``--seed``)."""
         if seed in self.verify_seeds:
             raise SpecError("--seed", f"{seed} is one of the verification's seeds {list(self.verify_seeds)}")

@@ -5,14 +5,15 @@ and the step's risk, the verdicts, and the search graph's best branches with the
 from __future__ import annotations
 
 import html
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol, Sequence
+from typing import TYPE_CHECKING, Any, Protocol
 
 import networkx as nx
 
 from mogan_sym.reporting.pictures import side_view, top_view
-from mogan_sym.reporting.text import number, plural
 from mogan_sym.reporting.search_graph import draw_best_branches
+from mogan_sym.reporting.text import number, plural
 
 if TYPE_CHECKING:
     from mogan_sym.planning.search import SearchResult
@@ -49,7 +50,7 @@ def _row(*cells: str, head: bool = False) -> str:
     return "<tr>" + "".join(f"<{tag}>{c}</{tag}>" for c in cells) + "</tr>"
 
 
-def write_report(report: "Report", folder: str | Path) -> list[Path]:
+def write_report(report: Report, folder: str | Path) -> list[Path]:
     """Write ``folder``/index.html and its images; the paths written (index.html first)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -105,7 +106,7 @@ def write_report(report: "Report", folder: str | Path) -> list[Path]:
     return [page, *written]
 
 
-def _steps(report: "Report", folder: Path, written: list[Path]) -> list[str]:
+def _steps(report: Report, folder: Path, written: list[Path]) -> list[str]:
     """The plan table, with a side view after each step when the verification took pictures."""
     plan = report.result.state
     ver = report.verifications[0] if report.verifications else None

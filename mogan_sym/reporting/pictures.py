@@ -146,10 +146,10 @@ def side_view(side: SideFrame, plan: State, measured: State | None = None, upto:
     draw.text((34, 10), "measured top", fill=INK, anchor="lm")
     _dashed(draw, (8, 24), (30, 24), PREDICTED)
     draw.text((34, 24), "predicted top", fill=INK, anchor="lm")
-    j = collapsed_at(measured, k)
-    if j is not None:
+    fell_at = collapsed_at(measured, k)
+    if measured is not None and fell_at is not None:
         draw.rectangle((0, 0, img.width - 1, img.height - 1), outline=COLLAPSED, width=4)
-        banner = f"COLLAPSED at step {j + 1} ({measured.names[j]})"
+        banner = f"COLLAPSED at step {fell_at + 1} ({measured.names[fell_at]})"
         w, _ = label_size(draw, banner)
         _label(draw, inside(img.size, label_size(draw, banner), (img.width - 10 - w / 2, 14)), banner, COLLAPSED)
     return img
