@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """How a spec's plan changes with its search budget, counted in states (the same on every machine):
 
-    python scripts/budget_curve.py domains/bridge.yaml --budgets 16:1,64:400,64:1300 --seeds 2000-2029 [--json]
+    python scripts/budget_curve.py domains/bridge.yaml --budgets 8:1,64:400,64:1300 --seeds 2000-2029 [--json]
 
 For each budget WIDTH:IMPROVE (states per oracle call : states expanded after the first plan) it
 prints the plan, its predicted collapse risk (and objective value), the states expanded, children
@@ -23,7 +23,7 @@ from mogan_sym.cli import EXIT_CODES, run_main, size_range
 def main() -> int:
     ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__.split("\n\n")[0])
     ap.add_argument("spec", help="a goal spec (YAML)")
-    ap.add_argument("--budgets", default="16:1,64:400,64:1300", help="WIDTH:IMPROVE_EXPANSIONS, comma-separated")
+    ap.add_argument("--budgets", default="8:1,64:400,64:1300", help="WIDTH:IMPROVE_EXPANSIONS, comma-separated")
     ap.add_argument("--seeds", default="2000-2029", type=size_range, help="placement-noise seeds to verify under")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args()
