@@ -24,7 +24,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("data",),                        # the dataset format
     ("inventory", "perception"),      # the ground
     ("cli",),                         # the scripts' plumbing (exit codes, a backend by name)
-    ("yaml_io", "backends"),
+    ("yaml_io", "backends", "outputs"),
     ("errors", "actions", "settings"),
 )
 RANK = {part: len(LAYERS) - i for i, layer in enumerate(LAYERS) for part in layer}

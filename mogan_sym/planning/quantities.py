@@ -15,8 +15,9 @@ can move the compound's top). Register a new one with :func:`register_quantity`:
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import ClassVar, Mapping
+from typing import ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
@@ -33,6 +34,12 @@ class Size:
     height: float
     width: float
     depth: float
+    opening: float = 0.0  # m: the widest object that can pass into or over it (a ring's hole, a cup's rim); 0: solid
+    core: float | None = None  # m: its narrowest horizontal section (a pole's rod); None: min(width, depth)
+
+    @property
+    def narrowest(self) -> float:
+        return min(self.width, self.depth) if self.core is None else self.core
 
 
 @dataclass(frozen=True)
@@ -66,13 +73,13 @@ class Reach:
     most: int | None = None  # the most objects a plan may place (a ``placed`` range's max; None: all)
 
     @staticmethod
-    def exact(sizes: Mapping[str, Size]) -> "Reach":
+    def exact(sizes: Mapping[str, Size]) -> Reach:
         """Oracles whose boxes keep each object's height and rest at most on the compound's top
         (the learned oracle's geometry): an object raises the top by at most its height."""
         return Reach({n: s.height + SETTLE for n, s in sizes.items()}, {n: s.height - SETTLE for n, s in sizes.items()})
 
     @staticmethod
-    def tilted(sizes: Mapping[str, Size]) -> "Reach":
+    def tilted(sizes: Mapping[str, Size]) -> Reach:
         """Any physical outcome without collapse: a box tilted up to 60 degrees stands at most
         h cos t + w sin t tall (balls: their diameter) -- what the simulator oracle can measure."""
         rise, stand = {}, {}
@@ -216,13 +223,17 @@ class Height(Quantity):
 
 
 def _could_fit_inside(task: TaskInfo, name: str) -> bool:
-    me = task.sizes[name]
-    return any(o.width > me.width and o.depth > me.depth for n, o in task.sizes.items() if n != name)
+    """Whether some other object's opening (a cup's rim, a ring's hole) is wider than this one's
+    narrowest section: else it can never be inside another."""
+    me = task.sizes[name].narrowest
+    return any(o.opening > me for n, o in task.sizes.items() if n != name)
 
 
 def _could_enclose(task: TaskInfo, name: str) -> bool:
-    me = task.sizes[name]
-    return any(o.width < me.width or o.depth < me.depth for n, o in task.sizes.items() if n != name)
+    """Whether this object's opening is wider than some other object's narrowest section (a ring
+    over a pole's rod, a cup turned over a ball): solid objects enclose nothing."""
+    me = task.sizes[name].opening
+    return any(o.narrowest < me for n, o in task.sizes.items() if n != name)
 
 
 @register_quantity

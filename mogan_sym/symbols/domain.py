@@ -3,7 +3,7 @@
 Types: ``obj`` with one subtype per discovered object category (``k0``, ``k1``, ...), ``slot``
 and ``level``. Boolean fluents only: ``waiting``, ``placed``, ``down`` (turned over), per slot
 ``empty``, ``surface``, ``inner``, ``hollow`` (nothing sunk into the surface), and where the goal
-needs them ``on`` (rests directly on), ``closed`` (the last object is placed), ``rk`` (with an additive
+needs them ``on`` (rests directly on), ``inside`` (is inserted inside), ``closed`` (the last object is placed), ``rk`` (with an additive
 objective: the plan's risk so far, in steps of 1/20 of ``max_plan_risk``'s -ln(1 - r), so a plan
 cannot pass the limit; without one the costs are the risks and the cheapest plan the safest), ``bridged``/``capped`` (a span over two legs), and *counters*:
 ``cnt_i(level)`` for each bounded quantity and ``lvl(slot, level)`` for a bridge's legs, moved by
@@ -189,6 +189,8 @@ class _Domain:
         self.closing = [c.params.object for c in goal.constraints if type(c).name == "last"]
         self.closed = fluent("closed") if self.closing else None
         self.on = fluent("on", o=obj_t, u=obj_t) if any(type(c).name == "on" for c in goal.constraints) else None
+        self.inside = (fluent("inside", o=obj_t, u=obj_t) if any(type(c).name == "in" for c in goal.constraints)
+                       else None)
         self.bridged = fluent("bridged") if bridge else None
         self.spanning = fluent("spanning", o=obj_t) if bridge else None
         self.capped = fluent("capped", s=slot_t) if bridge else None
@@ -266,6 +268,8 @@ class _Domain:
             eff += [(self.cnt[i](a_), False), (self.cnt[i](b_), True)]
         if self.on is not None:
             eff += [(self.on(o, ctx[j]), True) for j in s.rests]
+        if self.inside is not None:
+            eff += [(self.inside(o, ctx[j]), True) for j in s.inside]
         for p_ in pre:
             act.add_precondition(p_)
         for f, v in eff:
@@ -358,6 +362,8 @@ class _Domain:
                 p.add_goal(And(*(placed(objs[x]) for x in c.params.objects)))
             elif name == "on":
                 p.add_goal(self.on(objs[c.params.object], objs[c.params.support]))
+            elif name == "in":
+                p.add_goal(self.inside(objs[c.params.object], objs[c.params.container]))
         if self.bridged is not None:
             p.add_goal(self.bridged())
         for f, c in zip(self.cnt, self.ab.counters):
