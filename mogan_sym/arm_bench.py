@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 from mogan_sym.inventory import Inventory, grid_shape
+from mogan_sym.perception.compound import SITE_WINDOW
 
 RELEASE_TCP = tuple(round(0.05 + 0.05 * k, 2) for k in range(18))  # m: TCP heights over the slots, 5-90 cm
 PICK_TCP = (0.033, 0.08, 0.135)  # m: TCP heights at a pick (a ring's, a cube's, the pole's grasp)
@@ -229,9 +230,6 @@ def identify(inv: Inventory, scenes: int, objects: int, first_seed: int, latent_
 
 
 # ------------------------------------------------------------------ collapse from depth
-SITE_WINDOW = (-0.25, -0.35, 0.17, 0.35)  # m: the build site's part of the table, short of the inventory area
-
-
 def collapse(inv: Inventory, sequences: int, first_seed: int, length: int = 5) -> dict:
     """Random drop sequences of the linear set: after every placement, the collapse seen in the depth
     frame (the compound's boxes before it as belief) against the simulator's E3."""

@@ -1,6 +1,12 @@
 """Closed-loop execution: place one object in PyBullet, look at the compound with the top camera's
 depth frame, put what was seen in place of what was predicted, re-plan the objects left, repeat.
 
+By drop or by arm (:mod:`mogan_sym.executor`). By arm the robot sees only what the camera gives
+(``Scene.look`` in a sealed scene) and stops on a collapse it sees in the depth frame
+(:func:`~mogan_sym.perception.compound.collapse_seen`) or a step it knows failed (no IK, no path,
+the pads closed on nothing), never on the simulator's flag; it releases each object over the
+compound as it believes it (observed so far).
+
 The planner side sees only the depth image and the boxes it believes in
 (:func:`mogan_sym.perception.compound.observe_tops`): each object is observed right after its
 placement; one hidden from the camera then (or cut off at the image edge) keeps its predicted
@@ -18,7 +24,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from mogan_sym.perception.compound import observe_tops, with_observed_tops
+from mogan_sym.executor import ARM, DROP, executable_oracle, executor
+from mogan_sym.perception.compound import SITE_WINDOW, collapse_seen, observe_tops, with_observed_tops
 from mogan_sym.planning.oracle import Oracle
 from mogan_sym.planning.search import SearchProblem, search
 from mogan_sym.planning.spec import Task
@@ -74,10 +81,10 @@ SIM = "sim"  # run_closed_loop's oracle for the ceiling: the simulator itself, a
 
 
 def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | None = None,
-                    pictures: bool = False) -> ClosedLoopRun:
-    """Execute ``task`` closed loop in a scene seeded ``seed``, re-planning with ``oracle`` after
-    every placement (``first``: the plan to start from, else one is searched; ``pictures``: keep
-    the frames, as :func:`~mogan_sym.verify.execute` does).
+                    pictures: bool = False, execution: str = DROP) -> ClosedLoopRun:
+    """Execute ``task`` closed loop in a scene seeded ``seed`` by ``execution`` (``drop`` or
+    ``arm``), re-planning with ``oracle`` after every placement (``first``: the plan to start from,
+    else one is searched; ``pictures``: keep the frames, as :func:`~mogan_sym.verify.execute` does).
 
     ``oracle="sim"`` is the ceiling: every plan is searched by the simulator oracle over the
     executed scene's own present state (:class:`~mogan_sym.oracles.sim.SceneSimOracle`; it knows
@@ -95,9 +102,11 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
     steps, vsteps = [], []
     sides = []
     replans = changes = 0
-    with Scene(task.inventory, list(task.objects), seed=seed, park=not ceiling) as scene:
+    ex = executor(execution, task.inventory, task.objects)
+    with Scene(task.inventory, list(task.objects), seed=seed, park=not ceiling and ex.park) as scene:
         sim = SceneSimOracle(scene, task.seed) if ceiling else None
-        planner = sim if sim is not None else oracle
+        planner = executable_oracle(sim if sim is not None else oracle, task.inventory, task.objects,
+                                    task.actions, execution)
 
         def replan(root: State) -> State | None:
             if sim is not None:
@@ -116,21 +125,28 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
         while plan is not None and belief.size < plan.size:
             j = belief.size
             name, action = plan.names[j], plan.actions[j]
-            pl = scene.place(name, action)
+            pl = ex.place(scene, name, action, belief.top if belief.size else 0.0, belief.boxes)
             measured = measured_child(measured, name, action, pl, kinds)
-            vsteps.append(step_of(plan, j, measured))
+            vsteps.append(step_of(plan, j, measured, pl.arm))
             if pictures:
                 sides.append(scene.render_side(framing))
             # the plan's own prediction of this step, then corrected by what the camera sees
             predicted = belief.child(name, action, plan.boxes[j], plan.e1[j], plan.e2[j], plan.hit[j], False,
                                      plan.p_steps[j], kinds, plan.sigma[j] if plan.sigma else 0.0)
-            frame = scene.render()
+            before = belief.boxes
+            if ex.name == ARM:
+                with scene.sealed():
+                    frame = scene.look()
+                stop = seen_failed(task, name, action, pl, frame, before)
+            else:
+                frame = scene.render()
+                stop = pl.e3
             belief, tops = observed(predicted, frame)
             step = LoopStep(name, str(action), float(plan.boxes[j, 5]), tops[-1], float(measured.boxes[j, 5]),
                             plan.p_steps[j], False)
             steps.append(step)
-            if pl.e3 or not belief.left:
-                plan = _rebased(plan, belief) if not pl.e3 else plan
+            if stop or not belief.left:
+                plan = _rebased(plan, belief) if not stop else plan
                 break
             new = replan(belief)
             replans += 1
@@ -140,13 +156,27 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
             step.plan_changed = _tail(new, belief.size) != _tail(plan, belief.size)
             changes += step.plan_changed
             plan = new
+        ex.done(scene)
         frame = scene.render()
         if sim is not None:
             sim.close()
     final = plan if plan is not None else belief
     v = judge_measured(task, final, measured, vsteps, frame, seed, promised=promised)
     v.pictures = Pictures(frame, sides) if pictures else None
+    v.execution = ex.name
     return ClosedLoopRun(v, steps, replans, changes, time.perf_counter() - t0, final)
+
+
+def seen_failed(task: Task, name: str, action, placement, frame, before: np.ndarray) -> bool:
+    """Whether the robot knows a step by arm failed: a collapse seen in the depth frame after it
+    (the compound ``before`` as believed), or a failure of its own it noticed (it found no IK or
+    path, or its fingers closed on nothing)."""
+    from mogan_sym.world.pick_place import NOTICED
+
+    if placement.arm is not None and placement.arm.outcome in NOTICED:
+        return True
+    spec = task.inventory.instance(name).spec
+    return collapse_seen(frame, before, (action.slot.x, 0.0, max(spec.width, spec.depth) / 2), SITE_WINDOW)
 
 
 def _rebased(plan: State, belief: State) -> State:

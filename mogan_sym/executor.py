@@ -1,25 +1,36 @@
-"""Executing a plan's steps with the arm, seeing the world only through the top camera's depth frame.
+"""Executing a plan's steps: one executor interface for the drop and for the arm.
+
+An :class:`Executor` places one plan step in a :class:`~mogan_sym.world.scene.Scene` and returns the
+judge's measurement of it (a :class:`~mogan_sym.world.scene.Placement`); verification, the robust
+protocol and the closed loop call it the same way whichever executes (:func:`executor`):
+
+* ``drop`` (:class:`Drop`, the default): the kinematic "magic gripper" releases the object 15 cm over
+  the compound (``Scene.place``); waiting objects leave the simulation at the first placement.
+* ``arm`` (:class:`ArmExecutor`): the UR10 picks and places, seeing the world only through the top
+  camera's depth frame.
 
 :class:`ArmExecutor` looks at the table (``Scene.look``: depth and camera, no mask), finds the objects
 by depth (``segment_by_depth``), tells which group is which named object (their footprints and
 depth crops against a catalogue of the objects' own views, an assignment), and turns a plan step
 (object, action, predicted top of the compound) into the arm's command: the grasp from the
 group's footprint and the object kind's grasp in the inventory, the release
-``physics.release_height`` over the predicted top at the slot, turned back to yaw 0 modulo the
-kind's symmetry, everything else it saw as obstacles. The scene is sealed while it does so;
+``physics.release_height`` over the predicted top at the slot (a plan that predicts nothing: over
+the top the camera sees, looked at before each step), turned back to yaw 0 modulo the kind's
+symmetry, everything else it saw as obstacles. The scene is sealed while it does so;
 :meth:`ArmExecutor.step` hands the command to ``Scene.place_by_arm``, which the judge's
 measurement answers (a :class:`~mogan_sym.world.scene.Placement` with its arm record).
 
 Upside-down placements: the arm does not regrasp; a down action of a kind that looks the same
 upside-down (cubes, balls, rings) is executed upright, the others cannot be executed
-(:func:`can_execute`; a planner excludes those actions).
+(:func:`can_execute`; :func:`executable_oracle` makes a planner plan without them).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -28,10 +39,14 @@ from mogan_sym.errors import MoganError
 from mogan_sym.inventory import GraspSpec, Inventory
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.perception.crops import crop_one, segment_by_depth
-from mogan_sym.perception.identify import Footprint, assign, descriptor, measure
 from mogan_sym.world.pick_place import PickPlace
 from mogan_sym.world.robot_model import Box
 from mogan_sym.world.scene import Placement, Scene
+
+if TYPE_CHECKING:  # identify loads scipy.optimize: only when the arm looks
+    from mogan_sym.perception.identify import Footprint
+
+Boxes = np.ndarray | Sequence[np.ndarray] | Sequence[Sequence[float]]  # boxes (k, 6): xmin, ymin, zmin, xmax, ymax, zmax
 
 PALM_GAP = 0.005  # m: the palm stays this far over the object's top at the grasp
 SITE = 0.15  # m: groups whose centre lies this near the build site (x-y) belong to the compound
@@ -80,6 +95,7 @@ def catalogue(inventory: Inventory, specs: Sequence[str]) -> dict[str, Reference
     """Each spec's reference view: one instance of every spec rendered upright in a catalogue scene
     of its own (the robot's models of its objects, made once; not the scene being executed)."""
     from mogan_sym.oracles.crop_features import latents
+    from mogan_sym.perception.identify import descriptor, measure
 
     names = [next(i.name for i in inventory.instances() if i.spec.name == s) for s in specs]
     cam = inventory.camera
@@ -112,6 +128,7 @@ class ArmExecutor:
         from the build site; the footprint of each, by name (with fewer groups than names, the names
         matched worst are left out: two objects touching make one group)."""
         from mogan_sym.oracles.crop_features import latents
+        from mogan_sym.perception.identify import assign, descriptor, measure
 
         names = [n for n in (names if names is not None else self.objects)]
         masks = list(segment_by_depth(frame).values())
@@ -131,8 +148,7 @@ class ArmExecutor:
         return self.seen
 
     # ---------------------------------------------------------------- commanding
-    def command(self, name: str, action: Action, predicted_top: float,
-                compound: Sequence[Sequence[float]] = ()) -> PickPlace:
+    def command(self, name: str, action: Action, predicted_top: float, compound: Boxes = ()) -> PickPlace:
         """The arm's command placing ``name`` by ``action`` on a compound whose top is predicted at
         ``predicted_top`` (m; its objects' boxes in ``compound``, as planned or observed)."""
         g = self._grasp_of(name, action)
@@ -193,18 +209,30 @@ class ArmExecutor:
         return float(min(np.hypot(*(pts - (xy + s * reach * d)).T).min() for s in (1.0, -1.0)))
 
     # ---------------------------------------------------------------- acting
-    def step(self, scene: Scene, name: str, action: Action, predicted_top: float,
-             compound: Sequence[Sequence[float]] = ()) -> Placement:
-        """Place ``name`` by arm in ``scene``: look (if nothing is seen yet), command, execute; the
+    name = "arm"
+    park = False  # the arm picks from the table: waiting objects stay in the simulation
+
+    def step(self, scene: Scene, name: str, action: Action, predicted_top: float | None,
+             compound: Boxes = ()) -> Placement:
+        """Place ``name`` by arm in ``scene``: look (if nothing is seen yet, or the plan predicts
+        no top: ``predicted_top`` None, then over the top the camera sees), command, execute; the
         judge's measurement of it. The scene is sealed while the executor sees and decides."""
         with scene.sealed():
-            if name not in self.seen:
+            if name not in self.seen or predicted_top is None:
                 self.observe(scene.look(), [n for n in self.objects if n not in self.placed])
+            if predicted_top is None:
+                predicted_top, compound = self.compound()
             cmd = self.command(name, action, predicted_top, compound)
         placement = scene.place_by_arm(name, action, cmd)
         self.seen.pop(name, None)
         self.placed.append(name)
         return placement
+
+    place = step
+
+    def done(self, scene: Scene) -> None:
+        """After the last placement: the arm parks out of the camera's view."""
+        scene.park_arm()
 
     def compound(self) -> tuple[float, list[np.ndarray]]:
         """The compound as the last look saw it: its top (0 when empty) and its groups' boxes."""
@@ -221,26 +249,63 @@ def _wrap(yaw: float) -> float:
     return (yaw + math.pi) % (2 * math.pi) - math.pi
 
 
-def execute_by_arm(task, plan, seed: int, attach: bool | None = None):
-    """``plan`` (a :class:`~mogan_sym.planning.state.State`) executed by arm in a fresh scene seeded
-    ``seed``, judged as :func:`mogan_sym.verify.execute` judges the drop: the verification and the
-    arm record of every step. Each step releases over the plan's predicted top; the scene is sealed
-    whenever the executor sees or decides."""
-    from mogan_sym.verify import judge_measured, measured_child, step_of
+# ---------------------------------------------------------------------------------------- the seam
+DROP, ARM = "drop", "arm"
+EXECUTIONS = (DROP, ARM)
 
-    kinds = task.info.identity
-    measured = task.root()
-    steps, records = [], []
-    with Scene(task.inventory, list(task.objects), seed=seed, park=False) as scene:
-        ex = ArmExecutor(task.inventory, task.objects, attach=attach)
-        for j, (name, action) in enumerate(zip(plan.names, plan.actions)):
-            top = float(plan.boxes[:j, 5].max()) if j else 0.0
-            pl = ex.step(scene, name, action, top, plan.boxes[:j])
-            measured = measured_child(measured, name, action, pl, kinds)
-            steps.append(step_of(plan, j, measured))
-            records.append(pl.arm)
-            if pl.e3:
-                break
-        scene.park_arm()
-        frame = scene.render()
-    return judge_measured(task, plan, measured, steps, frame, seed), records
+
+class Executor(Protocol):
+    """Places plan steps in a scene: ``place`` one step (the compound's predicted top and boxes, or
+    None: the executor finds them itself), ``done`` after the last one; ``park``: whether its scene
+    may take waiting objects out of the simulation."""
+
+    name: str
+    park: bool
+
+    def place(self, scene: Scene, name: str, action: Action, predicted_top: float | None,
+              compound: Boxes = ()) -> Placement: ...
+
+    def done(self, scene: Scene) -> None: ...
+
+
+class Drop:
+    """The drop: ``Scene.place`` releases the object 15 cm over the compound's top."""
+
+    name = DROP
+    park = True
+
+    def place(self, scene: Scene, name: str, action: Action, predicted_top: float | None = None,
+              compound: Boxes = ()) -> Placement:
+        return scene.place(name, action)
+
+    def done(self, scene: Scene) -> None:
+        pass
+
+
+def executor(execution: str, inventory: Inventory, objects: Sequence[str], attach: bool | None = None) -> Executor:
+    """The executor named ``execution`` (``drop`` or ``arm``) for a scene of ``objects``."""
+    if execution == DROP:
+        return Drop()
+    if execution == ARM:
+        return ArmExecutor(inventory, objects, attach=attach)
+    raise ValueError(f"unknown execution {execution!r} (known: {', '.join(EXECUTIONS)})")
+
+
+def inexecutable(inventory: Inventory, objects: Sequence[str], actions: Sequence[Action],
+                 execution: str) -> list[tuple[str, Action]]:
+    """The (object, action) pairs of a task that ``execution`` cannot execute (the arm: upside-down
+    placements of kinds that do not look the same turned over)."""
+    if execution != ARM:
+        return []
+    return [(n, a) for n in objects for a in actions
+            if not can_execute(inventory, inventory.instance(n).spec.kind, a)]
+
+
+def executable_oracle(oracle, inventory: Inventory, objects: Sequence[str], actions: Sequence[Action],
+                      execution: str):
+    """``oracle`` as a planner executing by ``execution`` sees it: a step it cannot execute fails
+    (predicted to collapse, as the judge counts a failed step), so every planner plans without it."""
+    from mogan_sym.oracles.executable import Restricted
+
+    banned = inexecutable(inventory, objects, actions, execution)
+    return Restricted(oracle, frozenset((n, str(a)) for n, a in banned)) if banned else oracle

@@ -1,18 +1,20 @@
-"""Verification: execute a plan in a fresh PyBullet scene, measure, and judge the goal on the
-measured state with the same predicates the planner used on its predictions."""
+"""Verification: execute a plan in a fresh PyBullet scene (by drop or by arm, one executor
+interface: :mod:`mogan_sym.executor`), measure, and judge the goal on the measured state with the
+same predicates the planner used on its predictions."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Iterator, Sequence
 
 import numpy as np
 
 from mogan_sym.actions import Action
+from mogan_sym.executor import DROP, Drop, Executor, executor
 from mogan_sym.perception.crops import segment_by_mask
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
-from mogan_sym.world.scene import Scene
+from mogan_sym.world.scene import Placement, Scene
 
 VISIBLE_PIXELS = 20  # an object showing fewer pixels to the top camera counts as hidden
 
@@ -28,9 +30,11 @@ class Step:
     e1_error: float  # m, largest |predicted - measured| E1 component against the objects below
     p_collapse: float
     collapsed: bool
+    arm: dict | None = None  # the arm's record of this step (ArmRecord.to_dict), when the arm executed it
 
     def to_dict(self) -> dict:
-        return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in self.__dict__.items()}
+        return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in self.__dict__.items()
+                if k != "arm" or v is not None}
 
 
 @dataclass
@@ -53,6 +57,7 @@ class Verification:
     # closed loop: the promise is the first plan's prediction; the last re-plan's (its steps as observed) beside it
     replanned: float | None = None
     replanned_kept: bool | None = None
+    execution: str = DROP  # what executed the plan: "drop" or "arm"
 
     @property
     def success(self) -> bool:
@@ -64,54 +69,90 @@ class Verification:
                 "promise_kept": self.promise_kept, "value": r(self.value), "predicted": r(self.predicted),
                 "violated": self.violated, "visible": self.visible, "height": round(self.state.height, 4),
                 "constraints": self.constraints, "steps": [s.to_dict() for s in self.steps],
+                "execution": self.execution,
                 **({"as_replanned": {"predicted": r(self.replanned), "promise_kept": self.replanned_kept}}
                    if self.replanned_kept is not None else {})}
 
 
-def execute(task: Task, plan: State, seed: int, pictures: bool = False) -> Verification:
-    """Place ``plan``'s objects in a fresh scene seeded ``seed`` and judge the goal there (with
-    ``pictures``, keep the top frame and a side view after every placement)."""
+def execute(task: Task, plan: State, seed: int, pictures: bool = False, execution: str = DROP,
+            attach: bool | None = None) -> Verification:
+    """Place ``plan``'s objects in a fresh scene seeded ``seed`` by ``execution`` (``drop`` or
+    ``arm``; ``attach``: the arm's grasp option) and judge the goal there (with ``pictures``, keep
+    the top frame and a side view after every placement)."""
     from mogan_sym.reporting.pictures import Pictures, view_box
 
+    ex = executor(execution, task.inventory, task.objects, attach)
     measured = task.root()
     steps: list[Step] = []
     sides = []
-    with Scene(task.inventory, list(task.objects), seed=seed) as scene:
-        for j, measured in placed(scene, task, plan.names, plan.actions):
-            steps.append(step_of(plan, j, measured))
+    with Scene(task.inventory, list(task.objects), seed=seed, park=ex.park) as scene:
+        for j, measured, pl in placed(scene, task, plan.names, plan.actions, ex, predicted_boxes(plan)):
+            steps.append(step_of(plan, j, measured, pl.arm))
             if pictures:
                 sides.append(scene.render_side(view_box(plan)))
+        ex.done(scene)
         frame = scene.render()
     v = judge_measured(task, plan, measured, steps, frame, seed)
     v.pictures = Pictures(frame, sides) if pictures else None
+    v.execution = ex.name
     return v
 
 
-def placed(scene: Scene, task: Task, names: Sequence[str], actions: Sequence[Action]) -> Iterator[tuple[int, State]]:
-    """Place ``names`` with ``actions`` in ``scene`` one by one, yielding (step, the measured state
-    after it); the execution stops after a placement that collapsed.
+def predicted_boxes(plan: State) -> np.ndarray | None:
+    """The plan's predicted boxes, or None for a plan that carries no prediction (an order alone,
+    :func:`mogan_sym.evaluation.plan_protocol.plan_state`: every box zero)."""
+    return plan.boxes if plan.size and np.any(plan.boxes[:, 5]) else None
+
+
+def placed(scene: Scene, task: Task, names: Sequence[str], actions: Sequence[Action],
+           ex: Executor | None = None, boxes: np.ndarray | None = None) -> Iterator[tuple[int, State, Placement]]:
+    """Place ``names`` with ``actions`` in ``scene`` one by one by ``ex`` (default: the drop),
+    yielding (step, the measured state after it, the placement); the execution stops after a
+    placement that collapsed. ``boxes``: the plan's predicted boxes, which an arm releases over
+    (None: it looks at the compound before each step).
 
     This is the one execution path of verification and of the robust protocol's enumeration
     (:mod:`mogan_sym.evaluation.draws`): a fresh scene of the same objects and seed gives the
     same measurements bit for bit, so an order's draws are the same wherever it is executed."""
+    ex = Drop() if ex is None else ex
     kinds = task.info.identity
     measured = task.root()
     for j, (name, action) in enumerate(zip(names, actions)):
-        pl = scene.place(name, action)
+        top = None if boxes is None else (float(boxes[:j, 5].max()) if j else 0.0)
+        pl = ex.place(scene, name, action, top, () if boxes is None else boxes[:j])
         measured = measured_child(measured, name, action, pl, kinds)
-        yield j, measured
+        yield j, measured, pl
         if pl.e3:
             return
 
 
-def measure(task: Task, names: Sequence[str], actions: Sequence[Action], seed: int) -> State:
+@dataclass(frozen=True)
+class Executed:
+    """A plan executed in a fresh scene: the measured state, and each executed step's arm record
+    (None: dropped)."""
+
+    state: State
+    arm: tuple[dict | None, ...] = ()
+
+
+def executed(task: Task, names: Sequence[str], actions: Sequence[Action], seed: int, execution: str = DROP,
+             boxes: np.ndarray | None = None, attach: bool | None = None) -> Executed:
+    """``names`` with ``actions`` executed by ``execution`` in a fresh scene seeded ``seed`` (an arm
+    releases over ``boxes``, the plan's predicted boxes, or over what it sees where None)."""
+    ex = executor(execution, task.inventory, task.objects, attach)
+    state = task.root()
+    records: list[dict | None] = []
+    with Scene(task.inventory, list(task.objects), seed=seed, park=ex.park) as scene:
+        for _, state, pl in placed(scene, task, names, actions, ex, boxes):  # noqa: B007  (the last one is kept)
+            records.append(None if pl.arm is None else pl.arm.to_dict())
+    return Executed(state, tuple(records))
+
+
+def measure(task: Task, names: Sequence[str], actions: Sequence[Action], seed: int, execution: str = DROP,
+            boxes: np.ndarray | None = None) -> State:
     """The measured state after executing ``names`` with ``actions`` in a fresh scene seeded
     ``seed`` (what :func:`execute` judges, without its pictures and top-camera frame)."""
-    measured = task.root()
-    with Scene(task.inventory, list(task.objects), seed=seed) as scene:
-        for _, measured in placed(scene, task, names, actions):
-            pass
-    return measured
+    return executed(task, names, actions, seed, execution, boxes).state
 
 
 def measured_child(measured: State, name: str, action, placement, kinds) -> State:
@@ -120,11 +161,13 @@ def measured_child(measured: State, name: str, action, placement, kinds) -> Stat
     return measured.child(name, action, pl.after.states[-1].aabb, pl.e1, pl.e2, pl.e2_hit, pl.e3, 0.0, kinds)
 
 
-def step_of(plan: State, j: int, measured: State) -> Step:
-    """Step ``j`` of ``plan`` beside what was measured (``measured`` holds steps up to j)."""
+def step_of(plan: State, j: int, measured: State, arm=None) -> Step:
+    """Step ``j`` of ``plan`` beside what was measured (``measured`` holds steps up to j; ``arm``:
+    the step's :class:`~mogan_sym.world.pick_place.ArmRecord`, when the arm executed it)."""
     err = float(np.abs(plan.e1[j] - measured.e1[j]).max()) if j else 0.0
     return Step(plan.names[j], str(plan.actions[j]), float(plan.boxes[j, 5]), float(measured.boxes[j, 5]),
-                float(plan.boxes[j, 2]), float(measured.boxes[j, 2]), err, plan.p_steps[j], measured.collapsed)
+                float(plan.boxes[j, 2]), float(measured.boxes[j, 2]), err, plan.p_steps[j], measured.collapsed,
+                None if arm is None else arm.to_dict())
 
 
 def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], frame, seed: int,

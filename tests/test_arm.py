@@ -161,7 +161,6 @@ def test_a_tallest_plan_executed_by_arm_in_a_sealed_scene_gets_the_drops_verdict
     executed by arm from depth alone, judged as the drop's execution is."""
     from pathlib import Path
 
-    from mogan_sym.executor import execute_by_arm
     from mogan_sym.oracles.sim import SimOracle
     from mogan_sym.planning.oracle import Query
     from mogan_sym.planning.spec import load_spec
@@ -174,8 +173,8 @@ def test_a_tallest_plan_executed_by_arm_in_a_sealed_scene_gets_the_drops_verdict
         plan = plan.then(name, a, oracle.predict([Query(plan, name, a)])[0], task.info.identity)
     oracle.close()
     drop = execute(task, plan, task.seed)
-    arm, records = execute_by_arm(task, plan, task.seed)
-    assert [r.outcome for r in records] == [PLACED] * 5
+    arm = execute(task, plan, task.seed, execution="arm")
+    assert arm.execution == "arm" and [s.arm["outcome"] for s in arm.steps] == [PLACED] * 5
     assert (arm.success, arm.goal_met, arm.promise_kept) == (drop.success, drop.goal_met, drop.promise_kept)
     assert arm.value == pytest.approx(drop.value, abs=0.01)
 
@@ -193,8 +192,7 @@ def test_an_unknown_grasp_kind_is_one_line_naming_the_key(tmp_path):
 
 
 def test_a_collapse_is_seen_in_the_depth_frame_and_a_standing_compound_is_not(inventory):
-    from mogan_sym.arm_bench import SITE_WINDOW
-    from mogan_sym.perception.compound import collapse_seen
+    from mogan_sym.perception.compound import SITE_WINDOW, collapse_seen
 
     slot = _centre(inventory)
     with Scene(inventory, ["cube", "cube_8_1"], seed=4) as scene:

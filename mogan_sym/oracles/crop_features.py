@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mogan_sym.learning.paths import AE_PATH
+from mogan_sym.models.paths import AE_PATH
 
 
 @lru_cache(maxsize=4)

@@ -78,6 +78,7 @@ def with_observed_tops(boxes: np.ndarray, tops: list[float | None]) -> np.ndarra
     return out
 
 
+SITE_WINDOW = (-0.25, -0.35, 0.17, 0.35)  # m: the build site's part of the table, short of the inventory area
 FALLEN = 0.03  # m: a compound object seen this much lower than believed has fallen
 BESIDE = 0.03  # m: pixels this far outside the compound's footprints lie beside it ...
 BESIDE_PIXELS = 30  # ... and this many of them are an object there

@@ -33,6 +33,9 @@ TOUCHED = "arm touched the compound"
 OFF_SLOT = "object off the slot"
 PLACED = "placed"
 FAILURES = (NO_IK, NO_PATH, EMPTY, WRONG, SLIPPED, DROPPED, TOUCHED, OFF_SLOT)
+# the failures the robot notices by itself (it planned the move, or felt its fingers meet); the rest only
+# the judge names, and a closed loop must see their consequences in the depth frame
+NOTICED = frozenset({NO_IK, NO_PATH, EMPTY})
 
 VERTICAL_STEP = 0.03  # m between IK waypoints of a straight vertical move
 LEVEL_STEP = 0.04  # m between IK waypoints of a level move holding an object ...

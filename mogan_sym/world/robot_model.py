@@ -65,7 +65,7 @@ class Box:
     bounds: tuple[float, float, float, float, float, float]
 
     @classmethod
-    def of(cls, b: Sequence[float]) -> "Box":
+    def of(cls, b: Sequence[float] | np.ndarray) -> "Box":
         return cls(tuple(float(v) for v in b))  # type: ignore[arg-type]
 
 
