@@ -119,6 +119,7 @@ class ArmExecutor:
         self.specs = {n: inventory.instance(n).spec for n in self.objects}
         self.refs = _catalogue(inventory, tuple(sorted({s.name for s in self.specs.values()})))
         self.seen: dict[str, Footprint] = {}
+        self.masks: dict[str, np.ndarray] = {}  # the pixels of each object seen, by name (the last look)
         self.others: list[Footprint] = []  # groups seen that no waiting object was matched to
         self.placed: list[str] = []  # what the executor has placed (the robot remembers what it did)
 
@@ -143,6 +144,7 @@ class ArmExecutor:
         pick = assign(np.stack([descriptor(g) for g in waiting]), np.stack([r.descriptor for r in refs]),
                       z, np.stack([r.latent for r in refs]), self.latent_scale)
         self.seen = {n: waiting[k] for n, k in zip(names, pick) if k >= 0}
+        self.masks = {n: masks[away[k]] for n, k in zip(names, pick) if k >= 0}
         used = set(pick)
         self.others += [g for k, g in enumerate(waiting) if k not in used]
         return self.seen
@@ -238,6 +240,14 @@ class ArmExecutor:
         """The compound as the last look saw it: its top (0 when empty) and its groups' boxes."""
         site = [g for g in self.others if math.hypot(*g.centre) <= SITE]
         return max((g.top for g in site), default=0.0), [g.box for g in site]
+
+
+def depth_segments(inventory: Inventory, objects: Sequence[str], frame: DepthFrame) -> dict[str, np.ndarray]:
+    """Each of ``objects`` waiting on the table found in ``frame`` by depth alone (the executor's
+    groups and assignment; no mask): its pixels, by name (an object left unseen is left out)."""
+    ex = ArmExecutor(inventory, objects)
+    ex.observe(DepthFrame(depth=frame.depth, camera=frame.camera))
+    return ex.masks
 
 
 def _nearest_turn(turn: float, period: float) -> float:

@@ -6,12 +6,20 @@
         [--seed S[,S...]] [--draws 8] [--closed-loop] [--json]
     python scripts/evaluate.py bridge [--protocol robust|one-draw] [--sets N] [--bridge-models mogan,mogaan,moffan]
         [--closed-loop] [--json]
+    python scripts/evaluate.py realworld [--protocol robust|one-draw] [--configs 5] [--seed S] [--json]
     python scripts/evaluate.py all [--quick]          # -> docs/results.md with its plots
+
+``--execute arm`` (plans, bridge; realworld always): the plans are executed by the UR10 arm from the
+depth camera instead of the drop (the robust protocol's enumeration stays the drop's); the planners
+plan without the placements the arm cannot execute, and every arm step's outcome is counted.
 
 ``prediction``: error per tower size on the fixed test sets (paper Table IV; collect them once
 with scripts/collect_testset.py) beside the data's floor, then the worst (object below, object
 placed) kind pairs and the error by depth below the top. ``plans``: plan success per task and
 size (paper Table III) with a random-plan row. ``bridge``: the ablation (paper Table V).
+``realworld``: the paper's real-world protocol in simulation (shortest and tallest, 5 sets of each
+size 2-4, planned by MOGAN from the depth image, executed by the arm; the paper's UR10: 28/30),
+with the same plans dropped beside (a paired test) and the one-draw figure.
 
 Two protocols judge the same tasks and plans. ``robust`` (the default): every order of a set
 executed under the same ``--draws`` fresh-scene noise draws as the plans; a plan succeeds when it
@@ -52,6 +60,14 @@ def loop_line(r: dict, a: argparse.Namespace) -> None:
               file=sys.stderr if a.json else sys.stdout)
 
 
+def arm_line(r: dict, a: argparse.Namespace) -> None:
+    """With --execute arm, every arm step's outcome (placed, or its failure class; on stderr with --json)."""
+    arm = r["execution"].get("arm")
+    if arm is not None:
+        print(f"executed by arm: {sum(arm.values())} pick-and-places: " + ", ".join(f"{k} {v}" for k, v in arm.items()),
+              file=sys.stderr if a.json else sys.stdout)
+
+
 def seed_list(text: str) -> list[int]:
     """``"11,12"`` -> [11, 12] (argparse type for --seed)."""
     return [int(t) for t in text.split(",") if t.strip()]
@@ -59,7 +75,9 @@ def seed_list(text: str) -> list[int]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=["prediction", "plans", "bridge", "all"], help='prediction error, plan success, the bridge ablation, or all of them into docs/results.md')
+    ap.add_argument("what", choices=["prediction", "plans", "bridge", "realworld", "all"],
+                    help="prediction error, plan success, the bridge ablation, the real-world protocol by arm, or "
+                         "all of them into docs/results.md")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--plot", default=None, help="where to write the plot (default <out>/<what>.png)")
     ap.add_argument("--protocol", choices=("robust", "one-draw"), default="robust",
@@ -84,6 +102,9 @@ def main() -> int:
     ap.add_argument("--closed-loop", action="store_true",
                     help="plans/bridge: execute each learned model's plan closed loop (observe, re-plan after "
                          "every placement); same layout as open loop")
+    ap.add_argument("--execute", choices=("drop", "arm"), default="drop",
+                    help="plans/bridge: execute the plans by drop (the default) or by the UR10 arm from the depth "
+                         "camera (realworld: always by arm)")
     ap.add_argument("--planner", choices=sorted(PLANNERS), default="search",
                     help="plans: the planner (bilevel: Fast Downward over the learned symbols, checked and refined)")
     ap.add_argument("--sets", type=int, default=None,
@@ -139,17 +160,18 @@ def main() -> int:
         runs = [run_plans(PlanRun(models, tuple(a.sizes or tier.sizes), a.configs or tier.configs, seed,
                                   protocol=a.protocol, draws=a.draws, exhaustive=tier.exhaustive,
                                   closed_loop=a.closed_loop, planner=a.planner, max_plan_risk=a.max_plan_risk,
-                                  confidence=a.confidence, cache=cache))
+                                  confidence=a.confidence, cache=cache, execution=a.execute))
                 for seed in a.seed]
         r = runs[0] if len(runs) == 1 else pooled(runs)
         plot_plans(a.plot or out / "plans.png", r["results"])
         out.mkdir(parents=True, exist_ok=True)  # every plan's outcome, for comparing models task by task
         (out / "plan_tasks.json").write_text(json.dumps(r["plans"]))
         loop_line(r, a)
+        arm_line(r, a)
         if a.json:
             print(json.dumps(json_results(r)))
         else:
-            loop = " (closed loop)" if a.closed_loop else ""
+            loop = (" (closed loop)" if a.closed_loop else "") + (" by arm" if a.execute == "arm" else "")
             seeds = ",".join(map(str, a.seed))
             what = (f"robust protocol, {r['draws']} draws" if a.protocol == "robust" else "one-draw protocol")
             print(plan_text(r["results"], f"Plan success (paper Table III layout), {what}, tier {tier.name}, "
@@ -163,15 +185,27 @@ def main() -> int:
         runs = [run_bridges(BridgeRun(tuple(m for m in a.bridge_models.split(",") if m), sets, seed,
                                       protocol=a.protocol, draws=a.draws, closed_loop=a.closed_loop,
                                       budget_seconds=a.budget, improve_expansions=a.improve_expansions,
-                                      constraint_doubt=a.constraint_doubt))
+                                      constraint_doubt=a.constraint_doubt, execution=a.execute))
                 for seed in a.seed]
         r = runs[0] if len(runs) == 1 else pooled_bridges(runs)
         loop_line(r, a)
+        arm_line(r, a)
         if a.json:
             print(json.dumps(json_results(r)))
         else:
             print(bridge_text(r["results"], r["stats"]) + (" (closed loop)" if a.closed_loop else ""))
             print(paired_text(r["stats"]))
+        return 0
+    if a.what == "realworld":
+        from mogan_sym.evaluation.realworld import RealWorldRun, realworld_text, run_realworld
+        from mogan_sym.evaluation.realworld import json_results as realworld_json
+
+        runs = [run_realworld(RealWorldRun("mogan", tuple(a.sizes or (2, 3, 4)), a.configs or 5, seed,
+                                           protocol=a.protocol, draws=a.draws, cache=cache)) for seed in a.seed]
+        out.mkdir(parents=True, exist_ok=True)  # every task's outcome, by arm and dropped, with its arm steps
+        (out / "realworld_tasks.json").write_text(json.dumps([p for r in runs for p in r["plans"]]))
+        for r in runs:
+            print(json.dumps(realworld_json(r)) if a.json else realworld_text(r))
         return 0
     seeds = tuple(a.seed or (11, 12))
     numbers = ev.report(Path("docs") if a.out == "results" and not a.quick else out, quick=a.quick, seeds=seeds,
@@ -190,6 +224,7 @@ def main() -> int:
 
 def pooled_bridges(runs: list[dict]) -> dict:
     """Several seeds' bridge runs as one (cells summed, plans joined, statistics anew)."""
+    from mogan_sym.evaluation.executions import merged_execution
     from mogan_sym.evaluation.plan_runs import statistics
 
     results: dict = {}
@@ -201,8 +236,7 @@ def pooled_bridges(runs: list[dict]) -> dict:
     plans = [p for r in runs for p in r["plans"]]
     return {**runs[0], "seed": [r["seed"] for r in runs], "results": results, "plans": plans,
             "stats": statistics(plans, list(results)),
-            "execution": {k: (all(r["execution"][k] for r in runs) if k == "closed_loop"
-                              else sum(r["execution"].get(k, 0) for r in runs)) for k in runs[0]["execution"]}}
+            "execution": merged_execution([r["execution"] for r in runs])}
 
 
 if __name__ == "__main__":

@@ -16,9 +16,10 @@ from tqdm import tqdm
 
 from mogan_sym.closed_loop import SIM
 from mogan_sym.evaluation import draws as dr
-from mogan_sym.evaluation.executions import Job, learned_oracle, run_jobs
-from mogan_sym.evaluation.plan_protocol import VERIFY_SEEDS, random_plan
+from mogan_sym.evaluation.executions import Job, execution_counts, learned_oracle, run_jobs
+from mogan_sym.evaluation.plan_protocol import VERIFY_SEEDS, plan_state, random_plan
 from mogan_sym.evaluation.plan_runs import ONE_DRAW, PROTOCOLS, ROBUST, statistics
+from mogan_sym.executor import DROP, EXECUTIONS, executable_oracle, inexecutable
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.planning.spec import task_from_dict
 from mogan_sym.solve import plan, sim_oracle
@@ -62,28 +63,43 @@ class BridgeRun:
     constraint_doubt: bool = False
     workers: int = 2
     cache: Path | None = None  # unused: bridges are not enumerated (the field keeps the runs alike)
+    execution: str = DROP
 
     def __post_init__(self) -> None:
         if self.protocol not in PROTOCOLS:
             raise ValueError(f"unknown protocol {self.protocol!r} (known: {', '.join(PROTOCOLS)})")
+        if self.execution not in EXECUTIONS:
+            raise ValueError(f"unknown execution {self.execution!r} (known: {', '.join(EXECUTIONS)})")
 
     @property
     def seeds(self) -> tuple[int, ...]:
         return dr.draw_seeds(self.draws) if self.protocol == ROBUST else VERIFY_SEEDS[:1]
 
 
-def _plan_one(m: str, task, frame, rng: random.Random):
+def _plan_one(m: str, task, frame, rng: random.Random, execution: str = DROP):
+    def executable(oracle):
+        return executable_oracle(oracle, task.inventory, task.objects, task.actions, execution)
+
     if m == "random":
-        return random_plan(task, rng), None
+        return (random_plan(task, rng) if execution == DROP else _random_executable(task, rng, execution)), None
     if m == SIM:  # risks are 0 or 1 under it: its first plan is as safe as any, and it stops there
-        oracle = sim_oracle(task)
+        oracle = executable(sim_oracle(task))
         try:
             r = plan(replace(task, budget=replace(task.budget, seconds=SIM_BRIDGE_SECONDS)), oracle)
         finally:
             oracle.close()
     else:
-        r = plan(task, learned_oracle(m, task, frame))
+        r = plan(task, executable(learned_oracle(m, task, frame)))
     return r.state, r
+
+
+def _random_executable(task, rng: random.Random, execution: str):
+    """A random order of the task's objects, each with a random action ``execution`` can execute."""
+    banned = {(n, str(a)) for n, a in inexecutable(task.inventory, task.objects, task.actions, execution)}
+    names = list(task.objects)
+    rng.shuffle(names)
+    return plan_state(task, [(n, str(rng.choice([a for a in task.actions if (n, str(a)) not in banned])))
+                             for n in names])
 
 
 def run_bridges(run: BridgeRun) -> dict:
@@ -97,7 +113,7 @@ def run_bridges(run: BridgeRun) -> dict:
         task = task_from_dict(spec, spec["task"])
         frame = photograph(task.inventory, task.objects, task.seed)
         for m in run.models:
-            state, r = _plan_one(m, task, frame, rng)
+            state, r = _plan_one(m, task, frame, rng, run.execution)
             results[m]["total"] += 1
             results[m]["seconds"] += 0.0 if r is None else r.stats.seconds
             if state is None:
@@ -107,7 +123,8 @@ def run_bridges(run: BridgeRun) -> dict:
                 continue
             steps = tuple((n, str(a)) for n, a in zip(state.names, state.actions))
             closed = run.closed_loop and m != "random"
-            jobs.append(Job(spec, steps, run.seeds, m if closed else None, task.budget.seconds))
+            boxes = None if r is None else tuple(tuple(float(v) for v in b) for b in state.boxes)
+            jobs.append(Job(spec, steps, run.seeds, m if closed else None, task.budget.seconds, run.execution, boxes))
             meta.append((m, spec, steps, r))
     bar = tqdm(total=len(jobs), desc="execute bridges in PyBullet", unit="plan")
     outcomes = run_jobs(jobs, run.workers, bar)
@@ -118,13 +135,11 @@ def run_bridges(run: BridgeRun) -> dict:
         j = dr.judge(task, runs.states)
         ok = j.robust if run.protocol == ROBUST else j.met[0]
         results[m]["success" if ok else "failure"] += 1
+        arm = {"arm": [[None if a is None else a["outcome"] for a in seed] for seed in runs.arm]} if runs.arm else {}
         plans.append({"model": m, "task": spec["task"], "size": 6, "set": int(spec["task"].split("_")[1]),
                       "seed": run.seed, "plan": steps, "success": ok, "wins": j.wins, "draws": j.n,
                       "expanded": None if r is None else r.stats.expanded,
-                      "first_plan_expanded": None if r is None else r.stats.first_plan_expanded})
-    closed = [o for o, jb in zip(outcomes, jobs) if jb.closed_loop]
-    loops = {"runs": sum(len(o.states) for o in closed), "replans": sum(o.replans for o in closed),
-             "plan_changes": sum(o.plan_changes for o in closed)}
+                      "first_plan_expanded": None if r is None else r.stats.first_plan_expanded, **arm})
     return {"protocol": run.protocol, "draws": len(run.seeds), "seed": run.seed, "results": results,
             "tasks": specs, "plans": plans, "stats": statistics(plans, list(run.models)),
-            "execution": {"closed_loop": run.closed_loop, **loops}}
+            "execution": execution_counts(jobs, outcomes, run.closed_loop, run.execution)}

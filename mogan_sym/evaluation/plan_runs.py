@@ -27,10 +27,11 @@ from tqdm import tqdm
 from mogan_sym.backends import executor
 from mogan_sym.closed_loop import SIM
 from mogan_sym.evaluation import draws as dr
-from mogan_sym.evaluation.executions import Job, Runs, learned_oracle, run_jobs
+from mogan_sym.evaluation.executions import Job, Runs, execution_counts, learned_oracle, merged_execution, run_jobs
 from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, best_order, judged,
                                                 random_plan, sample_sets, sim_optimum, task_specs, tolerance)
 from mogan_sym.evaluation.stats import all_pairs, wilson
+from mogan_sym.executor import DROP, EXECUTIONS, executable_oracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.planning.spec import Task, task_from_dict
 from mogan_sym.planning.state import State
@@ -52,6 +53,8 @@ class PlanRun:
     never successes) and the robust protocol the best-found reference among every method's plans
     and the simulator oracle's. ``closed_loop``: each planner's plan is executed closed loop;
     ``planner``: the search or ``bilevel``; ``max_plan_risk`` / ``confidence``: set in every task.
+    ``execution``: the plans (not the enumeration, which stays the drop's) executed by ``drop`` or
+    ``arm``; by arm the planners plan without the steps the arm cannot execute.
     """
 
     models: tuple[str, ...]
@@ -69,10 +72,13 @@ class PlanRun:
     budget_seconds: float = 30.0
     workers: int = 2
     cache: Path | None = None  # a folder keeping the robust protocol's enumerations (model-independent)
+    execution: str = DROP
 
     def __post_init__(self) -> None:
         if self.protocol not in PROTOCOLS:
             raise ValueError(f"unknown protocol {self.protocol!r} (known: {', '.join(PROTOCOLS)})")
+        if self.execution not in EXECUTIONS:
+            raise ValueError(f"unknown execution {self.execution!r} (known: {', '.join(EXECUTIONS)})")
         if OPTIMUM in self.models and not self.exhaustive:
             raise ValueError(f"model {OPTIMUM!r} needs exhaustive enumeration (sizes that are enumerated)")
 
@@ -94,6 +100,12 @@ class Planned:
     seconds: float = 0.0
     extra: dict = field(default_factory=dict)  # planner counts: within_budget, symbolic, proposal_held
     reference_only: bool = False  # a candidate of the best-found reference, not a reported row
+    predicted: State | None = field(default=None, repr=False)  # the planner's plan with its prediction
+
+    @property
+    def boxes(self) -> tuple[tuple[float, ...], ...] | None:
+        """The plan's predicted boxes, which an arm releases over (None: a fixed order, no prediction)."""
+        return None if self.predicted is None else tuple(tuple(float(v) for v in b) for b in self.predicted.boxes)
 
     @property
     def key(self) -> tuple[int, int, str]:
@@ -233,19 +245,23 @@ def _plan_all(sets: list[ObjectSet], run: PlanRun) -> list[Planned]:
                     item.steps = None if best is None else _steps(best[0][0])
                 elif m == SIM:
                     if m not in oracles:
-                        oracles[m] = sim_oracle(task)  # one per set: its answers hold for every task of it
+                        oracles[m] = executable_oracle(sim_oracle(task), task.inventory, task.objects, task.actions,
+                                                       run.execution)  # one per set: for every task of it
                     sim_task = task if run.exhaustive else replace(task, budget=replace(task.budget,
                                                                                         seconds=run.sim_seconds))
                     r = plan(sim_task, oracles[m])
                     item.steps = None if r.state is None else _steps(r.state)
+                    item.predicted = r.state
                     item.seconds = r.stats.seconds
                     item.extra["within_budget"] = int(r.status == "best-within-budget")
                 else:
                     if m not in oracles:
                         frame = frame if frame is not None else photograph(task.inventory, task.objects, task.seed)
-                        oracles[m] = learned_oracle(m, task, frame)
+                        oracles[m] = executable_oracle(learned_oracle(m, task, frame), task.inventory, task.objects,
+                                                       task.actions, run.execution)
                     r = plan(task, oracles[m], run.planner)
                     item.steps = None if r.state is None else _steps(r.state)
+                    item.predicted = r.state
                     item.seconds = r.stats.seconds
                     if r.planner is not None:
                         item.extra["symbolic"] = int(r.planner["level"] == "symbolic")
@@ -270,26 +286,29 @@ def _jobs(planned: list[Planned], run: PlanRun, tables: dict) -> tuple[list[int]
             continue
         closed = run.closed_loop and item.model not in FIXED_ORDERS
         if run.protocol == ROBUST:
-            if not closed and run.exhaustive:
+            if not closed and run.exhaustive and run.execution == DROP:
                 continue  # every use_all plan is an enumerated order
             seeds = run.seeds
         else:
             seeds = VERIFY_SEEDS if item.model == first else VERIFY_SEEDS[:1]
         idx.append(i)
-        jobs.append(Job(item.spec, item.steps, seeds, item.model if closed else None, run.budget_seconds))
+        jobs.append(Job(item.spec, item.steps, seeds, item.model if closed else None, run.budget_seconds,
+                        run.execution, item.boxes))
     return idx, jobs
 
 
-def _execute(planned: list[Planned], run: PlanRun, tables: dict) -> tuple[dict[int, tuple[State, ...]], dict]:
+def _execute(planned: list[Planned], run: PlanRun, tables: dict
+             ) -> tuple[dict[int, tuple[State, ...]], dict, dict[int, Runs]]:
+    """Each executed plan's measured states (by index into ``planned``), the run's ``execution``
+    entry, and each executed job's :class:`Runs` (with its arm records)."""
     idx, jobs = _jobs(planned, run, tables)
     loop = " (closed loop)" if run.closed_loop else ""
-    bar = tqdm(total=len(jobs), desc=f"execute in PyBullet{loop}", unit="plan")
+    bar = tqdm(total=len(jobs), desc=f"execute in PyBullet{loop}" + (" by arm" if run.execution != DROP else ""),
+               unit="plan")
     results = run_jobs(jobs, run.workers, bar)
     bar.close()
     runs: dict[int, tuple[State, ...]] = {i: r.states for i, r in zip(idx, results)}
-    closed = [r for r, j in zip(results, jobs) if j.closed_loop]
-    counts = {"runs": sum(len(r.states) for r in closed), "replans": sum(r.replans for r in closed),
-              "plan_changes": sum(r.plan_changes for r in closed)}
+    counts = execution_counts(jobs, results, run.closed_loop, run.execution)
     if run.protocol == ROBUST and run.exhaustive:  # the rest from the tables
         for i, item in enumerate(planned):
             if item.steps is not None and i not in runs:
@@ -300,12 +319,21 @@ def _execute(planned: list[Planned], run: PlanRun, tables: dict) -> tuple[dict[i
                     r = run_jobs([Job(item.spec, item.steps, run.seeds)], 1)[0]
                     found = r.states
                 runs[i] = found
-    return runs, counts
+    return runs, counts, dict(zip(idx, results))
 
 
 # ---------------------------------------------------------------------------------------------- judging
 
-def _count_one_draw(planned, runs, run: PlanRun, optima) -> tuple[dict, list[dict]]:
+def _arm_row(r: Runs | None) -> dict:
+    """A plan row's arm outcomes: per seed, each executed step's (nothing when dropped)."""
+    if r is None or not r.arm:
+        return {}
+    return {"arm": [[None if rec is None else rec["outcome"] for rec in seed] for seed in r.arm]}
+
+
+def count_one_draw(planned, runs, run: PlanRun, optima, arm_of: dict[int, Runs]) -> tuple[dict, list[dict]]:
+    """The one-draw protocol's cells and plan rows: each plan's first execution against the set's
+    best three-draw median (``optima``: the budgeted optimum where the sets are not enumerated)."""
     results = {m: {t: defaultdict(lambda: _cell(ONE_DRAW)) for t in TASKS} for m in run.models}
     plans = []
     tasks: dict[tuple, Task] = {}
@@ -326,7 +354,7 @@ def _count_one_draw(planned, runs, run: PlanRun, optima) -> tuple[dict, list[dic
         if not proven:
             cell["unproven"] += 1
         row = {"model": item.model, "task": item.task_name, "size": item.obj_set.size, "set": item.obj_set.index,
-               "seed": run.seed, "plan": item.steps, "optimum": opt}
+               "seed": run.seed, "plan": item.steps, "optimum": opt, **_arm_row(arm_of.get(i))}
         if item.steps is None:
             cell["no_plan"] += 1
             plans.append({**row, "success": False, "goal_met": None, "value": None})
@@ -349,7 +377,9 @@ def _count_one_draw(planned, runs, run: PlanRun, optima) -> tuple[dict, list[dic
     return results, plans
 
 
-def _count_robust(planned, runs, run: PlanRun, tables) -> tuple[dict, list[dict]]:
+def count_robust(planned, runs, run: PlanRun, tables, arm_of: dict[int, Runs]) -> tuple[dict, list[dict]]:
+    """The robust protocol's cells and plan rows: each plan's draws against the best majority median
+    (the sets' enumerated orders under the same draws, ``tables``; else every plan's)."""
     results = {m: {t: defaultdict(lambda: _cell(ROBUST)) for t in TASKS} for m in run.models}
     judged_of: dict[int, dr.Judged] = {}
     tasks: dict[tuple, Task] = {}
@@ -375,7 +405,7 @@ def _count_robust(planned, runs, run: PlanRun, tables) -> tuple[dict, list[dict]
         ref, has = refs[item.key]
         cell = results[item.model][item.task_name][item.obj_set.size]
         row = {"model": item.model, "task": item.task_name, "size": item.obj_set.size, "set": item.obj_set.index,
-               "seed": run.seed, "plan": item.steps, "reference": ref, "has_reference": has}
+               "seed": run.seed, "plan": item.steps, "reference": ref, "has_reference": has, **_arm_row(arm_of.get(i))}
         cell["seconds"] += item.seconds
         for k, v in item.extra.items():
             cell[k] = cell.get(k, 0) + v
@@ -431,9 +461,9 @@ def run_plans(run: PlanRun) -> dict:
     t_enum = time.perf_counter() - t0
     planned = _plan_all(sets, run)
     t_plan = time.perf_counter() - t0 - t_enum
-    runs, loops = _execute(planned, run, tables)
-    count = _count_robust if run.protocol == ROBUST else _count_one_draw
-    results, plans = count(planned, runs, run, tables if run.protocol == ROBUST else optima)
+    runs, execution, arm_of = _execute(planned, run, tables)
+    count = count_robust if run.protocol == ROBUST else count_one_draw
+    results, plans = count(planned, runs, run, tables if run.protocol == ROBUST else optima, arm_of)
     out = {m: {t: {str(k): v for k, v in sorted(cells.items())} for t, cells in per.items()}
            for m, per in results.items()}
     return {"protocol": run.protocol, "draws": len(run.seeds) if run.protocol == ROBUST else 1,
@@ -443,7 +473,7 @@ def run_plans(run: PlanRun) -> dict:
                      for s in sets],
             "seconds": {"sets": round(t_sets, 1), "enumerate": round(t_enum, 1), "plan": round(t_plan, 1),
                         "verify": round(time.perf_counter() - t0 - t_enum - t_plan, 1)},
-            "execution": {"closed_loop": run.closed_loop, **loops}}
+            "execution": execution}
 
 
 def pooled(runs: list[dict]) -> dict:
@@ -462,8 +492,7 @@ def pooled(runs: list[dict]) -> dict:
     return {"protocol": first["protocol"], "draws": first["draws"], "seed": [r["seed"] for r in runs],
             "results": results, "plans": plans, "stats": statistics(plans, models),
             "seconds": {k: round(sum(r["seconds"][k] for r in runs), 1) for k in first["seconds"]},
-            "execution": {k: (all(r["execution"][k] for r in runs) if k == "closed_loop"
-                              else sum(r["execution"].get(k, 0) for r in runs)) for k in first["execution"]}}
+            "execution": merged_execution([r["execution"] for r in runs])}
 
 
 def json_results(r: dict) -> dict:
