@@ -222,7 +222,7 @@ def _sim_optima(sets: list[ObjectSet], run: PlanRun) -> dict[tuple[int, int, str
 
 # ---------------------------------------------------------------------------------------------- planning
 
-def _plan_all(sets: list[ObjectSet], run: PlanRun) -> list[Planned]:
+def plan_all(sets: list[ObjectSet], run: PlanRun) -> list[Planned]:
     """Every model's plan for every task of every set (the planners run in this process)."""
     models = list(run.models)
     with_reference_sim = run.protocol == ROBUST and not run.exhaustive and SIM not in models
@@ -459,7 +459,7 @@ def run_plans(run: PlanRun) -> dict:
     tables = draw_tables(sets, run.seeds, run.workers, run.cache) if run.protocol == ROBUST and run.exhaustive else {}
     optima = _sim_optima(sets, run) if run.protocol == ONE_DRAW and not run.exhaustive else {}
     t_enum = time.perf_counter() - t0
-    planned = _plan_all(sets, run)
+    planned = plan_all(sets, run)
     t_plan = time.perf_counter() - t0 - t_enum
     runs, execution, arm_of = _execute(planned, run, tables)
     count = count_robust if run.protocol == ROBUST else count_one_draw

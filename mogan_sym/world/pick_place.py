@@ -75,8 +75,8 @@ class PickPlace:
 @dataclass
 class ArmRecord:
     """What one pick-and-place by arm did: its outcome (``placed`` or the first failure class),
-    the seconds spent on inverse kinematics, on paths, and in all, the simulation steps, the
-    joint moves that needed the motion planner, and where it stopped (``phase``)."""
+    the seconds spent on inverse kinematics, on paths, and in all (wall and this process's CPU), the
+    simulation steps, the joint moves that needed the motion planner, and where it stopped (``phase``)."""
 
     outcome: str = PLACED
     phase: str = ""
@@ -84,6 +84,7 @@ class ArmRecord:
     ik_seconds: float = 0.0
     path_seconds: float = 0.0
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
     steps: int = 0
     planned: int = 0
     touched: bool = False
@@ -96,7 +97,7 @@ class ArmRecord:
     def to_dict(self) -> dict:
         return {"outcome": self.outcome, "phase": self.phase, "grasp": self.grasp,
                 "ik_seconds": round(self.ik_seconds, 4), "path_seconds": round(self.path_seconds, 4),
-                "seconds": round(self.seconds, 4), "steps": self.steps, "planned": self.planned,
+                "seconds": round(self.seconds, 4), "cpu_seconds": round(self.cpu_seconds, 4), "steps": self.steps, "planned": self.planned,
                 "attach": self.attach}
 
 
@@ -167,7 +168,7 @@ def _connect(model: RobotModel, q0: np.ndarray, q1: np.ndarray, phase: str) -> l
 def pick_and_place(arm: Arm, model: RobotModel, spec: ArmSpec, cmd: PickPlace, step: Step, watch: Watch,
                    on_phase: Callable[[str], None] = lambda phase: None) -> ArmRecord:
     """Execute ``cmd`` with ``arm``, planning on ``model``; the record of what happened."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rec = ArmRecord(attach=cmd.attach, grasp={"pick": [round(v, 4) for v in cmd.pick],
                                               "yaw_deg": round(float(np.degrees(cmd.pick_yaw)), 1),
                                               "opening": round(cmd.opening, 4)})
@@ -249,6 +250,7 @@ def pick_and_place(arm: Arm, model: RobotModel, spec: ArmSpec, cmd: PickPlace, s
     rec.ik_seconds, rec.path_seconds = model.stats.ik_seconds, model.stats.path_seconds
     rec.planned = model.stats.planned
     rec.seconds = time.perf_counter() - t0
+    rec.cpu_seconds = time.process_time() - c0
     return rec
 
 

@@ -9,6 +9,7 @@ results, so every exploration episode builds its own scene from (inventory, obje
 from __future__ import annotations
 
 import contextlib
+import time
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Callable, Collection, Iterator, Sequence
 
@@ -415,8 +416,11 @@ class Scene:
         record, release, steps = driver.execute(name, command)
         self._placed.append(name)
         self._actions.append(action)
+        t0, c0 = time.perf_counter(), time.process_time()
         more, settled = self._settle([self._bodies[n].uid for n in self._placed],
                                      lambda: any(self._moved_too_far(before, self._snapshot(), release)))
+        record.seconds += time.perf_counter() - t0  # the pick-and-place ends when everything is still
+        record.cpu_seconds += time.process_time() - c0
         after = self._snapshot()
         pl = self._measure(name, action, release, before, after, steps + more, settled)
         record.steps += more
