@@ -109,3 +109,20 @@ objects:
 sets:
   linear: [pole, ball, cube, ring_12, ring_10_5, ring_9_7, ring_9, ring_8, cup_10_5, cup_7_5, cup_6_5]
   bridge: [cube_6, cube_8, cube, cup_10_5, cup_7_5, cup_6_5]
+
+# Procedural objects: per kind, the range [low, high] of each parameter the builder takes (a number: every
+# member has it). The objects above are members of their kind's family; a drawn object is buildable beside
+# every one of them and every other member (a ring's hole passes the widest family rod, a cup takes the widest
+# family ball), fits a spawn cell and the 18 cm crop. Exploration can draw objects from here
+# (scripts/collect.py --inventory-share), and a model's card records the ranges it was trained on.
+families:
+  pole: {height: [0.12, 0.20], width: [0.10, 0.14], rod_diameter: [0.020, 0.030], base_height: [0.015, 0.025],
+         mass: [0.20, 0.40], colour: [0.55, 0.35, 0.20, 1.0]}
+  ring: {height: [0.012, 0.035], width: [0.07, 0.13], hole_diameter: [0.040, 0.100], mass: [0.02, 0.08],
+         colour: [0.95, 0.80, 0.10, 1.0]}
+  cup: {height: [0.06, 0.12], width: [0.065, 0.12], wall: [0.006, 0.008], base: [0.010, 0.014],
+        taper: [0.03, 0.07], mass: [0.04, 0.12], colour: [0.95, 0.55, 0.15, 1.0]}
+  ball: {width: [0.03, 0.05], mass: [0.02, 0.08], rolling_friction: 0.002, spinning_friction: 0.002,
+         colour: [0.90, 0.15, 0.15, 1.0]}
+  cube: {height: [0.04, 0.15], width: [0.04, 0.12], depth: [0.04, 0.12], mass: [0.05, 0.40],
+         colour: [0.20, 0.40, 0.90, 1.0]}

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+import numpy as np
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from mogan_sym.actions import Action, Orientation, Slot, action_grid
 from mogan_sym.errors import InventoryError
@@ -204,6 +205,88 @@ ObjectSpec = Annotated[
 ]
 
 
+# ---------------------------------------------------------------- object families (the models' of what they saw)
+def _span(v: object) -> object:
+    """A family parameter: one number (every member has it) or [low, high]."""
+    return (v, v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
+
+Value = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Span = Annotated[tuple[Value, Value], BeforeValidator(_span)]
+
+
+class _FamilyBase(_Strict):
+    """Ranges of the builder's parameters for one kind; a number is a parameter every member shares."""
+
+    colour: Colour = (0.6, 0.6, 0.6, 1.0)
+    mass: Span
+    lateral_friction: Span | None = None
+    rolling_friction: Span | None = None
+    spinning_friction: Span | None = None
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "_FamilyBase":
+        for key, span in self.spans().items():
+            if span[0] > span[1]:
+                raise ValueError(f"{key}: [{span[0]:g}, {span[1]:g}] must go from low to high")
+        return self
+
+    def spans(self) -> dict[str, tuple[float, float]]:
+        """{parameter: (low, high)} of every parameter the family sets, in field order."""
+        return {k: v for k, v in self if k != "colour" and v is not None}
+
+
+class PoleFamily(_FamilyBase):
+    height: Span
+    width: Span
+    rod_diameter: Span
+    base_height: Span
+
+
+class RingFamily(_FamilyBase):
+    height: Span
+    width: Span
+    hole_diameter: Span
+
+
+class CupFamily(_FamilyBase):
+    height: Span
+    width: Span
+    wall: Span
+    base: Span
+    taper: Span
+
+
+class BallFamily(_FamilyBase):
+    width: Span  # height = depth = width
+
+
+class CubeFamily(_FamilyBase):
+    height: Span
+    width: Span
+    depth: Span
+
+
+Family = PoleFamily | RingFamily | CupFamily | BallFamily | CubeFamily
+
+
+class Families(_Strict):
+    """Procedural objects per kind (``families:`` in the inventory); the named objects of a kind are members."""
+
+    pole: PoleFamily | None = None
+    ring: RingFamily | None = None
+    cup: CupFamily | None = None
+    ball: BallFamily | None = None
+    cube: CubeFamily | None = None
+
+    def of(self, kind: str) -> Family | None:
+        return getattr(self, kind, None)
+
+    def kinds(self) -> tuple[str, ...]:
+        return tuple(k for k, v in self if v is not None)
+# ----------------------------------------------------------------------------------------------------------------
+
+
 class InventoryFile(_Strict):
     physics: Physics = Physics()
     effects: Effects = Effects()
@@ -214,6 +297,7 @@ class InventoryFile(_Strict):
     modes: dict[str, Mode]
     objects: tuple[ObjectSpec, ...]
     sets: dict[str, tuple[str, ...]]
+    families: Families = Families()
 
     @model_validator(mode="after")
     def _references(self) -> "InventoryFile":
@@ -277,6 +361,15 @@ class Inventory:
     @property
     def arm(self) -> ArmSpec:
         return self.data.arm
+
+    @property
+    def families(self) -> Families:
+        return self.data.families
+
+    @property
+    def families_digest(self) -> str:
+        """A hash of the families and of everything a drawn object is checked against (the digest's part)."""
+        return hashlib.sha256((self.digest + self.data.families.model_dump_json()).encode()).hexdigest()
 
     def spec(self, name: str) -> PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec:
         for o in self.data.objects:
@@ -498,15 +591,17 @@ def load_inventory(path: str | Path = DEFAULT_INVENTORY) -> Inventory:
     try:
         _check_buildable(data)
         _check_scene(data)
+        _check_families(data)
     except ValueError as e:
         raise InventoryError(where, str(e)) from None
-    digest = _digest(data)
-    return Inventory(data, where, digest)
+    return Inventory(data, where, _digest(data))
 
 
 def _digest(data: InventoryFile) -> str:
-    """The content hash datasets record: the arm is left out (it changes no drop, so no data point)."""
-    return hashlib.sha256(data.model_dump_json(exclude={"arm"}).encode()).hexdigest()
+    """The content hash datasets record: the arm is left out (it changes no drop, so no data point), and so are
+    the families (an inventory-only episode does not depend on them; a dataset drawn from them records
+    :attr:`Inventory.families_digest` as well)."""
+    return hashlib.sha256(data.model_dump_json(exclude={"arm", "families"}).encode()).hexdigest()
 
 
 _OBJECT = TypeAdapter(ObjectSpec)
@@ -537,5 +632,157 @@ def extend_inventory(inv: Inventory, objects: list, where: str, key: str = "defi
         first = len(inv.data.objects)
         text = re.sub(r"objects\[(\d+)\]", lambda m: f"{key}[{int(m.group(1)) - first}]", str(e))
         raise InventoryError(where, text) from None
-    digest = _digest(data)
-    return Inventory(data, where, digest)
+    return Inventory(data, where, _digest(data))
+
+
+# ---------------------------------------------------------------- object families: members, draws, novelty
+SIZE_PARAMS = ("height", "width", "depth", "hole_diameter", "rod_diameter")  # what "an object's size" compares
+NOVEL_MARGIN = 0.005  # m: an object differs from the inventory's sizes when some size is this far from every member's
+_ROUND = ("pole", "ring", "cup")
+DRAWN_DECIMALS = 4
+MAX_DRAWS = 1000  # rejected draws before a family is called one the builder cannot make
+
+
+def family_spans(spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec | dict) -> dict[str, float]:
+    """The family parameters of an object spec (or spec dict), those its kind's family ranges."""
+    d = spec if isinstance(spec, dict) else spec.model_dump()
+    fam = {"pole": PoleFamily, "ring": RingFamily, "cup": CupFamily, "ball": BallFamily, "cube": CubeFamily}[d["kind"]]
+    out = {}
+    for key in fam.model_fields:
+        if key == "colour":
+            continue
+        v = d.get(key)
+        if v is None and key in ("lateral_friction", "rolling_friction", "spinning_friction"):
+            continue
+        out[key] = float(v)
+    return out
+
+
+def outside_family(spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec | dict,
+                   ranges: dict[str, tuple[float, float] | list[float]]) -> list[tuple[str, float, tuple[float, float]]]:
+    """(parameter, value, (low, high)) for every family parameter of ``spec`` outside ``ranges``
+    (a friction the family does not set counts as the physics default, and is outside a set one)."""
+    out = []
+    have = family_spans(spec)
+    for key, span in ranges.items():
+        lo, hi = float(span[0]), float(span[1])
+        v = have.get(key)
+        tol = 1e-9 * max(1.0, abs(hi))
+        if v is None or not lo - tol <= v <= hi + tol:
+            out.append((key, float("nan") if v is None else v, (lo, hi)))
+    for key, v in have.items():
+        if key not in ranges:  # a friction the family leaves at the physics default
+            out.append((key, v, (float("nan"), float("nan"))))
+    return out
+
+
+def _rod_and_ball_limits(inv: InventoryFile) -> tuple[float, float]:
+    """The widest pole rod and ball any object of the inventory or its families may have."""
+    fam = inv.families
+    rods = [o.rod_diameter for o in inv.objects if isinstance(o, PoleSpec)]
+    balls = [o.width for o in inv.objects if isinstance(o, BallSpec)]
+    if fam.pole is not None:
+        rods.append(fam.pole.rod_diameter[1])
+    if fam.ball is not None:
+        balls.append(fam.ball.width[1])
+    return max(rods, default=0.0), max(balls, default=0.0)
+
+
+def _check_member(inv: InventoryFile, spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec) -> None:
+    """Refuse a drawn object the builder cannot make beside the inventory's objects *and every other family
+    member* (a ring's hole must pass the widest rod a family pole may have, a cup take the widest family ball)."""
+    data = inv.model_copy(update={"objects": inv.objects + (spec,)})
+    _check_buildable(data)
+    _check_scene(data)
+    rod, ball = _rod_and_ball_limits(inv)
+    c = inv.physics.clearance
+    if isinstance(spec, RingSpec) and spec.hole_diameter < rod + 2 * c:
+        raise ValueError(f"hole_diameter: does not pass a family pole's {rod} m rod")
+    if isinstance(spec, CupSpec) and spec.width - 2 * spec.wall < ball + 2 * c:
+        raise ValueError(f"width: the opening cannot take a family ball of {ball} m")
+
+
+def _member_dict(kind: str, fam: Family, values: dict[str, float], name: str) -> dict:
+    d: dict = {"name": name, "kind": kind, "colour": list(fam.colour), "count": 1, **values}
+    if kind == "ball":
+        d["height"] = d["depth"] = d["width"]
+    elif kind in _ROUND:
+        d["depth"] = d["width"]
+    return d
+
+
+def draw_member(inv: Inventory | InventoryFile, kind: str, rng: np.random.Generator, name: str,
+                novel: bool = False) -> PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec:
+    """One object of ``kind``'s family, every ranged parameter uniform in its range (draws the builder
+    cannot make are drawn again); with ``novel``, none of the inventory's sizes (:func:`is_inventory_size`).
+    A pure function of ``rng``'s state."""
+    data = inv.data if isinstance(inv, Inventory) else inv
+    fam = data.families.of(kind)
+    if fam is None:
+        raise ValueError(f"families.{kind}: the inventory has no {kind} family")
+    spans = fam.spans()
+    for _ in range(MAX_DRAWS):
+        # to 0.1 mm (and 0.1 g): a drawn spec reads as a user would write it, and is checked as written
+        values = {k: (lo if lo == hi else round(float(rng.uniform(lo, hi)), DRAWN_DECIMALS)) for k, (lo, hi) in spans.items()}
+        spec = _OBJECT.validate_python(_member_dict(kind, fam, values, name))
+        try:
+            _check_member(data, spec)
+        except ValueError:
+            continue
+        if novel and is_inventory_size(spec, data):
+            continue
+        return spec
+    raise ValueError(f"families.{kind}: no buildable {'novel ' if novel else ''}member in {MAX_DRAWS} draws")
+
+
+def is_inventory_size(spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec, inv: Inventory | InventoryFile,
+                      margin: float = NOVEL_MARGIN) -> bool:
+    """Whether an object of the inventory has ``spec``'s kind and, within ``margin``, every one of its sizes."""
+    data = inv.data if isinstance(inv, Inventory) else inv
+    mine = spec.model_dump()
+    for o in data.objects:
+        if o.kind != spec.kind or o.name == spec.name:
+            continue
+        theirs = o.model_dump()
+        if all(abs(mine[k] - theirs[k]) <= margin for k in SIZE_PARAMS if k in mine):
+            return True
+    return False
+
+
+def drawn_name(kind: str, j: int) -> str:
+    """The instance name of the ``j``-th object drawn from ``kind``'s family in one scene."""
+    return f"{kind}_f{j}"
+
+
+_DRAWN = re.compile(r"^(pole|ring|cup|ball|cube)_f\d+$")
+
+
+def _check_families(inv: InventoryFile) -> None:
+    """Refuse families the named objects do not belong to, or whose members could not stand beside each other."""
+    fam = inv.families
+    for i, o in enumerate(inv.objects):
+        if _DRAWN.match(o.name):
+            raise ValueError(f"objects[{i}] ({o.name}).name: names like {o.name!r} are kept for objects drawn "
+                             f"from the families")
+    for kind in fam.kinds():
+        f = fam.of(kind)
+        assert f is not None
+        for o in inv.objects:
+            if o.kind == kind:
+                bad = outside_family(o, f.spans())
+                if bad:
+                    key, v, (lo, hi) = bad[0]
+                    raise ValueError(f"families.{kind}.{key}: [{lo:g}, {hi:g}] leaves out {o.name} ({v:g}); the "
+                                     f"inventory's objects are members of their kind's family")
+    rods = [o.hole_diameter for o in inv.objects if isinstance(o, RingSpec)]
+    cups = [o.width - 2 * o.wall for o in inv.objects if isinstance(o, CupSpec)]
+    c = inv.physics.clearance
+    if fam.pole is not None and rods and fam.pole.rod_diameter[1] + 2 * c > min(rods):
+        raise ValueError(f"families.pole.rod_diameter: up to {fam.pole.rod_diameter[1]:g} m does not pass the "
+                         f"narrowest ring hole ({min(rods):g} m) with {c:g} m clearance each side")
+    if fam.ball is not None and cups and fam.ball.width[1] + 2 * c > min(cups):
+        raise ValueError(f"families.ball.width: up to {fam.ball.width[1]:g} m does not fit the narrowest cup "
+                         f"opening ({min(cups):g} m) with {c:g} m clearance each side")
+    rng = np.random.default_rng(0)
+    for kind in fam.kinds():  # a family of which the builder can make nothing is a mistake in the file
+        draw_member(inv, kind, rng, drawn_name(kind, 0))

@@ -11,6 +11,7 @@ import argparse
 
 from mogan_sym.cli import EXIT_CODES, RESUMES, add_backend_args, run_main, use_backend
 from mogan_sym.collection.exploration import collect
+from mogan_sym.collection.families import Draws
 from mogan_sym.inventory import DEFAULT_INVENTORY
 
 
@@ -28,14 +29,23 @@ def main() -> int:
                     "to size 13)")
     ap.add_argument("--steer-model", default=None, help="policy steer: the frozen checkpoint that orders the tries "
                                                         "(e.g. learned/linear/steer/model.pt; its hash goes in the manifest)")
+    ap.add_argument("--inventory-share", type=float, default=1.0, metavar="S",
+                    help="keep each object chosen from the inventory with probability S, else replace it by an object "
+                         "drawn from its kind's family (the inventory's families:); default 1: inventory objects only")
+    ap.add_argument("--novel", action="store_true", help="drawn objects have none of the inventory's sizes (a validation "
+                                                         "folder of novel objects)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     ap.add_argument("--inventory", default=str(DEFAULT_INVENTORY), help='object inventory YAML')
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     add_backend_args(ap)
     a = ap.parse_args()
     use_backend(a)
+    if not 0 <= a.inventory_share <= 1:
+        ap.error(f"--inventory-share: {a.inventory_share:g} is not in [0, 1]")
+    if a.novel and a.inventory_share == 1:
+        ap.error("--novel needs --inventory-share below 1 (objects drawn from the families)")
     r = collect(a.out, a.points, seed=a.seed, mode=a.mode, workers=a.workers, inventory_path=a.inventory,
-                progress=not a.quiet, policy=a.policy, steer_model=a.steer_model)
+                progress=not a.quiet, policy=a.policy, steer_model=a.steer_model, draws=Draws(a.inventory_share, a.novel))
     print(f"dataset {r.points} points sha256 {r.sha256}")
     return 0
 

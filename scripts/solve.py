@@ -61,6 +61,10 @@ def main() -> int:
     task = load_spec(args.spec)
     if args.seed is not None:
         task = task.with_seed(args.seed)
+    from mogan_sym.learning.coverage import coverage_warning  # no torch: the warning comes before the model loads
+
+    if args.oracle == "learned" and (warning := coverage_warning(task)):
+        print(warning, file=sys.stderr)
     from mogan_sym.solve import solve, text
     if args.render and args.no_verify:
         print("note: --render shows the compound the verification builds; with --no-verify nothing is built",

@@ -27,9 +27,12 @@ def main() -> int:
         crops = z["crop"]
         seed = int(z["seed"]) if "seed" in z.files else None
         scenes = int(z["scenes"]) if "scenes" in z.files else None
+        share = float(z["inventory_share"]) if "inventory_share" in z.files else 1.0
     ae, metrics = train_autoencoder(crops, seed=a.seed, epochs=a.epochs)
+    drawn = f" --inventory-share {share:g}" if share < 1 else ""
     card = {"data": {"crops": a.crops, "n": int(len(crops)), "seed": seed, "scenes": scenes,
-                     "made_by": f"python scripts/collect_crops.py --out {a.crops} --scenes {scenes} --seed {seed}"},
+                     **({"inventory_share": share} if share < 1 else {}),
+                     "made_by": f"python scripts/collect_crops.py --out {a.crops} --scenes {scenes} --seed {seed}{drawn}"},
             "metrics": metrics, "seed": a.seed,
             "command": "python " + " ".join(shlex.quote(x) for x in sys.argv)}
     sha = save_autoencoder(a.out, ae, card)

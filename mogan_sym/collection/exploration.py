@@ -37,9 +37,10 @@ import numpy as np
 from tqdm import tqdm
 
 from mogan_sym.backends import executor
+from mogan_sym.collection.families import Draws, scene_objects
 from mogan_sym.collection.retries import DEEP_TRIES, backtracking, first_standing
 from mogan_sym.collection.steering import steer_steps, steering_sha256
-from mogan_sym.data.format import (FORMAT_VERSION, EpisodeRecord, load_dataset, pack_chunk, read_manifest,
+from mogan_sym.data.format import (FORMAT_VERSION, EpisodeRecord, load_dataset, pack_chunk, read_manifest, spec_row,
                                    write_chunk, write_manifest)
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import DEFAULT_INVENTORY, Inventory, load_inventory
@@ -89,13 +90,15 @@ def _undo_steps(scene: Scene, names: list[str], n_actions: int, rng: np.random.G
 
 
 def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy: str = "random",
-                repeat: int = 0, steer_model: str | Path | None = None) -> EpisodeRecord:
+                repeat: int = 0, steer_model: str | Path | None = None, draws: Draws = Draws()) -> EpisodeRecord:
     """Episode ``episode`` of the dataset seeded ``seed`` (a pure function of its arguments).
 
     ``repeat`` > 0 replays the same objects, spawn places, order and actions under placement
     noise of its own (seeded by (seed, episode, repeat)): the spread between repeats is the
     data's floor, what no model of these features can predict. Policy ``steer`` orders its tries
-    with the frozen checkpoint ``steer_model`` (:mod:`mogan_sym.collection.steering`).
+    with the frozen checkpoint ``steer_model`` (:mod:`mogan_sym.collection.steering`). With
+    ``draws`` active, objects chosen are replaced by family members (:mod:`mogan_sym.collection.families`;
+    the same ones in every repeat), and the record holds every object's kind and spec.
     """
     rng = np.random.default_rng(np.random.SeedSequence([seed, episode]))
     noise = np.random.default_rng(np.random.SeedSequence([seed, episode, repeat])) if repeat else None
@@ -103,6 +106,7 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
     # policies undo and steer keep compounds standing and take the whole set, so that they can grow tall
     n = len(pool) if policy in RETRIES else int(rng.integers(2, len(pool) + 1))
     chosen = [pool[i].name for i in sorted(rng.choice(len(pool), size=n, replace=False))]
+    inventory, chosen = scene_objects(inventory, chosen, draws, seed, episode)
     actions = inventory.actions(mode)
     cam = inventory.camera
     points: dict[str, list] = {k: [] for k in ("pt_k", "pt_new", "pt_action", "pt_release", "pt_e3", "pt_fell",
@@ -120,6 +124,10 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
             "obj_depth": np.array([[crops[nm].depth_min, crops[nm].depth_max] for nm in chosen], dtype=np.float32),
             "obj_home": np.array([scene.state(nm).position for nm in chosen]),
         }
+        if draws.active:
+            specs = [inventory.instance(nm).spec for nm in chosen]
+            objects["obj_kind"] = np.array([s.kind for s in specs], dtype="<U8")
+            objects["obj_spec"] = np.stack([spec_row(s) for s in specs])
         placed_actions: dict[str, int] = {}  # by name: policy deep undoes placements that stood
         # all are generators: undo's, steer's and deep's are told each outcome, the fixed order ignores it
         if policy == "steer":
@@ -174,11 +182,13 @@ _WORKER_INVENTORY: dict[str, Inventory] = {}
 
 
 def _chunk_job(inventory_path: str, mode: str, seed: int, chunk: int, chunk_episodes: int,
-               policy: str, repeat: int = 0, steer_model: str | None = None) -> dict[str, np.ndarray]:
+               policy: str, repeat: int = 0, steer_model: str | None = None,
+               draws: Draws = Draws()) -> dict[str, np.ndarray]:
     inv = _WORKER_INVENTORY.get(inventory_path)
     if inv is None:
         inv = _WORKER_INVENTORY[inventory_path] = load_inventory(inventory_path)
-    eps = [run_episode(inv, mode, seed, e, policy, repeat, steer_model) for e in range(chunk * chunk_episodes, (chunk + 1) * chunk_episodes)]
+    eps = [run_episode(inv, mode, seed, e, policy, repeat, steer_model, draws)
+           for e in range(chunk * chunk_episodes, (chunk + 1) * chunk_episodes)]
     return pack_chunk(eps)
 
 
@@ -200,9 +210,11 @@ def _check_config(folder: Path, manifest: dict, config: dict) -> None:
 def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", workers: int | None = None,
             inventory_path: str | Path = DEFAULT_INVENTORY, chunk_episodes: int = CHUNK_EPISODES,
             progress: bool = True, policy: str = "random", repeat: int = 0,
-            steer_model: str | Path | None = None) -> CollectResult:
+            steer_model: str | Path | None = None, draws: Draws = Draws()) -> CollectResult:
     """Collect (or finish collecting) ``points`` data points into ``out``; resumable and deterministic.
-    Policy ``steer`` needs ``steer_model``, a checkpoint for ``mode`` whose hash the manifest keeps."""
+    Policy ``steer`` needs ``steer_model``, a checkpoint for ``mode`` whose hash the manifest keeps.
+    ``draws`` replaces a share of the objects by family members (the manifest keeps it and the
+    families' digest)."""
     if points < 1:
         raise DatasetError("--points", "must be at least 1")
     inventory = load_inventory(inventory_path)
@@ -224,6 +236,12 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
         raise DatasetError("--steer-model", f"only policy steer uses a model (this is policy {policy})")
     if repeat:
         config["repeat"] = repeat
+    if draws.active:  # folders without family objects stay as they were
+        kinds = {i.kind for i in inventory.instances(inventory.mode(mode).set)}
+        if not kinds & set(inventory.families.kinds()):
+            raise DatasetError("--inventory-share", f"{inventory.source} has no family of mode {mode}'s kinds "
+                                                    f"({', '.join(sorted(kinds))})")
+        config["families"] = {**draws.config(), "digest": inventory.families_digest}
     folder.mkdir(parents=True, exist_ok=True)  # after every check of the arguments
     manifest = read_manifest(folder)
     if manifest is None:
@@ -258,7 +276,7 @@ def collect(out: str | Path, points: int, seed: int = 0, mode: str = "linear", w
                 while str(next_chunk) in done:
                     next_chunk += 1
                 pending[pool.submit(_chunk_job, str(inventory_path), mode, seed, next_chunk, chunk_episodes,
-                                      policy, repeat, steer_path)] = next_chunk
+                                      policy, repeat, steer_path, draws)] = next_chunk
                 next_chunk += 1
             if not pending:
                 break

@@ -7,6 +7,9 @@
   (undo that also backs up over placements that stood: it reaches 13); sizes 9-14 are scored
   on both together;
 * nonlinear ``random`` and ``legs`` -- random and bridge-curious exploration (both scored);
+* linear and nonlinear ``novel`` -- random exploration whose every object is drawn from the inventory's
+  families (:mod:`mogan_sym.collection.families`), none of the inventory's sizes: objects no model was
+  trained on, scored beside the others by :mod:`mogan_sym.learning.novel`;
 * ``repeat1``, ``repeat2`` (and ``tall_repeat1``) -- the first episodes of ``random`` (``tall``)
   replayed with the same objects, spawn places, order and actions under placement noise of
   their own. They give the data's **floor**: for every node of a placement that stood in every
@@ -26,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from mogan_sym.collection.exploration import CHUNK_EPISODES, collect
+from mogan_sym.collection.families import Draws
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import Dataset
 from mogan_sym.errors import DatasetError
@@ -44,28 +48,36 @@ class Part:
     repeat: int = 0
     # deep episodes give ~95 points each: small chunks, so that little is simulated past the points asked
     chunk_episodes: int = CHUNK_EPISODES
+    draws: Draws = Draws()
 
 
+NOVEL = Draws(inventory_share=0.0, novel=True)  # every object drawn, none of the inventory's sizes
+NOVEL_PART = "novel"
 PARTS: dict[str, tuple[Part, ...]] = {
     "linear": (Part("random", 900001, 3000), Part("tall", 900002, 2000, "undo"),
                Part("deep", 900003, 1500, "deep", chunk_episodes=2),
                Part("repeat1", 900001, 1000, repeat=1), Part("repeat2", 900001, 1000, repeat=2),
-               Part("tall_repeat1", 900002, 1000, "undo", repeat=1)),
+               Part("tall_repeat1", 900002, 1000, "undo", repeat=1), Part(NOVEL_PART, 900021, 3000, draws=NOVEL)),
     "nonlinear": (Part("random", 900011, 1500), Part("legs", 900012, 1000, "legs"),
-                  Part("repeat1", 900011, 500, repeat=1), Part("repeat2", 900011, 500, repeat=2)),
+                  Part("repeat1", 900011, 500, repeat=1), Part("repeat2", 900011, 500, repeat=2),
+                  Part(NOVEL_PART, 900022, 1500, draws=NOVEL)),
 }
 SCORED = {"linear": ("random", "tall", "deep"), "nonlinear": ("random", "legs")}
 FLOORS = {"linear": (("random", "repeat1", "repeat2"), ("tall", "tall_repeat1")),
           "nonlinear": (("random", "repeat1", "repeat2"),)}
 
 
-def collect_testset(out: str | Path = DEFAULT_TEST, workers: int | None = None, progress: bool = True) -> dict:
-    """Collect (or finish) every part; returns {mode: {part: (points, sha256)}}."""
+def collect_testset(out: str | Path = DEFAULT_TEST, workers: int | None = None, progress: bool = True,
+                    only: tuple[str, ...] | None = None) -> dict:
+    """Collect (or finish) every part (or the parts named in ``only``); returns {mode: {part: (points, sha256)}}."""
     result: dict = {}
     for mode, parts in PARTS.items():
         for p in parts:
+            if only is not None and p.name not in only:
+                continue
             r = collect(Path(out) / mode / p.name, p.points, seed=p.seed, mode=mode, workers=workers,
-                        progress=progress, policy=p.policy, repeat=p.repeat, chunk_episodes=p.chunk_episodes)
+                        progress=progress, policy=p.policy, repeat=p.repeat, chunk_episodes=p.chunk_episodes,
+                        draws=p.draws)
             result.setdefault(mode, {})[p.name] = (r.points, r.sha256)
     return result
 

@@ -25,6 +25,8 @@ obj_name           (O,)       instance name (``ball_3``)
 obj_crop           (O,S,S)    float32 crop taken where the object lay before it was picked
 obj_depth          (O,2)      (depth_min, depth_max) of the object's own pixels, metres
 obj_home           (O,3)      where it waited (centre of mass), metres
+obj_kind           (O,)       its kind (``cup``)                                 } only in folders drawn
+obj_spec           (O,17)     its spec, in ``SPEC_FIELDS`` order (NaN: not set)  } from the families
 pt_k               (P,)       compound size before the placement (k >= 1)
 pt_new             (P,)       the placed object, an index into the episode's objects
 pt_action          (P,)       index into the mode's action list (``Inventory.actions(mode)``)
@@ -47,7 +49,12 @@ e2_hit             (C,4)      whether each E2 ray hit both objects (bool)
 
 Placements onto the empty table (k = 0) have no effects to learn and are not points.
 The content hash (:meth:`Dataset.sha256`) covers, for every episode used, its objects
-(names, crops, depth ranges) and its points, in order -- never file names or chunk bounds.
+(names, crops, depth ranges, and kinds and specs where recorded) and its points, in order --
+never file names or chunk bounds.
+
+A folder whose episodes draw objects from the inventory's families (``manifest["families"]``)
+records every object's kind and spec (``obj_kind``, ``obj_spec``): a drawn object (``cup_f0``,
+named per episode) is rebuilt from its spec alone (:meth:`Dataset.specs`), never from the inventory.
 """
 
 from __future__ import annotations
@@ -67,6 +74,10 @@ FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
 
 OBJ_KEYS = ("obj_name", "obj_crop", "obj_depth", "obj_home")
+SPEC_KEYS = ("obj_kind", "obj_spec")  # folders drawn from the families only
+SPEC_FIELDS = ("height", "width", "depth", "mass", "rod_diameter", "base_height", "hole_diameter", "wall", "base",
+               "taper", "lateral_friction", "rolling_friction", "spinning_friction", "colour_r", "colour_g",
+               "colour_b", "colour_a")
 PT_KEYS = ("pt_k", "pt_new", "pt_action", "pt_release", "pt_e3", "pt_fell", "pt_new_pos", "pt_new_quat",
            "pt_new_aabb")
 ROW_KEYS = ("cp_obj", "cp_action", "cp_pos", "cp_quat", "cp_aabb", "cp_aabb_after", "e1", "e2", "e2_hit")
@@ -105,6 +116,8 @@ class DataPoint:
     e2: np.ndarray
     e2_hit: np.ndarray
     e3: bool
+    kinds: tuple[str, ...] = ()  # the compound objects' kinds, where the folder records them
+    new_kind: str = ""
 
 
 def pack_chunk(episodes: list[EpisodeRecord]) -> dict[str, np.ndarray]:
@@ -114,7 +127,8 @@ def pack_chunk(episodes: list[EpisodeRecord]) -> dict[str, np.ndarray]:
     n_pt = [len(e.points["pt_k"]) for e in episodes]
     out["ep_obj"] = np.concatenate([[0], np.cumsum(n_obj)]).astype(np.int64)
     out["ep_pt"] = np.concatenate([[0], np.cumsum(n_pt)]).astype(np.int64)
-    for keys, part in ((OBJ_KEYS, "objects"), (PT_KEYS, "points"), (ROW_KEYS, "rows")):
+    obj_keys = OBJ_KEYS + tuple(k for k in SPEC_KEYS if episodes and k in episodes[0].objects)
+    for keys, part in ((obj_keys, "objects"), (PT_KEYS, "points"), (ROW_KEYS, "rows")):
         for key in keys:
             out[key] = np.concatenate([getattr(e, part)[key] for e in episodes], axis=0)
     ks = out["pt_k"]
@@ -204,7 +218,20 @@ class Dataset:
             pos=ch["cp_pos"][r0:r1], quat=ch["cp_quat"][r0:r1], aabb=ch["cp_aabb"][r0:r1],
             aabb_after=ch["cp_aabb_after"][r0:r1], new_aabb=ch["pt_new_aabb"][p],
             e1=ch["e1"][r0:r1], e2=ch["e2"][r0:r1], e2_hit=ch["e2_hit"][r0:r1], e3=bool(ch["pt_e3"][p]),
+            **({"kinds": tuple(str(k) for k in ch["obj_kind"][objs]), "new_kind": str(ch["obj_kind"][new])}
+               if "obj_kind" in ch else {}),
         )
+
+    def specs(self, i: int) -> dict[str, dict]:
+        """{name: spec dict} of the objects of point ``i``'s episode, as recorded (empty for a folder
+        that does not record them: its objects are the inventory's)."""
+        c, e, _ = self._index[i]
+        ch = self._chunks[c]
+        if "obj_spec" not in ch:
+            return {}
+        o0, o1 = int(ch["ep_obj"][e]), int(ch["ep_obj"][e + 1])
+        return {str(ch["obj_name"][o]): spec_from_row(str(ch["obj_name"][o]), str(ch["obj_kind"][o]), ch["obj_spec"][o])
+                for o in range(o0, o1)}
 
     def __iter__(self) -> Iterator[DataPoint]:
         return (self[i] for i in range(len(self)))
@@ -223,6 +250,9 @@ class Dataset:
                 h.update("\0".join(str(n) for n in ch["obj_name"][o0:o1]).encode())
                 for key in ("obj_crop", "obj_depth", "obj_home"):
                     h.update(np.ascontiguousarray(ch[key][o0:o1]).tobytes())
+                if "obj_kind" in ch:
+                    h.update("\0".join(str(n) for n in ch["obj_kind"][o0:o1]).encode())
+                    h.update(np.ascontiguousarray(ch["obj_spec"][o0:o1]).tobytes())
             h.update(b"point")
             for key in PT_KEYS:
                 h.update(np.ascontiguousarray(ch[key][p]).tobytes())
@@ -230,6 +260,20 @@ class Dataset:
             for key in ROW_KEYS:
                 h.update(np.ascontiguousarray(ch[key][r0:r1]).tobytes())
         return h.hexdigest()
+
+
+def spec_row(spec) -> np.ndarray:
+    """An object spec as one ``obj_spec`` row (``SPEC_FIELDS`` order, NaN where the kind has no such field)."""
+    d = spec.model_dump()
+    colour = dict(zip(("colour_r", "colour_g", "colour_b", "colour_a"), d["colour"]))
+    return np.array([np.nan if (v := colour.get(k, d.get(k))) is None else float(v) for k in SPEC_FIELDS])
+
+
+def spec_from_row(name: str, kind: str, row: np.ndarray) -> dict:
+    """The spec dict of an ``obj_spec`` row (the inventory's object format: a goal spec's ``define:``)."""
+    vals = {k: float(v) for k, v in zip(SPEC_FIELDS, row) if not np.isnan(v)}
+    colour = [vals.pop(k) for k in ("colour_r", "colour_g", "colour_b", "colour_a")]
+    return {"name": name, "kind": kind, **vals, "colour": colour}
 
 
 def load_chunk(path: Path, sha256: str | None = None) -> dict[str, np.ndarray]:

@@ -20,9 +20,10 @@ def dataset_stats(ds: Dataset, inventory: Inventory) -> dict:
     for p in ds:
         sizes[p.k] += 1
         stood[p.k] += not p.e3
-        kind = inventory.instance(p.new).kind
+        # a folder drawn from the families records kinds (its drawn objects are not the inventory's)
+        kind = p.new_kind or inventory.instance(p.new).kind
         kinds[kind] += 1
-        pair = f"{inventory.instance(p.names[-1]).kind}|{kind}"
+        pair = f"{p.kinds[-1] if p.kinds else inventory.instance(p.names[-1]).kind}|{kind}"
         pairs[pair] += 1
         standing[pair] += not p.e3
         collapses += p.e3

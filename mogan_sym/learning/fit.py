@@ -17,6 +17,7 @@ from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder,
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
+from mogan_sym.learning.coverage import training_coverage
 from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
 
@@ -116,6 +117,8 @@ def train_and_save(data: Folders, model: str, out: str | Path, edges: str = "cha
         "data": {**data_record(folders[0], sets[0]),
                  **({"more": [data_record(f, d) for f, d in zip(folders[1:], sets[1:])]} if len(sets) > 1 else {}),
                  "split": {"train": len(train), "val": len(val), "test": len(test)}},
+        # the objects and family ranges it saw: solve.py warns about a spec's objects outside them
+        "coverage": training_coverage(sets),
         "architecture": {k: v for k, v in net.config.items() if k != "feat_dim"},
         "train": info,
         "metrics": {"test": overall(table), "test_by_size": {str(k): v for k, v in table.items()}},

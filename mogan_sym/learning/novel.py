@@ -1,0 +1,164 @@
+"""Objects no model was trained on: the fixed novel-object test set scored by size (E1/E2/E3, the layout of
+:mod:`mogan_sym.evaluation.prediction`), beside the inventory test set's random part, and whether an
+ensemble's E1 spread tells novel predictions from inventory ones (AUROC).
+
+The novel part (``<test>/<mode>/novel``, :data:`mogan_sym.collection.testset.NOVEL`) is random exploration
+whose every object is drawn from the inventory's families with none of the inventory's sizes.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import torch
+from scipy.stats import rankdata, spearmanr
+from torch_geometric.loader import DataLoader
+
+from mogan_sym.collection.testset import DEFAULT_TEST, NOVEL_PART, load_part
+from mogan_sym.data.format import dataset_inventory
+from mogan_sym.models.paths import AE_PATH, LEARNED
+from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
+from mogan_sym.models.checkpoint import load_autoencoder
+from mogan_sym.models.ensemble import load_effect_model
+from mogan_sym.models.features import dataset_graphs
+from mogan_sym.models.metrics import node_errors, table_from
+
+# the shipped models scored, as evaluate.py prediction lays them out: panel -> (folder under learned/, models)
+PANELS = {"linear": ("linear", ("mogan", "mds")), "bridge": ("nonlinear", ("mogan", "mogaan", "moffan"))}
+INVENTORY_PART = "random"  # the inventory test set's part the novel one is compared with (sizes 1-8)
+TARGET_RATIO = 1.25  # the issue's target: novel E1 at every size <= 1.25 x the inventory's
+TARGET_AUROC = 0.8
+
+
+def has_part(test: str | Path, mode: str, part: str = NOVEL_PART) -> bool:
+    return (Path(test) / mode / part / "manifest.json").exists()
+
+
+def part_graphs(test: str | Path, mode: str, part: str, ae: AutoEncoder, edges: str) -> list:
+    ds = load_part(test, mode, part)
+    return dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges)
+
+
+def novel_score(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",
+                ae: AutoEncoder | None = None, ensemble: bool = True, part: str = NOVEL_PART) -> dict:
+    """{"name", "members", "table": {size: {e1_dm, e2_dm, e3, brier, n}}} of the checkpoint (with ``ensemble``, of
+    its ensemble) on the test set's novel part of ``mode`` (or another ``part``)."""
+    ae = ae or load_autoencoder(AE_PATH)
+    net, meta = load_effect_model(model_path, state_sha256(ae), ensemble)
+    table = table_from(node_errors(net, part_graphs(test, mode, part, ae, meta["edges"])))
+    return {"name": net.name, "members": len(meta.get("members", [model_path])), "table": table}
+
+
+def novel_tables(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict | None:
+    """The novel part's tables of every shipped model in ``evaluate.py prediction --json``'s layout --
+    ``{"mogan": {SIZE: {e1_dm, ...}}, "mogan-single": ..., "mds": ..., "bridge": {"mogan": ..., ...}}`` --
+    or None where no novel part is collected; a mode without one is left out."""
+    ae = load_autoencoder(AE_PATH)
+    out: dict = {}
+    for panel, (folder, models) in PANELS.items():
+        if not has_part(test, folder):
+            continue
+        rows: dict = {}
+        for m in models:
+            path = learned / folder / m / "model.pt"
+            s = novel_score(path, test, folder, ae)
+            rows[s["name"]] = {str(k): v for k, v in s["table"].items()}
+            if s["members"] > 1:
+                rows[f"{s['name']}-single"] = {str(k): v for k, v in novel_score(path, test, folder, ae, False)["table"].items()}
+        if panel == "linear":
+            out.update(rows)
+        else:
+            out[panel] = rows
+    return out or None
+
+
+@torch.no_grad()
+def node_spread(model, graphs: list, batch_size: int = 256) -> dict[str, np.ndarray]:
+    """Per stable node: its placement's size, |E1 error| and the ensemble's E1 spread (dm, mean of top and
+    bottom), and the placement it belongs to."""
+    model.eval()
+    cols: dict[str, list[np.ndarray]] = defaultdict(list)
+    base = 0
+    for batch in DataLoader(graphs, batch_size=batch_size):
+        p = model(batch)
+        if p.e1_std is None:
+            raise ValueError(f"{model.name}: not an ensemble; it has no spread")
+        g = batch.batch.numpy()
+        stable = batch.e3.numpy()[g] < 0.5
+        cols["size"].append(batch.tower.numpy()[g][stable])
+        cols["error"].append((p.e1 - batch.e1).abs().mean(1).numpy()[stable])
+        cols["spread"].append(p.e1_std.mean(1).numpy()[stable])
+        cols["graph"].append((g + base)[stable])
+        base += batch.num_graphs
+    return {k: np.concatenate(v) for k, v in cols.items()}
+
+
+def auroc(positive: np.ndarray, negative: np.ndarray) -> float | None:
+    """P(a positive's score > a negative's), ties counted half (the Mann-Whitney statistic)."""
+    if len(positive) == 0 or len(negative) == 0:
+        return None
+    ranks = rankdata(np.concatenate([positive, negative]))
+    n1, n0 = len(positive), len(negative)
+    return float((ranks[:n1].sum() - n1 * (n1 + 1) / 2) / (n1 * n0))
+
+
+def _per_placement(d: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The mean over each placement's nodes of spread and error, with the placement's size."""
+    graphs, inv = np.unique(d["graph"], return_inverse=True)
+    n = np.bincount(inv)
+    return {"size": np.bincount(inv, d["size"]) / n, "error": np.bincount(inv, d["error"]) / n,
+            "spread": np.bincount(inv, d["spread"]) / n}
+
+
+def spread_separation(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",
+                      sizes: range = range(1, 9)) -> dict:
+    """How well the ensemble's E1 spread tells its predictions on the novel part from those on the inventory
+    test set's random part: per size, E1 on both, their ratio, and the AUROC of the spread (novel = positive)
+    over the placements that stood, per placement (mean over its nodes) and per node; ``where_worse`` pools the
+    sizes where the novel E1 is the larger."""
+    ae = load_autoencoder(AE_PATH)
+    net, meta = load_effect_model(model_path, state_sha256(ae), True)
+    novel = node_spread(net, part_graphs(test, mode, NOVEL_PART, ae, meta["edges"]))
+    inv = node_spread(net, part_graphs(test, mode, INVENTORY_PART, ae, meta["edges"]))
+    novel_p, inv_p = _per_placement(novel), _per_placement(inv)
+    rows, worse = {}, []
+    for k in sizes:
+        a, b = novel["size"] == k, inv["size"] == k
+        if not a.any() or not b.any():
+            continue
+        e_n, e_i = float(novel["error"][a].mean()), float(inv["error"][b].mean())
+        pa, pb = novel_p["size"] == k, inv_p["size"] == k
+        rows[k] = {"e1_novel_dm": e_n, "e1_inventory_dm": e_i, "ratio": e_n / e_i if e_i > 0 else None,
+                   "spread_novel_dm": float(novel["spread"][a].mean()), "spread_inventory_dm": float(inv["spread"][b].mean()),
+                   "auroc_placement": auroc(novel_p["spread"][pa], inv_p["spread"][pb]),
+                   "auroc_node": auroc(novel["spread"][a], inv["spread"][b]),
+                   "placements_novel": int(pa.sum()), "placements_inventory": int(pb.sum())}
+        if e_n > e_i:
+            worse.append(k)
+    pa, pb = np.isin(novel_p["size"], worse), np.isin(inv_p["size"], worse)
+    na, nb = np.isin(novel["size"], worse), np.isin(inv["size"], worse)
+    pooled = {"sizes": worse, "auroc_placement": auroc(novel_p["spread"][pa], inv_p["spread"][pb]),
+              "auroc_node": auroc(novel["spread"][na], inv["spread"][nb])}
+    both = {k: np.concatenate([novel_p[k], inv_p[k]]) for k in ("spread", "error")}
+    rho = spearmanr(both["spread"], both["error"]).statistic if len(both["error"]) > 2 else None
+    return {"model": str(model_path), "members": len(meta.get("members", [model_path])), "by_size": rows,
+            "where_worse": pooled, "spread_error_spearman": None if rho is None else float(rho),
+            "target_auroc": TARGET_AUROC, "target_ratio": TARGET_RATIO}
+
+
+def compare_tables(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",
+                   ensemble: bool = True, ae: AutoEncoder | None = None) -> dict:
+    """{size: {e1_novel_dm, e1_inventory_dm, ratio, e3_novel, e3_inventory, n_novel, n_inventory}}: the
+    checkpoint on the novel part beside the inventory test set's random part."""
+    ae = ae or load_autoencoder(AE_PATH)
+    new = novel_score(model_path, test, mode, ae, ensemble)["table"]
+    old = novel_score(model_path, test, mode, ae, ensemble, part=INVENTORY_PART)["table"]
+    out = {}
+    for k in sorted(set(new) & set(old)):
+        a, b = new[k], old[k]
+        ratio = a["e1_dm"] / b["e1_dm"] if a["e1_dm"] is not None and b["e1_dm"] else None
+        out[k] = {"e1_novel_dm": a["e1_dm"], "e1_inventory_dm": b["e1_dm"], "ratio": ratio, "e3_novel": a["e3"],
+                  "e3_inventory": b["e3"], "n_novel": a["n"], "n_inventory": b["n"]}
+    return out

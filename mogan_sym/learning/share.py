@@ -1,0 +1,68 @@
+"""Choosing the share of inventory objects that family episodes keep, on validation data: one model per
+candidate, each trained on the same inventory folder and one family folder (collected with that share), and
+scored on the inventory folder's validation split, the family folder's, and a novel validation folder (family
+objects of none of the inventory's sizes, a seed of its own -- never the test set's).
+
+The rule (``choose``): the lowest point-weighted novel-validation E1 at sizes 1-8 among the candidates whose
+inventory-validation E1 is within ``tolerance`` of the best inventory-validation E1 of them all (the
+inventory-only model among them, when it is trained).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Sequence
+
+from mogan_sym.data import load_dataset
+from mogan_sym.data.format import dataset_inventory
+from mogan_sym.learning.fit import dataset_splits
+from mogan_sym.models.paths import AE_PATH
+from mogan_sym.models.checkpoint import load_autoencoder
+from mogan_sym.models.config import TrainConfig
+from mogan_sym.models.features import dataset_graphs, feature_dim
+from mogan_sym.models.metrics import errors_by_size, overall
+from mogan_sym.models.train import train_model
+
+TOLERANCE = 0.05  # inventory-validation E1 may be this much (relative) above the best candidate's
+SIZES = range(1, 9)
+
+
+def _weighted(table: dict) -> float:
+    return overall({k: v for k, v in table.items() if k in SIZES})["e1_dm"]
+
+
+def candidate(inventory: str | Path, family: str | Path | None, novel: str | Path, cfg: TrainConfig,
+              points: int | None = None, family_points: int | None = None, edges: str = "chain:prev",
+              **options) -> dict:
+    """One candidate: trained on the inventory folder (its first ``points``) and ``family`` (its first
+    ``family_points``; None: the inventory alone); E1 by size on each validation set."""
+    ae = load_autoencoder(AE_PATH)
+    (tr_i, va_i, _), sets, actions = dataset_splits(inventory, ae, edges, cfg.split_seed, points)
+    train, val = list(tr_i), list(va_i)
+    va_f: list = []
+    share = 1.0
+    if family is not None:
+        (tr_f, va_f, _), fsets, _ = dataset_splits(family, ae, edges, cfg.split_seed, family_points)
+        train += tr_f
+        val += va_f
+        share = float(fsets[0].manifest["families"]["inventory_share"])
+    if options.get("e1") == "geo":
+        options = {**options, "camera": float(dataset_inventory(sets[0]).camera.height)}
+    net, info = train_model(train, val, feature_dim(actions), replace(cfg, edges=edges), progress=False, **options)
+    ds = load_dataset(novel)
+    novel_graphs = dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges)
+    tables = {"inventory_val": errors_by_size(net, va_i), "novel_val": errors_by_size(net, novel_graphs)}
+    if va_f:
+        tables["family_val"] = errors_by_size(net, va_f)
+    return {"family": None if family is None else str(family), "inventory_share": share,
+            "train_points": len(train), "seconds": round(info["seconds"], 1),
+            **{k: {str(s): r for s, r in t.items()} for k, t in tables.items()},
+            **{f"{k}_e1": _weighted(t) for k, t in tables.items()}}
+
+
+def choose(rows: Sequence[dict], tolerance: float = TOLERANCE) -> dict:
+    """The candidate the rule picks (see the module's docstring)."""
+    best_inventory = min(r["inventory_val_e1"] for r in rows)
+    ok = [r for r in rows if r["inventory_val_e1"] <= best_inventory * (1 + tolerance)]
+    return min(ok, key=lambda r: r["novel_val_e1"])
