@@ -124,5 +124,5 @@ families:
         taper: [0.03, 0.07], mass: [0.04, 0.12], colour: [0.95, 0.55, 0.15, 1.0]}
   ball: {width: [0.03, 0.05], mass: [0.02, 0.08], rolling_friction: 0.002, spinning_friction: 0.002,
          colour: [0.90, 0.15, 0.15, 1.0]}
-  cube: {height: [0.04, 0.15], width: [0.04, 0.12], depth: [0.04, 0.12], mass: [0.05, 0.40],
+  cube: {height: [0.04, 0.15], width: [0.04, 0.12], mass: [0.05, 0.40],   # square footprints (depth = width)
          colour: [0.20, 0.40, 0.90, 1.0]}

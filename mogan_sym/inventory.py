@@ -262,9 +262,10 @@ class BallFamily(_FamilyBase):
 
 
 class CubeFamily(_FamilyBase):
+    """Blocks with a square footprint (depth = width) of any height."""
+
     height: Span
     width: Span
-    depth: Span
 
 
 Family = PoleFamily | RingFamily | CupFamily | BallFamily | CubeFamily
@@ -638,7 +639,6 @@ def extend_inventory(inv: Inventory, objects: list, where: str, key: str = "defi
 # ---------------------------------------------------------------- object families: members, draws, novelty
 SIZE_PARAMS = ("height", "width", "depth", "hole_diameter", "rod_diameter")  # what "an object's size" compares
 NOVEL_MARGIN = 0.005  # m: an object differs from the inventory's sizes when some size is this far from every member's
-_ROUND = ("pole", "ring", "cup")
 DRAWN_DECIMALS = 4
 MAX_DRAWS = 1000  # rejected draws before a family is called one the builder cannot make
 
@@ -673,6 +673,9 @@ def outside_family(spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec | d
     for key, v in have.items():
         if key not in ranges:  # a friction the family leaves at the physics default
             out.append((key, v, (float("nan"), float("nan"))))
+    d = spec if isinstance(spec, dict) else spec.model_dump()
+    if not math.isclose(float(d["depth"]), float(d["width"]), abs_tol=1e-9):  # every family's footprint is square
+        out.append(("depth", float(d["depth"]), (float(d["width"]), float(d["width"]))))
     return out
 
 
@@ -706,7 +709,7 @@ def _member_dict(kind: str, fam: Family, values: dict[str, float], name: str) ->
     d: dict = {"name": name, "kind": kind, "colour": list(fam.colour), "count": 1, **values}
     if kind == "ball":
         d["height"] = d["depth"] = d["width"]
-    elif kind in _ROUND:
+    else:  # round kinds, and the blocks' square footprint
         d["depth"] = d["width"]
     return d
 

@@ -22,11 +22,14 @@ def main() -> int:
     ap.add_argument("--inventory-share", type=float, default=1.0, metavar="S",
                     help="keep each object with probability S, else draw one of its kind's family instead (default 1)")
     ap.add_argument("--novel", action="store_true", help="drawn objects have none of the inventory's sizes")
+    ap.add_argument("--upside-down", type=float, default=1 / 3, metavar="P",
+                    help="the share of objects spawned upside-down (default 1/3)")
     a = ap.parse_args()
     if not 0 <= a.inventory_share <= 1:
         ap.error(f"--inventory-share: {a.inventory_share:g} is not in [0, 1]")
     draws = Draws(a.inventory_share, a.novel)
-    arrays = collect_single_crops(load_inventory(a.inventory), a.scenes, a.seed, draws=draws)
+    arrays = collect_single_crops(load_inventory(a.inventory), a.scenes, a.seed, draws=draws,
+                                  upside_down=a.upside_down)
     arrays["seed"] = np.array(a.seed)
     arrays["scenes"] = np.array(a.scenes)
     arrays["inventory_share"] = np.array(a.inventory_share)

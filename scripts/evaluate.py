@@ -126,9 +126,11 @@ def main() -> int:
         details = ev.prediction_details(test=a.test)
         result = ev.prediction(details=details)
         if a.json:
+            from mogan_sym.learning.novel import novel_tables  # the test set's novel part; null where not collected
+
             tables = ev.keyed(result)
             print(json.dumps({**tables["linear"], "bridge": tables["bridge"],
-                              "calibration": ev.calibration_json(details)}))
+                              "calibration": ev.calibration_json(details), "novel": novel_tables(test=a.test)}))
         else:
             print(ev.prediction_text(details))
         plot_tables(a.plot or out / "prediction.png", result)

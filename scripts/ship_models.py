@@ -2,7 +2,7 @@
 """Train every shipped model into learned/ and record its errors on the fixed test set and on
 the test fixtures; plot each one's train/validation E1 per size against epochs into results/.
 
-python scripts/ship_models.py [--only NAME] [--mode linear|nonlinear] [--test data/test] [--member SEED]
+python scripts/ship_models.py [--only NAME] [--mode linear|nonlinear] [--test data/test] [--member SEED] [--families]
 (needs the data folders of mogan_sym/shipped.py; README "Learning" has the commands)
 
 ``--member SEED`` trains an ensemble member instead: the same data, split and configuration with
@@ -28,6 +28,8 @@ def main() -> int:
     ap.add_argument("--score-only", action="store_true",
                     help="train nothing: record the test-set and fixture errors of the checkpoints in their cards")
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's own)")
+    ap.add_argument("--families", action="store_true",
+                    help="train on each mode's family folder too (mogan_sym/learning/shipped.py FAMILY_DATA)")
     ap.add_argument("--member", type=int, default=None, metavar="SEED",
                     help="train an ensemble member with this seed (into <model>/ensemble/sSEED/)")
     a = ap.parse_args()
@@ -37,12 +39,14 @@ def main() -> int:
         torch.set_num_threads(a.threads)
     from mogan_sym.evaluation.prediction_report import plot_training
     from mogan_sym.learning.fit import record_fixture, record_testset, train_and_save
-    from mogan_sym.learning.shipped import SHIPPED
+    from mogan_sym.learning.shipped import SHIPPED, with_families
     from mogan_sym.models.paths import LEARNED
 
     for s in SHIPPED:
         if (a.only and a.only != s.model) or (a.mode and a.mode != s.mode):
             continue
+        if a.families:
+            s = with_families(s)
         if a.member is not None:
             s = s.member(a.member)
         out = LEARNED / s.out

@@ -186,6 +186,7 @@ def test_the_warning_fires_on_every_object_outside_the_cards_ranges_and_on_none_
             fired += 1
     assert fired > 100
     assert why_untrained(inventory.spec("cube_6").model_copy(update={"name": "x"}), cov) is None  # in the cube range
+    assert why_untrained(inventory.spec("cube").model_copy(update={"depth": 0.07}), cov).startswith("depth")
 
 
 def test_a_card_without_ranges_knows_only_its_modes_set(inventory):

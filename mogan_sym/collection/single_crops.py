@@ -18,8 +18,8 @@ from mogan_sym.world import Scene
 
 
 def collect_single_crops(inventory: Inventory, scenes: int = 60, seed: int = 0, progress: bool = True,
-                         draws: Draws = Draws()) -> dict[str, np.ndarray]:
-    """Crops of every instance over ``scenes`` seeded scenes; a third of them upside-down. Each crop's
+                         draws: Draws = Draws(), upside_down: float = 1 / 3) -> dict[str, np.ndarray]:
+    """Crops of every instance over ``scenes`` seeded scenes; a share ``upside_down`` of them upside-down. Each crop's
     object kind and spec (``SPEC_FIELDS`` order) come with it: its sizes, for :mod:`mogan_sym.learning.descriptors`."""
     names = [i.name for i in inventory.instances()]
     cam = inventory.camera
@@ -29,7 +29,7 @@ def collect_single_crops(inventory: Inventory, scenes: int = 60, seed: int = 0, 
     for s in tqdm(range(scenes), desc="single crops", disable=not progress):
         chosen = [str(n) for n in rng.choice(names, size=min(per_scene, len(names)), replace=False)]
         inv, chosen = scene_objects(inventory, chosen, draws, seed, s)
-        flipped = {n for n in chosen if rng.random() < 1 / 3}
+        flipped = {n for n in chosen if rng.random() < upside_down}
         with Scene(inv, chosen, seed=int(rng.integers(2**31)), upside_down=flipped) as scene:
             frame = scene.render()
         for name, c in crop_objects(frame, segment_by_mask(frame), cam.crop_window, cam.crop_size).items():

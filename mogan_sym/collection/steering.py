@@ -28,6 +28,7 @@ import torch
 from mogan_sym.collection.retries import first_standing
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import Inventory
+from mogan_sym.learning.paths import AE_PATH
 from mogan_sym.models.checkpoint import load_model
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, member_paths
 from mogan_sym.oracles.learned import LearnedOracle
@@ -38,6 +39,13 @@ from mogan_sym.verify import measured_child
 from mogan_sym.world import Scene
 
 STEER_SHARE = 0.5  # the share of steps whose tries the model orders
+
+
+def steering_autoencoder(model_path: str | Path) -> Path:
+    """The autoencoder a steering checkpoint reads features with: a frozen copy beside it
+    (``<folder>/autoencoder/model.pt``) where the shipped one was retrained after it, else the shipped one."""
+    frozen = Path(model_path).parent / "autoencoder" / "model.pt"
+    return frozen if frozen.is_file() else AE_PATH
 
 
 def steering_sha256(model_path: str | Path, inventory: Inventory | None = None, mode: str | None = None) -> str:
@@ -87,7 +95,8 @@ def steer_steps(scene: Scene, names: list[str], inventory: Inventory, mode: str,
     actions = inventory.actions(mode)
     kinds = {n: inventory.instance(n).spec.name for n in names}
     with _one_thread():
-        oracle = LearnedOracle(model_path, inventory, names, actions, frame, segments)
+        oracle = LearnedOracle(model_path, inventory, names, actions, frame, segments,
+                               ae_path=steering_autoencoder(model_path))
     measured = State.empty(names, kinds)
     while measured.left:
         left = [str(n) for n in rng.permutation(measured.left)]

@@ -222,6 +222,18 @@ class Dataset:
                if "obj_kind" in ch else {}),
         )
 
+    def object_arrays(self) -> dict[str, np.ndarray]:
+        """The object arrays (``obj_*``) of every episode the dataset uses, one row per object."""
+        used = dict.fromkeys((c, e) for c, e, _ in self._index)
+        keys = [k for k in OBJ_KEYS + SPEC_KEYS if self._chunks and k in self._chunks[0]]
+        parts: dict[str, list[np.ndarray]] = {k: [] for k in keys}
+        for c, e in used:
+            ch = self._chunks[c]
+            o0, o1 = int(ch["ep_obj"][e]), int(ch["ep_obj"][e + 1])
+            for k in keys:
+                parts[k].append(ch[k][o0:o1])
+        return {k: np.concatenate(v) for k, v in parts.items()}
+
     def specs(self, i: int) -> dict[str, dict]:
         """{name: spec dict} of the objects of point ``i``'s episode, as recorded (empty for a folder
         that does not record them: its objects are the inventory's)."""

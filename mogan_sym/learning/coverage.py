@@ -109,11 +109,14 @@ def why_untrained(spec, coverage: Coverage, defined: bool = False) -> str | None
     if not bad:
         return None
     param, v, (lo, hi) = bad[0]
+    unit = _UNITS.get(param, " m")
     if math.isnan(lo):
         return f"{param} {_fmt(param, v)}, which its {spec.kind}s never had"
     if math.isnan(v):
-        return f"no {param} (its {spec.kind}s had {_fmt(param, lo)}-{_fmt(param, hi)})"
-    return f"{param} {_fmt(param, v)} outside {_fmt(param, lo)}-{_fmt(param, hi)}"
+        return f"no {param} (its {spec.kind}s had {lo:.4g}-{hi:.4g}{unit})"
+    if lo == hi:
+        return f"{param} {_fmt(param, v)}, not {_fmt(param, lo)}"
+    return f"{param} {_fmt(param, v)} outside {lo:.4g}-{hi:.4g}{unit}"
 
 
 def read_coverage(model_path: str | Path) -> Coverage | None:

@@ -24,7 +24,17 @@ TARGET_MEDIAN_MM = 3.0
 
 
 def load_crops(path: str | Path) -> dict[str, np.ndarray]:
-    """A crops file with its objects' specs (scripts/collect_crops.py)."""
+    """Crops with their objects' kinds and specs: a crops file (scripts/collect_crops.py), or a dataset folder
+    drawn from the families (every episode's objects, as photographed where they waited)."""
+    path = Path(path)
+    if path.is_dir():
+        from mogan_sym.data import load_dataset
+
+        obj = load_dataset(path).object_arrays()
+        if "obj_spec" not in obj:
+            raise ValueError(f"{path}: a folder that records no object specs (not drawn from the families)")
+        return {"crop": obj["obj_crop"], "depth": obj["obj_depth"], "name": obj["obj_name"], "kind": obj["obj_kind"],
+                "spec": obj["obj_spec"], "upside_down": np.zeros(len(obj["obj_name"]), dtype=bool)}
     with np.load(path) as z:
         arrays = {k: z[k] for k in z.files}
     if "spec" not in arrays:

@@ -85,3 +85,21 @@ SHIPPED: tuple[Shipped, ...] = (
     Shipped("nonlinear", "mogaan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", MOGAN_OPTIONS, MOGAAN_CONFIG),
     Shipped("nonlinear", "moffan", BRIDGE_DATA, BRIDGE_COLLECT, "alg1_all:prev", {}, BRIDGE_CONFIG),
 )
+
+
+# Objects drawn from the inventory's families (README "Objects"), beside the inventory folders: what the models are
+# retrained on for objects they never saw (``scripts/ship_models.py --families``). Each folder keeps a share of
+# inventory objects per episode (FAMILY_SHARE, chosen on validation: scripts/choose_share.py).
+FAMILY_SHARE = 0.5
+FAMILY_DATA = {"linear": "data/linear_families50k", "nonlinear": "data/bridge_families12k"}
+FAMILY_COLLECT = {
+    "linear": f"python scripts/collect.py --points 50000 --seed 5 --out data/linear_families50k "
+              f"--inventory-share {FAMILY_SHARE:g}",
+    "nonlinear": f"python scripts/collect.py --points 12000 --seed 5 --out data/bridge_families12k --mode nonlinear "
+                 f"--policy legs --inventory-share {FAMILY_SHARE:g}",
+}
+
+
+def with_families(s: Shipped) -> Shipped:
+    """``s`` trained on its mode's family folder too (the same configuration and epochs)."""
+    return replace(s, data=f"{s.data} {FAMILY_DATA[s.mode]}", collect=f"{s.collect} && {FAMILY_COLLECT[s.mode]}")

@@ -1,0 +1,82 @@
+"""Objects the models never saw: the novel test-set part scored by size beside the inventory's, the ensemble
+spread's AUROC, and size retrieval from object features."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mogan_sym.collection.exploration import collect
+from mogan_sym.collection.families import Draws, scene_objects
+from mogan_sym.collection.testset import NOVEL, PARTS
+from mogan_sym.data.format import spec_row
+from mogan_sym.learning.descriptors import size_retrieval
+from mogan_sym.learning.fit import AE_PATH, LEARNED
+from mogan_sym.learning.novel import auroc, compare_tables, novel_tables, spread_separation
+from mogan_sym.models.checkpoint import load_autoencoder
+from mogan_sym.perception import crop_objects, segment_by_mask
+from mogan_sym.world import Scene
+
+
+def test_auroc_is_the_chance_a_positive_scores_above_a_negative():
+    assert auroc(np.array([2.0, 3.0]), np.array([0.0, 1.0])) == 1.0
+    assert auroc(np.array([0.0, 1.0]), np.array([2.0, 3.0])) == 0.0
+    assert auroc(np.array([1.0, 1.0]), np.array([1.0])) == 0.5
+    assert auroc(np.array([3.0, 0.5]), np.array([1.0, 2.0])) == 0.5
+    assert auroc(np.array([]), np.array([1.0])) is None
+
+
+def test_the_novel_part_is_drawn_objects_of_none_of_the_inventorys_sizes():
+    for mode in ("linear", "nonlinear"):
+        part = next(p for p in PARTS[mode] if p.name == "novel")
+        assert part.draws == NOVEL and part.draws.inventory_share == 0.0 and part.draws.novel
+        assert part.seed not in {p.seed for p in PARTS[mode] if p.name != "novel"}
+
+
+@pytest.fixture(scope="module")
+def small_test(tmp_path_factory):
+    """A few placements of the novel part and of the inventory's random part, with their own seeds."""
+    out = tmp_path_factory.mktemp("test")
+    collect(out / "linear" / "novel", 20, seed=77, workers=1, chunk_episodes=2, progress=False, draws=NOVEL)
+    collect(out / "linear" / "random", 20, seed=78, workers=1, chunk_episodes=2, progress=False)
+    return out
+
+
+def test_the_novel_part_is_scored_by_size_beside_the_inventorys(small_test, tmp_path):
+    assert novel_tables(test=tmp_path) is None  # nothing collected there
+    tables = novel_tables(test=small_test)
+    assert set(tables) == {"mogan", "mogan-single", "mds"}  # no nonlinear novel part: no bridge panel
+    rows = tables["mogan"]
+    assert sum(r["n"] for r in rows.values()) == 20 and all(r["e3"] >= 0 for r in rows.values())
+    cmp = compare_tables(LEARNED / "linear" / "mogan" / "model.pt", small_test, "linear")
+    assert cmp[1]["e1_novel_dm"] == pytest.approx(rows["1"]["e1_dm"])
+    assert cmp[1]["ratio"] == pytest.approx(cmp[1]["e1_novel_dm"] / cmp[1]["e1_inventory_dm"])
+
+
+def test_the_spread_separation_compares_novel_and_inventory_placements(small_test):
+    sep = spread_separation(LEARNED / "linear" / "mogan" / "model.pt", small_test, "linear")
+    assert sep["members"] == 5 and 1 in sep["by_size"]
+    row = sep["by_size"][1]
+    assert 0.0 <= row["auroc_placement"] <= 1.0 and row["spread_novel_dm"] > 0 and row["spread_inventory_dm"] > 0
+    assert set(sep["where_worse"]["sizes"]) == {k for k, r in sep["by_size"].items()
+                                                if r["e1_novel_dm"] > r["e1_inventory_dm"]}
+
+
+def _crops_of(inventory, names, seed):
+    with Scene(inventory, names, seed=seed) as scene:
+        frame = scene.render()
+    crops = crop_objects(frame, segment_by_mask(frame), inventory.camera.crop_window, inventory.camera.crop_size)
+    return {"crop": np.stack([crops[n].image for n in names]), "depth": np.stack([crops[n].features for n in names]),
+            "kind": np.array([inventory.instance(n).kind for n in names]), "upside_down": np.zeros(len(names), bool),
+            "spec": np.stack([spec_row(inventory.instance(n).spec) for n in names])}
+
+
+def test_an_objects_features_find_it_again_elsewhere_on_the_table(inventory):
+    names = [i.name for i in inventory.instances("linear")][:12]
+    inv, drawn = scene_objects(inventory, names, Draws(0.0), seed=5, scene=0)
+    ae = load_autoencoder(AE_PATH)
+    ref = {k: np.concatenate([a[k], b[k]]) for a, b in [(_crops_of(inv, drawn, 1), _crops_of(inv, drawn[::-1], 3))]
+           for k in a}
+    r = size_retrieval(ae, ref, _crops_of(inv, drawn, 2))
+    assert r["kind_match"] == 1.0 and r["query_crops"] == 12
+    assert r["all"]["size"]["median_mm"] < 1.0, r["all"]
