@@ -644,11 +644,12 @@ MAX_DRAWS = 1000  # rejected draws before a family is called one the builder can
 
 
 def family_spans(spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec | dict) -> dict[str, float]:
-    """The family parameters of an object spec (or spec dict), those its kind's family ranges."""
+    """The family parameters of an object spec (or spec dict), those its kind's family ranges, and its depth
+    (which every family ties to the width: square footprints)."""
     d = spec if isinstance(spec, dict) else spec.model_dump()
     fam = {"pole": PoleFamily, "ring": RingFamily, "cup": CupFamily, "ball": BallFamily, "cube": CubeFamily}[d["kind"]]
     out = {}
-    for key in fam.model_fields:
+    for key in (*fam.model_fields, "depth"):
         if key == "colour":
             continue
         v = d.get(key)
@@ -671,7 +672,7 @@ def outside_family(spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec | d
         if v is None or not lo - tol <= v <= hi + tol:
             out.append((key, float("nan") if v is None else v, (lo, hi)))
     for key, v in have.items():
-        if key not in ranges:  # a friction the family leaves at the physics default
+        if key not in ranges and key != "depth":  # a friction the family leaves at the physics default
             out.append((key, v, (float("nan"), float("nan"))))
     d = spec if isinstance(spec, dict) else spec.model_dump()
     if not math.isclose(float(d["depth"]), float(d["width"]), abs_tol=1e-9):  # every family's footprint is square

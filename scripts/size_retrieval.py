@@ -23,10 +23,12 @@ def main() -> int:
     ap.add_argument("--ae", default=str(AE_PATH), help="the autoencoder whose latent the features hold")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args()
+    from mogan_sym.inventory import DEFAULT_INVENTORY, load_inventory
     from mogan_sym.learning.descriptors import load_crops, size_retrieval
     from mogan_sym.models.checkpoint import load_autoencoder
 
-    r = size_retrieval(load_autoencoder(a.ae), load_crops(a.reference), load_crops(a.query))
+    r = size_retrieval(load_autoencoder(a.ae), load_crops(a.reference), load_crops(a.query),
+                       load_inventory(DEFAULT_INVENTORY).camera.height)
     r["ae"] = a.ae
     if a.json:
         print(json.dumps(r))
@@ -37,7 +39,7 @@ def main() -> int:
     rows = [("all", r["all"], r["kind_match"])] + [(k, v, v["kind_match"]) for k, v in r["by_kind"].items()]
     for label, v, _ in rows:
         cells = [f"{k} {v[k]['median_mm']:.1f} / {v[k]['p90_mm']:.1f} ({v[k]['n']})" for k in
-                 ("size", "height", "width", "depth", "hole_diameter", "rod_diameter") if v.get(k)]
+                 ("size", "height", "width", "depth", "hole_diameter", "rod_diameter", "height_from_depth") if v.get(k)]
         print(f"  {label:<5} " + ", ".join(cells))
     verdict = "met" if r["all"]["size"]["median_mm"] <= r["target_median_mm"] else "MISSED"
     print(f"median size error {r['all']['size']['median_mm']:.2f} mm (target <= {r['target_median_mm']:g} mm): {verdict}")

@@ -158,6 +158,7 @@ def test_a_novel_object_set_is_a_goal_specs_define_and_objects(inventory):
         assert not is_inventory_size(task.inventory.instance(d["name"]).spec, inventory)
     assert any(n in {i.name for i in inventory.instances("linear")} for n in
                novel_object_set(inventory, "linear", 8, seed=3)["objects"])
+    assert [len(novel_object_set(inventory, "linear", 4, seed=s, novel_share=0.0)["define"]) for s in range(5)] == [1] * 5
 
 
 def _card_with_ranges(inventory) -> Coverage:

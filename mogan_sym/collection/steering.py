@@ -28,7 +28,7 @@ import torch
 from mogan_sym.collection.retries import first_standing
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import Inventory
-from mogan_sym.learning.paths import AE_PATH
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.checkpoint import load_model
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, member_paths
 from mogan_sym.oracles.learned import LearnedOracle

@@ -47,12 +47,14 @@ def _sizes(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: arrays["spec"][:, fields.index(k)] for k in SIZES}
 
 
-def size_retrieval(ae: AutoEncoder, reference: dict[str, np.ndarray], query: dict[str, np.ndarray]) -> dict:
+def size_retrieval(ae: AutoEncoder, reference: dict[str, np.ndarray], query: dict[str, np.ndarray],
+                   camera_height: float = 1.0) -> dict:
     """Nearest-neighbour retrieval of each upright query crop's sizes from the reference crops' features
     (each feature standardised by the reference's spread): per size and kind, the median, 90th percentile
     and mean |error| in mm; ``size`` is the worst of height, width and depth per crop; ``kind`` the share of
     neighbours of the query's kind. The query's objects should be unseen: drawn with another seed, as
-    ``collect_crops.py --inventory-share 0 --novel`` does."""
+    ``collect_crops.py --inventory-share 0 --novel`` does. ``height_from_depth`` is the error of the height read
+    from one feature alone, ``camera_height - depth_min`` (the top's height over the table)."""
     ref = ~reference["upside_down"]
     qry = ~query["upside_down"]
     f_ref = encode_objects(ae, reference["crop"][ref], reference["depth"][ref])
@@ -72,6 +74,7 @@ def size_retrieval(ae: AutoEncoder, reference: dict[str, np.ndarray], query: dic
         return {"median_mm": float(np.median(e)), "p90_mm": float(np.percentile(e, 90)), "mean_mm": float(e.mean()),
                 "n": int(len(e))}
 
+    errors["height_from_depth"] = np.abs(camera_height - query["depth"][qry][:, 0] - s_qry["height"]) * 1000.0
     out: dict = {"all": {k: summary(v) for k, v in errors.items()}, "kind_match": float((kinds_q == kinds_r).mean()),
                  "by_kind": {}, "reference_crops": int(ref.sum()), "query_crops": int(qry.sum()),
                  "target_median_mm": TARGET_MEDIAN_MM}
