@@ -492,6 +492,9 @@ def _check_scene(inv: InventoryFile) -> None:
     """Refuse a scene the world could build but not hold or see: an inventory area off the table or
     out of the camera's view, objects that do not fit a spawn cell or the crop, or too small to see."""
     sc, cam = inv.scene, inv.camera
+    if cam.far <= cam.height:
+        raise ValueError(f"camera.far: {cam.far:g} m does not reach the table, {cam.height:g} m below the camera "
+                         f"(camera.height)")
     for axis in ("x", "y"):
         lo, hi = getattr(sc.inventory_area, axis)
         if not lo < hi:

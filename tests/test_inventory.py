@@ -94,6 +94,7 @@ BAD = [
     ("negative size", lambda r: _obj(r, "cube").update(height=-0.1), "objects[2] (cube).height", "greater than 0"),
     ("ball not round", lambda r: _obj(r, "ball").update(height=0.06), "height", "ball"),
     ("set of unknown", lambda r: r["sets"]["linear"].append("teapot"), "sets.linear", "teapot"),
+    ("camera short of the table", lambda r: r["camera"].update(far=0.5), "camera.far", "does not reach the table"),
 ]
 
 
