@@ -24,7 +24,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from mogan_sym.executor import ARM, DROP, executable_oracle, executor
+from mogan_sym.executor import ARM, DROP, executor
+from mogan_sym.oracles.executable import executable_oracle
 from mogan_sym.perception.compound import SITE_WINDOW, collapse_seen, observe_tops, with_observed_tops
 from mogan_sym.planning.oracle import Oracle
 from mogan_sym.planning.search import SearchProblem, search

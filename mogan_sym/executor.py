@@ -22,7 +22,7 @@ measurement answers (a :class:`~mogan_sym.world.scene.Placement` with its arm re
 
 Upside-down placements: the arm does not regrasp; a down action of a kind that looks the same
 upside-down (cubes, balls, rings) is executed upright, the others cannot be executed
-(:func:`can_execute`; :func:`executable_oracle` makes a planner plan without them).
+(:func:`can_execute`; :func:`mogan_sym.oracles.executable.executable_oracle` makes a planner plan without them).
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ def _catalogue(inventory: Inventory, specs: tuple[str, ...]) -> dict[str, Refere
 def catalogue(inventory: Inventory, specs: Sequence[str]) -> dict[str, Reference]:
     """Each spec's reference view: one instance of every spec rendered upright in a catalogue scene
     of its own (the robot's models of its objects, made once; not the scene being executed)."""
-    from mogan_sym.oracles.crop_features import latents
+    from mogan_sym.models.crop_features import latents
     from mogan_sym.perception.identify import descriptor, measure
 
     names = [next(i.name for i in inventory.instances() if i.spec.name == s) for s in specs]
@@ -128,7 +128,7 @@ class ArmExecutor:
         """Find ``names`` (default: all objects not yet placed) among the frame's depth groups away
         from the build site; the footprint of each, by name (with fewer groups than names, the names
         matched worst are left out: two objects touching make one group)."""
-        from mogan_sym.oracles.crop_features import latents
+        from mogan_sym.models.crop_features import latents
         from mogan_sym.perception.identify import assign, descriptor, measure
 
         names = [n for n in (names if names is not None else self.objects)]
@@ -309,13 +309,3 @@ def inexecutable(inventory: Inventory, objects: Sequence[str], actions: Sequence
         return []
     return [(n, a) for n in objects for a in actions
             if not can_execute(inventory, inventory.instance(n).spec.kind, a)]
-
-
-def executable_oracle(oracle, inventory: Inventory, objects: Sequence[str], actions: Sequence[Action],
-                      execution: str):
-    """``oracle`` as a planner executing by ``execution`` sees it: a step it cannot execute fails
-    (predicted to collapse, as the judge counts a failed step), so every planner plans without it."""
-    from mogan_sym.oracles.executable import Restricted
-
-    banned = inexecutable(inventory, objects, actions, execution)
-    return Restricted(oracle, frozenset((n, str(a)) for n, a in banned)) if banned else oracle

@@ -192,24 +192,33 @@ def parse_help(text: str) -> Help:
     return Help(flags, choices, positional)
 
 
-_HELP: dict[str, Help] = {}
+_HELP: dict[tuple[str, ...], Help] = {}
 
 
-def script_help(script: str) -> Help:
-    """The parsed --help of ``scripts/NAME.py`` (run once per script)."""
-    if script not in _HELP:
+def script_help(script: str, *command: str) -> Help:
+    """The parsed --help of ``scripts/NAME.py`` (of its sub-command ``command``; run once each)."""
+    key = (script, *command)
+    if key not in _HELP:
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
         try:
-            r = subprocess.run([sys.executable, str(ROOT / script), "--help"], capture_output=True, text=True,
-                               cwd=ROOT, env=env, timeout=300)
+            r = subprocess.run([sys.executable, str(ROOT / script), *command, "--help"], capture_output=True,
+                               text=True, cwd=ROOT, env=env, timeout=300)
         except subprocess.TimeoutExpired:
-            _HELP[script] = Help({}, {}, [], "--help took over 300 s")
-            return _HELP[script]
+            _HELP[key] = Help({}, {}, [], "--help took over 300 s")
+            return _HELP[key]
         h = parse_help(r.stdout)
         if r.returncode != 0:
             h.error = f"--help exited {r.returncode}: {(r.stderr.strip().splitlines() or [''])[-1]}"
-        _HELP[script] = h
-    return _HELP[script]
+        _HELP[key] = h
+    return _HELP[key]
+
+
+def _sub_command(h: Help, args: list[str]) -> str | None:
+    """The sub-command ``args`` start with, when the script has argparse sub-commands (their --help
+    lists only -h beside the choice of command)."""
+    if args and h.positional and set(h.flags) <= {"-h", "--help"} and args[0] in h.positional[0]:
+        return args[0]
+    return None
 
 
 def _path_problem(token: str) -> str | None:
@@ -230,6 +239,12 @@ def check_script(tokens: list[str], out: Outcome, where: str) -> None:
         out.fail(where, f"{script} {h.error}")
         return
     args, positional, k = [_strip(t) for t in tokens[1:]], [], 0
+    command = _sub_command(h, args)
+    if command is not None:
+        h, args = script_help(script, command), args[1:]
+        if h.error:
+            out.fail(where, f"{script} {command} {h.error}")
+            return
     while k < len(args):
         a = args[k]
         if a.startswith("-") and len(a) > 1 and not a.startswith("---"):

@@ -45,15 +45,18 @@ def test_a_script_flag_choice_or_path_that_does_not_exist_is_named(check_docs, t
         "python scripts/no_such_script.py --json",
         "python -m pytest tests/no_such_test.py",
         "pip install -e '.[dev,no_such_extra]'",
+        "python scripts/bench_arm.py place --seeds 3 --no-gear   # a sub-command's own options: fine",
+        "python scripts/bench_arm.py place --scenes 3",
         "```",
         "Inline too: `python scripts/solve.py SPEC --renderr out.png`."]))
     text = "\n".join(out.failures)
-    assert len(out.failures) == 7, text
-    for what in ("--no-such-flag is not an option", "--planner quantum: not one of bilevel, search",
+    assert len(out.failures) == 8, text
+    for what in ("--no-such-flag is not an option", "--planner quantum: not one of auto, bilevel, search",
+                 "bench_arm.py: --scenes is not an option (its --help lists --attach, --cases, --first-seed,",
                  "domains/no_such_spec.yaml does not exist", "scripts/no_such_script.py is not a script",
                  "tests/no_such_test.py does not exist", "no extra 'no_such_extra'", "--renderr is not an option"):
         assert what in text, text
-    assert "page.md:3:" in text and "page.md:10:" in text  # each names its line
+    assert "page.md:3:" in text and "page.md:12:" in text  # each names its line
 
 
 def test_a_spec_that_does_not_load_fails_and_one_that_loads_passes(check_docs, tmp_path):

@@ -10,7 +10,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from mogan_sym.executor import executable_oracle, inexecutable
+from mogan_sym.executor import inexecutable
+from mogan_sym.oracles.executable import executable_oracle
 from mogan_sym.planning.oracle import Oracle, Outcome
 from mogan_sym.planning.search import SearchProblem, search
 from mogan_sym.planning.spec import task_from_dict

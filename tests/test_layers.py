@@ -15,10 +15,11 @@ PACKAGE = Path(__file__).resolve().parents[1] / "mogan_sym"
 # Top to bottom; the parts of one layer never import each other.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("learning",),                    # making learned/: fit, then score on the fixed test sets
-    ("evaluation",),                  # the protocols and benchmarks behind scripts/evaluate.py
+    ("evaluation", "arm_bench"),      # the protocols and benchmarks behind scripts/evaluate.py, bench_arm.py
     ("solve",),                       # spec -> plan -> verdict, behind scripts/solve.py
     ("closed_loop", "collection", "planners"),  # a planner or a model in the loop; the planners by name
     ("oracles", "verify", "up", "symbols"),  # the joints
+    ("executor",),                    # a plan's step carried out: dropped, or picked and placed by the arm
     ("reporting",),                   # pictures and pages of a scene and a plan
     ("planning", "models", "world"),  # the three bodies
     ("data",),                        # the dataset format

@@ -19,7 +19,8 @@ from mogan_sym.evaluation import draws as dr
 from mogan_sym.evaluation.executions import Job, execution_counts, learned_oracle, run_jobs
 from mogan_sym.evaluation.plan_protocol import VERIFY_SEEDS, plan_state, random_plan
 from mogan_sym.evaluation.plan_runs import ONE_DRAW, PROTOCOLS, ROBUST, statistics
-from mogan_sym.executor import DROP, EXECUTIONS, executable_oracle, inexecutable
+from mogan_sym.executor import DROP, EXECUTIONS, inexecutable
+from mogan_sym.oracles.executable import executable_oracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.planning.spec import task_from_dict
 from mogan_sym.solve import plan, sim_oracle

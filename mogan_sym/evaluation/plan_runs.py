@@ -31,7 +31,8 @@ from mogan_sym.evaluation.executions import Job, Runs, execution_counts, learned
 from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, best_order, judged,
                                                 random_plan, sample_sets, sim_optimum, task_specs, tolerance)
 from mogan_sym.evaluation.stats import all_pairs, wilson
-from mogan_sym.executor import DROP, EXECUTIONS, executable_oracle
+from mogan_sym.executor import DROP, EXECUTIONS
+from mogan_sym.oracles.executable import executable_oracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.planning.spec import Task, task_from_dict
 from mogan_sym.planning.state import State

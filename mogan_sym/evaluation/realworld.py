@@ -40,7 +40,8 @@ from mogan_sym.evaluation.plan_runs import (
     draw_tables,
     statistics,
 )
-from mogan_sym.executor import ARM, depth_segments, executable_oracle
+from mogan_sym.executor import ARM, depth_segments
+from mogan_sym.oracles.executable import executable_oracle
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.oracles.observe import photograph
 from mogan_sym.perception.camera import DepthFrame

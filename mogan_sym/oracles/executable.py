@@ -13,6 +13,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from mogan_sym.actions import Action
+from mogan_sym.executor import inexecutable
+from mogan_sym.inventory import Inventory
 from mogan_sym.planning.oracle import Oracle, Outcome, Query
 
 
@@ -43,3 +46,11 @@ def _failed(q: Query) -> Outcome:
     top = q.state.top if k else 0.0
     box = np.array([q.action.slot.x, 0.0, top, q.action.slot.x, 0.0, top])
     return Outcome(np.zeros((k, 2)), np.zeros((k, 4)), np.zeros((k, 4), dtype=bool), 1.0, box)
+
+
+def executable_oracle(oracle, inventory: Inventory, objects: Sequence[str], actions: Sequence[Action],
+                      execution: str):
+    """``oracle`` as a planner executing by ``execution`` sees it: a step it cannot execute fails
+    (predicted to collapse, as the judge counts a failed step), so every planner plans without it."""
+    banned = inexecutable(inventory, objects, actions, execution)
+    return Restricted(oracle, frozenset((n, str(a)) for n, a in banned)) if banned else oracle

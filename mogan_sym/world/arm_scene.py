@@ -5,13 +5,16 @@ objects (the only part of the arm's execution that reads the simulator).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Sequence
+from collections.abc import Sequence
+from contextlib import AbstractContextManager
+from typing import Protocol
 
 import numpy as np
 
+from mogan_sym.inventory import Inventory
 from mogan_sym.world import ur10
 from mogan_sym.world.arm import Arm
-from mogan_sym.world.client import pybullet
+from mogan_sym.world.client import BulletClient, pybullet
 from mogan_sym.world.effects import tilt_deg
 from mogan_sym.world.pick_place import (
     DROPPED,
@@ -26,8 +29,18 @@ from mogan_sym.world.pick_place import (
     pick_and_place,
 )
 
-if TYPE_CHECKING:
-    from mogan_sym.world.scene import Scene
+
+class Host(Protocol):
+    """What the arm reads of the scene it works in (world.scene.Scene, which builds its driver)."""
+
+    client: BulletClient
+    inventory: Inventory
+    _bodies: dict
+
+    @property
+    def placed(self) -> tuple[str, ...]: ...
+
+    def sealed(self) -> AbstractContextManager: ...
 
 ARM_GROUP = 1  # the table's collision group: object rays (E2) never hit the arm
 HELD_SHIFT = 0.02  # m: the object moved this far in the hand since the grasp ...
@@ -45,7 +58,7 @@ class ArmDriver:
     # outcomes after which the step did not happen: nothing was released at the slot
     failed_steps = frozenset({NO_IK, NO_PATH, EMPTY, WRONG, SLIPPED, DROPPED})
 
-    def __init__(self, scene: "Scene") -> None:
+    def __init__(self, scene: Host) -> None:
         from mogan_sym.world.robot_model import RobotModel
 
         self.scene = scene
@@ -137,7 +150,7 @@ class ArmDriver:
 class _Watch:
     """The judge's view of the object in the hand: contacts with the pads, its pose in the hand."""
 
-    def __init__(self, scene: "Scene", name: str, arm: Arm) -> None:
+    def __init__(self, scene: Host, name: str, arm: Arm) -> None:
         self.scene, self.name, self.arm = scene, name, arm
         self.release_point: np.ndarray | None = None
         self._grip: tuple | None = None

@@ -6,15 +6,27 @@ OMPL (the ``ompl`` package, the ``arm`` extra) is imported here only, when a pla
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 
 from mogan_sym.errors import MoganError
 from mogan_sym.world import ur10
 
-if TYPE_CHECKING:
-    from mogan_sym.world.robot_model import RobotModel
+CHECK_STEP = 0.05  # rad: joint-space resolution of a path's collision check
+
+
+class JointSpace(Protocol):
+    """What the planner asks of the robot model (world.robot_model.RobotModel): the joint limits and
+    its collision checks."""
+
+    lower: list[float]
+    upper: list[float]
+
+    def collides(self, q: Sequence[float] | np.ndarray) -> bool: ...
+
+    def segment_free(self, q0: Sequence[float] | np.ndarray, q1: Sequence[float] | np.ndarray) -> bool: ...
 
 SEED = 1  # OMPL's planners draw their own random numbers: seeded once per process
 _seeded = False
@@ -28,7 +40,7 @@ def _prepare(ompl_util) -> None:
         _seeded = True
 
 
-def rrt_connect(model: "RobotModel", q0: np.ndarray, q1: np.ndarray, seconds: float) -> list[np.ndarray] | None:
+def rrt_connect(model: JointSpace, q0: np.ndarray, q1: np.ndarray, seconds: float) -> list[np.ndarray] | None:
     """A collision-free joint path from ``q0`` to ``q1`` (waypoints), or None within ``seconds``."""
     try:
         from ompl import base as ob
@@ -36,8 +48,6 @@ def rrt_connect(model: "RobotModel", q0: np.ndarray, q1: np.ndarray, seconds: fl
         from ompl import util as ou
     except ImportError:
         raise MoganError("arm", "a path around an obstacle needs OMPL: pip install -e '.[arm]'") from None
-
-    from mogan_sym.world.robot_model import CHECK_STEP
 
     _prepare(ou)
     n = len(ur10.ARM_JOINTS)

@@ -26,11 +26,11 @@ import numpy as np
 from mogan_sym.inventory import ArmSpec
 from mogan_sym.world import ur10
 from mogan_sym.world.client import pybullet, quiet_client
+from mogan_sym.world.planner import CHECK_STEP, rrt_connect
 
 IK_TOLERANCE = 2e-4  # m: a solve counts when the TCP lies this close to its target ...
 IK_ANGLE = 0.01  # rad: ... and the tool's orientation this close
 COLLISION_MARGIN = 0.005  # m: configurations nearer than this to an obstacle are in collision
-CHECK_STEP = 0.05  # rad: joint-space resolution of a path's collision check
 REST = (0.0, -1.6, 1.6, -1.5708, -1.5708, 0.0)  # elbow up, tool down: the null space's rest pose
 
 
@@ -250,8 +250,6 @@ class RobotModel:
             if self.collides(q0) or self.collides(q1):
                 return None
             self.stats.planned += 1
-            from mogan_sym.world.planner import rrt_connect
-
             return rrt_connect(self, np.asarray(q0, float), np.asarray(q1, float), seconds)
         finally:
             self.stats.path_seconds += time.perf_counter() - t0
