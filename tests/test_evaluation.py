@@ -175,3 +175,22 @@ def test_the_robust_protocol_judges_every_plan_on_the_same_draws(tmp_path):
     both = pooled([r, other])
     assert both["results"]["mogan"]["tallest"]["2"]["total"] == 2 * r["results"]["mogan"]["tallest"]["2"]["total"]
     assert both["stats"]["wilson"]["mogan"]["total"] == 2 * r["stats"]["wilson"]["mogan"]["total"]
+
+
+def test_a_finished_run_of_the_report_is_kept_and_a_changed_tree_keeps_nothing(tmp_path, monkeypatch):
+    from mogan_sym.evaluation import suite
+
+    calls = []
+    monkeypatch.setattr(suite, "run_plans", lambda run: calls.append(run.seed) or {"seed": run.seed})
+    monkeypatch.setattr(suite, "_commit", lambda: "c0ffee")
+    cache = tmp_path / "draws"
+    run = PlanRun(("mogan",), (2,), 1, seed=4, cache=cache)
+    assert suite._kept(cache, run) == {"seed": 4} and suite._kept(cache, run) == {"seed": 4}
+    assert calls == [4]  # the second report resumed with the kept run
+    assert suite._kept(cache, PlanRun(("mogan",), (2,), 1, seed=5, cache=cache)) == {"seed": 5} and calls == [4, 5]
+    monkeypatch.setattr(suite, "_commit", lambda: "beef")  # another commit: computed again
+    suite._kept(cache, run)
+    monkeypatch.setattr(suite, "_commit", lambda: None)  # a working tree with changes: never kept
+    suite._kept(cache, run)
+    suite._kept(cache, run)
+    assert calls == [4, 5, 4, 4, 4]

@@ -3,7 +3,9 @@ sizes, and the one results report (docs/results.md with its plots)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import subprocess
 import time
 from pathlib import Path
 
@@ -12,6 +14,7 @@ from mogan_sym.models.metrics import overall
 from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
 from mogan_sym.collection.testset import DEFAULT_TEST
 from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
+from mogan_sym.evaluation.cache import cached
 from mogan_sym.evaluation.draws import DRAWS, majority
 from mogan_sym.evaluation.plan_report import bridge_text, paired_text, plan_markdown, plot_plans, robust_text
 from mogan_sym.evaluation.plan_runs import ONE_DRAW, OPTIMUM, ROBUST, PlanRun, pooled, run_plans
@@ -138,6 +141,31 @@ ONE_DRAW_ABOUT = ("One-draw protocol (the paper's table): each set enumerated by
                   "Paper: MOGAN 223/240 = 92.9 %, MDS 160/240 = 66.7 %.")
 
 
+def _commit() -> str | None:
+    """The repository's commit when its tracked files are unchanged (else None: nothing is kept)."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return None if dirty.stdout.strip() else head.stdout.strip()
+
+
+def _kept(cache: Path | None, run: PlanRun | BridgeRun) -> dict:
+    """``run``'s results, kept beside the enumerations (``cache``'s sibling folder ``runs``) under the
+    run's settings and the repository's commit: an ``evaluate.py all`` stopped half-way resumes with
+    the runs it finished. Nothing is kept from a working tree with changes (its code is not a commit)."""
+    commit = _commit() if cache is not None else None
+    fields = {k: v for k, v in dataclasses.asdict(run).items() if k not in ("workers", "cache")}
+    compute = (lambda: run_plans(run)) if isinstance(run, PlanRun) else (lambda: run_bridges(run))
+    if commit is None:
+        return compute()
+    return cached(Path(cache).parent / "runs", type(run).__name__, [commit, json.loads(json.dumps(fields, default=str))],
+                  compute)
+
+
 def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12), cache: Path | None = None,
            workers: int = 2, draws: int = DRAWS) -> dict:
     """Run every table into ``out_dir/results.md`` (+ plots, + results.json); returns the numbers.
@@ -173,8 +201,8 @@ def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12)
         rows = ("mogan", "mds", "random", OPTIMUM, "sim")
         by_protocol = {}
         for protocol in (ROBUST, ONE_DRAW):
-            per_seed = [run_plans(PlanRun(rows, paper.sizes, paper.configs, sd, protocol=protocol, draws=draws,
-                                          workers=workers, cache=cache)) for sd in seeds]
+            per_seed = [_kept(cache, PlanRun(rows, paper.sizes, paper.configs, sd, protocol=protocol, draws=draws,
+                                             workers=workers, cache=cache)) for sd in seeds]
             by_protocol[protocol] = per_seed[0] if len(per_seed) == 1 else pooled(per_seed)
         numbers["plans"] = by_protocol
         seed_text = ", ".join(map(str, seeds))
@@ -184,16 +212,16 @@ def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12)
         doc += _plan_section(f"Plan success, sizes 2-5 (one-draw protocol; seeds {seed_text} pooled)",
                              by_protocol[ONE_DRAW], ONE_DRAW_ABOUT, out_dir / "plans_one_draw.png")
         large = TIERS["large"]
-        big = run_plans(PlanRun(("mogan", "mds", "random", "sim"), large.sizes, large.configs, seeds[0],
-                                protocol=ROBUST, draws=draws, exhaustive=False, workers=workers, cache=cache))
+        big = _kept(cache, PlanRun(("mogan", "mds", "random", "sim"), large.sizes, large.configs, seeds[0],
+                                   protocol=ROBUST, draws=draws, exhaustive=False, workers=workers, cache=cache))
         numbers["large"] = big
         doc += _plan_section(f"Plan success, sizes 6-8 (robust protocol, {draws} draws, seed {seeds[0]})", big,
                              large.about[0].upper() + large.about[1:] + ".", out_dir / "plans_large.png")
         bridge_rows = ("mogan", "mogaan", "moffan", "random", "sim")
-        b = run_bridges(BridgeRun(bridge_rows, BRIDGE_SETS[ROBUST], seeds[0], protocol=ROBUST, draws=draws,
-                                  workers=workers))
-        b1 = run_bridges(BridgeRun(bridge_rows[:3], BRIDGE_SETS[ONE_DRAW], seeds[0], protocol=ONE_DRAW,
+        b = _kept(cache, BridgeRun(bridge_rows, BRIDGE_SETS[ROBUST], seeds[0], protocol=ROBUST, draws=draws,
                                    workers=workers))
+        b1 = _kept(cache, BridgeRun(bridge_rows[:3], BRIDGE_SETS[ONE_DRAW], seeds[0], protocol=ONE_DRAW,
+                                    workers=workers))
         numbers["bridge"] = {ROBUST: b, ONE_DRAW: b1}
         doc += [f"## Bridges (paper Table V layout), seed {seeds[0]}", "",
                 f"Robust protocol, {BRIDGE_SETS[ROBUST]} tasks, {draws} draws: a success when all six objects are "
