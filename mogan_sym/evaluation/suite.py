@@ -141,6 +141,11 @@ ONE_DRAW_ABOUT = ("One-draw protocol (the paper's table): each set enumerated by
                   "Paper: MOGAN 223/240 = 92.9 %, MDS 160/240 = 66.7 %.")
 
 
+CLOSED_ABOUT = ("The same tasks and draws, each plan executed one placement at a time: after every placement the "
+                "depth camera looks and the planner re-plans the rest from what it sees (MOGAN), or the simulator "
+                "oracle re-plans from the executed scene (sim). Judged as above, against the first plan's promise.")
+
+
 def _commit() -> str | None:
     """The repository's commit when its tracked files are unchanged (else None: nothing is kept)."""
     root = Path(__file__).resolve().parents[2]
@@ -229,6 +234,11 @@ def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12)
                 bridge_text(b["results"]), paired_text(b["stats"]), "```", "",
                 f"One-draw protocol, the paper's {BRIDGE_SETS[ONE_DRAW]} tasks:", "", "```",
                 bridge_text(b1["results"]), "```", ""]
+        closed = [_kept(cache, PlanRun(("mogan", "sim"), paper.sizes, paper.configs, sd, protocol=ROBUST, draws=draws,
+                                       closed_loop=True, workers=workers, cache=cache)) for sd in seeds]
+        numbers["closed_loop"] = closed[0] if len(closed) == 1 else pooled(closed)
+        doc += _plan_section(f"Closed loop, sizes 2-5 (robust protocol, {draws} draws; seeds {seed_text} pooled)",
+                             numbers["closed_loop"], CLOSED_ABOUT, out_dir / "plans_closed_loop.png")
         rate_of = by_protocol[ROBUST]["results"]
     numbers["mogan_success"] = success_rate(rate_of, "mogan")
     numbers["random_success"] = success_rate(rate_of, "random")
