@@ -371,11 +371,20 @@ def check_spec(doc: dict, out: Outcome, where: str) -> None:
             out.fail(where, f"spec {doc.get('task', '')!r} does not load: {str(e).replace(str(f), 'the spec')}")
 
 
+def yaml_documents(text: str) -> list:
+    """The documents of a YAML text, read as a spec is (YAML 1.2 booleans: a bare ``on`` is a key)."""
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    from mogan_sym.yaml_io import parse_yaml
+
+    return [parse_yaml(part) for part in re.split(r"(?m)^---[ \t]*$", text)]
+
+
 def check_yaml(text: str, out: Outcome, where: str) -> None:
     import yaml
 
     try:
-        docs = list(yaml.safe_load_all(text))
+        docs = yaml_documents(text)
     except yaml.YAMLError as e:
         out.fail(where, f"yaml: not valid YAML ({str(e).splitlines()[0]})")
         return

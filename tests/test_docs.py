@@ -67,6 +67,15 @@ def test_a_spec_that_does_not_load_fails_and_one_that_loads_passes(check_docs, t
     assert "'bad' does not load" in out.failures[0] and "ring_99" in out.failures[0]
 
 
+def test_a_spec_in_the_docs_is_read_as_load_spec_reads_it(check_docs, tmp_path):
+    # YAML 1.2 booleans: a bare `on` is the constraint's key (YAML 1.1 would read it as true)
+    out = _check(check_docs, tmp_path, "\n".join([
+        "```yaml", "task: far", "objects: [pole, ring_12, cup_10_5]", "constraints: [{on: [cup_10_5, ring_12]}]",
+        "---", "task: bad", "objects: [pole, ring_12]", "constraints: [{on: [ring_12, ring_99]}]", "```"]))
+    assert out.checked == 2 and len(out.failures) == 1, out.failures
+    assert "'bad' does not load" in out.failures[0] and "ring_99" in out.failures[0], out.failures
+
+
 def test_what_waits_for_the_lead_is_pending_not_failing(check_docs, tmp_path):
     out = _check(check_docs, tmp_path, "\n".join([
         "<!-- TODO(lead): the --execute flag comes with the arm -->", "",
