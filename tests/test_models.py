@@ -133,7 +133,7 @@ def test_checkpoint_roundtrip_and_clear_errors(tmp_path):
     torch.save(obj, tmp_path / "other.pt")
     with pytest.raises(ModelError, match="other.pt: weights do not fit a mogan"):
         load_model(tmp_path / "other.pt")
-    # options no longer built: at the value that builds nothing (every shipped card's) a checkpoint loads, else refused
+    # options this code does not build: at the value that builds nothing (every shipped card's) a checkpoint loads, else refused
     obj = torch.load(path, weights_only=True)
     obj["config"].update(position=False, readout="pool", stack_prior=None)
     torch.save(obj, tmp_path / "old.pt")

@@ -102,7 +102,7 @@ def save_model(path: str | Path, model: EffectModel, *, edges: str, actions: lis
                       "parameters": model.parameter_count()})
 
 
-# MOGAN options that are no longer built, at the value that builds nothing (every shipped checkpoint's)
+# MOGAN options this code does not build, at the value that builds nothing (every shipped checkpoint's)
 RETIRED = {"position": False, "readout": "pool", "stack_prior": None, "geo_train": "measured", "e1_nll": None}
 
 
@@ -110,7 +110,7 @@ def _current_options(where: str, cfg: dict) -> dict:
     """A checkpoint's constructor config without the retired options; one that uses one is refused."""
     for key, off in RETIRED.items():
         if key in cfg and cfg.pop(key) != off:
-            raise ModelError(where, f"trained with the MOGAN option {key}, which this version no longer builds")
+            raise ModelError(where, f"trained with the MOGAN option {key}, which this code does not build")
     return cfg
 
 
