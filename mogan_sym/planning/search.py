@@ -402,7 +402,8 @@ def _no_plan_reason(stats: SearchStats, rejected: Counter, blocked: Counter, out
                 f"{stats.expanded} expanded)")
     if rejected:
         top = ", ".join(f"{what} ({n})" for what, n in rejected.most_common(3))
-        return f"no finished order meets the goal; {stats.finished_rejected} orders checked, failing: {top}"
+        n = stats.finished_rejected
+        return f"no finished order meets the goal; {n} order{'' if n == 1 else 's'} checked, failing: {top}"
     if blocked:
         top = ", ".join(f"{what} ({n})" for what, n in blocked.most_common(2))
         return f"no order can meet the constraints ({top} branches given up)"
