@@ -119,6 +119,8 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
                 if sim is not None:
                     sim.resume()
 
+        if pictures and ex.name == ARM:
+            scene.start_film()
         plan = first if first is not None else replan(belief)
         promised = plan  # what the user was promised: judged against, whatever the re-plans make of it
         framing = None if plan is None else view_box(plan)  # the first plan's compound frames every side view
@@ -163,6 +165,7 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
     final = plan if plan is not None else belief
     v = judge_measured(task, final, measured, vsteps, frame, seed, promised=promised)
     v.pictures = Pictures(frame, sides) if pictures else None
+    v.film = None if scene.film is None else scene.film.frames
     v.execution = ex.name
     return ClosedLoopRun(v, steps, replans, changes, time.perf_counter() - t0, final)
 

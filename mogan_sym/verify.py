@@ -54,6 +54,7 @@ class Verification:
     state: State = field(repr=False)
     constraints: list[dict] = field(default_factory=list)  # per constraint: holds, measured and predicted value
     pictures: object = field(default=None, repr=False)  # reporting.pictures.Pictures, when asked for
+    film: list | None = field(default=None, repr=False)  # by arm with pictures: RGB frames of the arm at work
     # closed loop: the promise is the first plan's prediction; the last re-plan's (its steps as observed) beside it
     replanned: float | None = None
     replanned_kept: bool | None = None
@@ -78,7 +79,7 @@ def execute(task: Task, plan: State, seed: int, pictures: bool = False, executio
             attach: bool | None = None) -> Verification:
     """Place ``plan``'s objects in a fresh scene seeded ``seed`` by ``execution`` (``drop`` or
     ``arm``; ``attach``: the arm's grasp option) and judge the goal there (with ``pictures``, keep
-    the top frame and a side view after every placement)."""
+    the top frame and a side view after every placement, and by arm a film of it at work)."""
     from mogan_sym.reporting.pictures import Pictures, view_box
 
     ex = executor(execution, task.inventory, task.objects, attach)
@@ -86,6 +87,8 @@ def execute(task: Task, plan: State, seed: int, pictures: bool = False, executio
     steps: list[Step] = []
     sides = []
     with Scene(task.inventory, list(task.objects), seed=seed, park=ex.park) as scene:
+        if pictures and ex.name != DROP:
+            scene.start_film()
         for j, measured, pl in placed(scene, task, plan.names, plan.actions, ex, predicted_boxes(plan)):
             steps.append(step_of(plan, j, measured, pl.arm))
             if pictures:
@@ -94,6 +97,7 @@ def execute(task: Task, plan: State, seed: int, pictures: bool = False, executio
         frame = scene.render()
     v = judge_measured(task, plan, measured, steps, frame, seed)
     v.pictures = Pictures(frame, sides) if pictures else None
+    v.film = None if scene.film is None else scene.film.frames
     v.execution = ex.name
     return v
 

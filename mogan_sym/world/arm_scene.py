@@ -59,7 +59,7 @@ class ArmDriver:
 
     def _step(self) -> None:
         c = self.scene.client
-        c.stepSimulation()
+        self.scene.step()
         self._count += 1
         if self._touch and self._count % TOUCH_EVERY == 0 and not self._touched:
             self._touched = any(c.getContactPoints(self.arm.uid, uid) for uid in self._touch)

@@ -25,6 +25,7 @@ from mogan_sym.world.pick_place import ArmRecord, PickPlace
 
 if TYPE_CHECKING:
     from mogan_sym.world.arm_scene import ArmDriver
+    from mogan_sym.world.film import Film
 from mogan_sym.world.shapes import Shape, build_shape, quat_mul
 
 _UP = (0.0, 0.0, 0.0, 1.0)
@@ -138,6 +139,7 @@ class Scene:
         self._spawn_yaw = spawn_yaw_deg
         self._sealed = False
         self._arm: ArmDriver | None = None
+        self.film: Film | None = None  # the report's camera, when one films the scene (start_film)
         self._upside_down = frozenset(upside_down)
         self.rng = np.random.default_rng(seed)
         self.client = quiet_client()
@@ -434,6 +436,21 @@ class Scene:
             self._arm = ArmDriver(self)
         return self._arm
 
+    def start_film(self, every: int = 48, size: tuple[int, int] = (320, 240)) -> "Film":
+        """Film the scene from the report's camera beside the table, a frame every ``every`` steps
+        from now on (:class:`~mogan_sym.world.film.Film`; it changes nothing in the simulation)."""
+        from mogan_sym.world.film import Film
+
+        self.film = Film(self.client, every, size)
+        self.film.shoot()
+        return self.film
+
+    def step(self) -> None:
+        """One simulation step (filmed, when a film runs)."""
+        self.client.stepSimulation()
+        if self.film is not None:
+            self.film.tick()
+
     def park_arm(self) -> int:
         """Move the arm (if there is one) to its park pose out of the camera's view; the steps taken."""
         return 0 if self._arm is None else self._arm.park()
@@ -465,8 +482,11 @@ class Scene:
         check_every = max(1, int(round(0.05 / ph.timestep)))
         lin2, ang2 = ph.settle_linear_speed ** 2, ph.settle_angular_speed ** 2
         still = 0
+        film = self.film
         for step in range(1, cap + 1):
             c.stepSimulation()
+            if film is not None:
+                film.tick()
             moving = False
             for uid in uids:
                 v, w = c.getBaseVelocity(uid)
