@@ -55,6 +55,7 @@ class Summary:
     gain: int  # the objective's change, in its unit steps (0 without an additive objective)
     rests: tuple[int, ...]  # positions in the context the new object rests directly on
     risk: int  # -100 ln(1 - p(collapse)): summed along a plan, 100 x -ln(1 - the plan's risk)
+    inside: tuple[int, ...] = ()  # positions in the context the new object is inserted inside (an in constraint's)
 
     @property
     def rises(self) -> bool:
@@ -157,7 +158,7 @@ def goal_counters(task: Task) -> tuple[list[Counter], Bridge | None, list[str]]:
             lo = None if c.params.min is None else int(-(-round(c.params.min / u, 6) // 1))
             hi = None if c.params.max is None else int(round(c.params.max / u, 6) // 1)
             counters.append(Counter(q, u, lo, hi, c.describe()))
-        elif type(c).name not in ("first", "last", "order", "on"):
+        elif type(c).name not in ("first", "last", "order", "on", "in"):
             left.append(c.describe())
     obj = goal.objective
     if obj.sense == "target":
@@ -235,6 +236,7 @@ class _Asker:
         self.additive = obj.quantity is not None and obj.sense in ("maximize", "minimize") and _additive(obj.quantity)
         self.ounit = _unit(obj.quantity) if self.additive else None
         self.root = task.root()
+        self.wants_in = any(type(c).name == "in" for c in self.goal.constraints)  # else summaries as without it
         self.cache: dict[tuple, Summary] = {}
         self.prefixes: dict[tuple[Step, ...], State] = {(): self.root}
 
@@ -277,12 +279,14 @@ class _Asker:
             collapsed = after.collapsed or p >= self.goal.max_risk
             code = f"r{int(rises)}e{int(enters)}c{int(collapsed)}"
             rise = max(0, round((box[5] - top) / GRID)) if rises else 0
-            rests = tuple(j for j in range(before.size) if pr.resting_on(after, after.size - 1, j))
+            rests = tuple(j for j in range(before.size) if pr.directly_on(after, after.size - 1, j))
+        inside = (tuple(j for j in range(before.size) if pr.inserted(after, after.size - 1, j))
+                  if self.wants_in else ())
         deltas = tuple(round((_value(c.quantity, after) - _value(c.quantity, before)) / c.unit) for c in self.counters)
         obj = self.goal.objective
         gain = (round((_value(obj.quantity, after) - _value(obj.quantity, before)) / self.ounit)
                 if self.additive else 0)
-        return Summary(code, int(rise), deltas, int(gain), rests, round(-100 * math.log(max(1e-6, 1.0 - p))))
+        return Summary(code, int(rise), deltas, int(gain), rests, round(-100 * math.log(max(1e-6, 1.0 - p))), inside)
 
     def _across(self, before: State, after: State, box, p: float) -> tuple[str, int, tuple[int, ...]]:
         """A span's code, rise over the legs' level, and rests: it holds only resting across both legs."""
