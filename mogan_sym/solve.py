@@ -11,6 +11,8 @@ import networkx as nx
 from tqdm import tqdm
 
 from mogan_sym.closed_loop import SIM, run_closed_loop
+from mogan_sym.executor import DROP, EXECUTIONS
+from mogan_sym.oracles.executable import executable_oracle
 from mogan_sym.oracles.registry import make_oracle, sim_oracle
 from mogan_sym.outputs import check_outputs
 from mogan_sym.planners import planner as registered_planner
@@ -20,6 +22,7 @@ from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.reporting.text import number, plural
 from mogan_sym.verify import Verification, execute
+from mogan_sym.world.pick_place import PLACED
 
 
 class SearchProgress:
@@ -59,6 +62,7 @@ class Report:
     from_start: bool = False
     loops: list = field(default_factory=list)  # closed-loop runs (one per verification seed), if any
     files: list[Path] = field(default_factory=list)  # pictures and pages written (--render, --report)
+    execution: str = DROP  # what executes the plan: "drop" or "arm" (the planner plans what it can execute)
 
     @property
     def verified(self) -> bool | None:
@@ -86,7 +90,8 @@ class Report:
         verified = None
         if self.verifications:
             first = self.verifications[0]
-            verified = {"success": bool(self.verified), "goal_met": all(v.goal_met for v in self.verifications),
+            verified = {"success": bool(self.verified), "execution": first.execution,
+                        "goal_met": all(v.goal_met for v in self.verifications),
                         "promise_kept": None if first.promise_kept is None
                         else all(v.promise_kept for v in self.verifications),
                         "measured": {"value": first.to_dict()["value"], "height": round(first.state.height, 4),
@@ -126,8 +131,10 @@ def gap(task: Task, measured: float | None, optimum: float | None) -> float | No
 def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
           graph: str | Path | None = None, against_sim: bool = False, via_up: bool = False,
           closed_loop: bool = False, report_dir: str | Path | None = None, planner: str = "auto",
-          pddl_dir: str | Path | None = None, started: float | None = None) -> Report:
-    """Plan ``task`` with the learned (or ``"sim"``) oracle, verify the plan in PyBullet and write
+          pddl_dir: str | Path | None = None, started: float | None = None, execution: str = DROP) -> Report:
+    """Plan ``task`` with the learned (or ``"sim"``) oracle, verify the plan in PyBullet executed by
+    ``execution`` (``"drop"``, or ``"arm"``: the UR10 picks and places from the depth camera, and the
+    planner plans without the steps it cannot execute) and write
     what was asked for: ``render`` (top view there, side view beside it), ``graph`` (GraphML, the
     chosen plan marked), ``report_dir`` (an HTML page with its images), ``pddl_dir`` (the learned
     symbols' domain.pddl and problem.pddl); ``planner``: a name of :mod:`mogan_sym.planners`.
@@ -135,6 +142,8 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     ``Report.seconds`` counts from ``started`` (a ``time.perf_counter()``: a script's start, its
     imports included), else from the call."""
     t0 = time.perf_counter() if started is None else started
+    if execution not in EXECUTIONS:
+        raise ValueError(f"unknown execution {execution!r} (known: {', '.join(EXECUTIONS)})")
     check_outputs(render, graph, report_dir, pddl_dir)
     for out in (render, graph):  # where the user asked for files, make room before the work
         if out is not None:
@@ -142,7 +151,7 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     oracle = make_oracle(task, oracle_kind)
     try:
         report = _solve_with(task, oracle, oracle_kind, verify, render, graph, against_sim, via_up, closed_loop,
-                             report_dir, planner, pddl_dir)
+                             report_dir, planner, pddl_dir, execution)
     finally:  # the simulator's worker processes end with the solve, however it ends
         oracle.close()
     report.seconds, report.from_start = time.perf_counter() - t0, started is not None
@@ -159,14 +168,16 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
 
 
 def _solve_with(task: Task, oracle: Oracle, oracle_kind: str, verify: bool, render, graph, against_sim: bool,
-                via_up: bool, closed_loop: bool, report_dir, planner: str, pddl_dir) -> Report:
+                via_up: bool, closed_loop: bool, report_dir, planner: str, pddl_dir, execution: str = DROP) -> Report:
     """The plan, its files (PDDL, graph) and its verdicts under ``oracle`` (:func:`solve`)."""
+    # the closed loop restricts its own re-plans' oracle: it gets the bare one
+    planning = executable_oracle(oracle, task.inventory, task.objects, task.actions, execution)
     if via_up:
         from mogan_sym.up.engine import solve_with_up  # unified-planning loads only when asked
 
-        result = solve_with_up(task, oracle)
+        result = solve_with_up(task, planning)
     else:
-        result = plan(task, oracle, planner)
+        result = plan(task, planning, planner)
     report_files = []
     if pddl_dir is not None:
         from mogan_sym.symbols.bilevel import checked_domain
@@ -174,8 +185,8 @@ def _solve_with(task: Task, oracle: Oracle, oracle_kind: str, verify: bool, rend
 
         # a bilevel plan has already checked this task's proposals: its bans, not a second round of Fast Downward
         banned = set(result.planner["banned"]) if result.planner is not None else None
-        report_files = write_pddl(checked_domain(task, oracle, banned=banned), pddl_dir)
-    report = Report(task, oracle.name, result, files=report_files)
+        report_files = write_pddl(checked_domain(task, planning, banned=banned), pddl_dir)
+    report = Report(task, oracle.name, result, files=report_files, execution=execution)
     if graph is not None:
         nx.write_graphml(result.graph, str(graph))
         report.files.append(Path(graph))
@@ -190,15 +201,17 @@ def first_plan(report: Report) -> State:
     return report.loops[0].final_plan if report.loops else report.result.state
 
 
-def simulator_search(task: Task) -> tuple[SearchResult, list[Verification]]:
-    """The simulator oracle's own search on ``task`` (its budget) and its plan executed under every
-    verification seed (none without a plan): the yardstick of ``--against-sim``."""
-    oracle = sim_oracle(task)
+def simulator_search(task: Task, execution: str = DROP) -> tuple[SearchResult, list[Verification]]:
+    """The simulator oracle's own search on ``task`` (its budget; by arm, without the steps the arm
+    cannot execute) and its plan executed by ``execution`` under every verification seed (none
+    without a plan): the yardstick of ``--against-sim``."""
+    oracle = executable_oracle(sim_oracle(task), task.inventory, task.objects, task.actions, execution)
     try:
         sim = plan(task, oracle)
     finally:
         oracle.close()
-    runs = [] if sim.state is None else [execute(task, sim.state, seed) for seed in task.verify_seeds]
+    runs = [] if sim.state is None else [execute(task, sim.state, seed, execution=execution)
+                                         for seed in task.verify_seeds]
     return sim, runs
 
 
@@ -207,19 +220,21 @@ def judge(report: Report, verify: bool = True, pictures: bool = False, against_s
     """Verify ``report``'s plan under every verification seed and, with ``against_sim``, compare
     it with the simulator oracle's own optimum (the verdicts ``goal_met``, ``promise_kept``,
     ``optimal``). With a ``closed_loop`` oracle each seed's execution re-plans with it after every
-    placement from what the camera saw (:mod:`mogan_sym.closed_loop`). Any plan can be judged:
-    ``judge(Report(task, "mine", SearchResult(...)))``."""
-    task, result = report.task, report.result
+    placement from what the camera saw (:mod:`mogan_sym.closed_loop`). ``report.execution`` executes
+    (drop or arm). Any plan can be judged: ``judge(Report(task, "mine", SearchResult(...)))``."""
+    task, result, how = report.task, report.result, report.execution
     if result.state is not None and verify:
         for i, seed in enumerate(task.verify_seeds):
             if closed_loop is not None:
-                run = run_closed_loop(task, closed_loop, seed, first=result.state, pictures=pictures and i == 0)
+                run = run_closed_loop(task, closed_loop, seed, first=result.state, pictures=pictures and i == 0,
+                                      execution=how)
                 report.loops.append(run)
                 report.verifications.append(run.verification)
             else:
-                report.verifications.append(execute(task, result.state, seed, pictures=pictures and i == 0))
+                report.verifications.append(execute(task, result.state, seed, pictures=pictures and i == 0,
+                                                    execution=how))
     if against_sim:
-        sim, runs = simulator_search(task)
+        sim, runs = simulator_search(task, how)
         opt = None if sim.state is None else task.goal.objective.measure(sim.state)
         # the simulator's optimum is one noise seed's: an optimum that does not hold under the
         # verification's seeds (a ball balanced on a pole's rod) is no yardstick for optimality
@@ -293,13 +308,15 @@ def _verification_lines(report: Report) -> list[str]:
         val = (f"measured {number(v.value)} {unit} (predicted {number(v.predicted)}), "
                if v.value is not None and v.predicted is not None else "")
         kept = {None: "n/a", True: "yes", False: "NO"}[v.promise_kept]
-        lines.append(f"verified in PyBullet (noise seed {v.seed}): {verdict}; goal met: "
+        lines.append(f"verified in PyBullet (executed by {v.execution}, noise seed {v.seed}): {verdict}; goal met: "
                      f"{'yes' if v.goal_met else 'NO'}, promise kept: {kept}; {val}height "
                      f"{number(v.state.height)} m, {v.visible}/{len(v.state.names)} objects visible from the top")
         for c in v.constraints:
             val = "" if c["measured"] is None else (f", measured {c['measured'] + 0.0:g} "
                                                     f"(predicted {c['predicted'] + 0.0:g})")
             lines.append(f"  constraint {c['constraint']}: {'holds' if c['holds'] else 'FAILS'}{val}")
+    first = report.verifications[0]
+    lines += _arm_summary(first.steps)
     if report.loops:
         run = report.loops[0]
         lines.append(f"  closed loop (seed {run.verification.seed}): {run.replans} re-plans, "
@@ -310,13 +327,34 @@ def _verification_lines(report: Report) -> list[str]:
             lines.append(f"  {j + 1:>4} {stp.object:<10} {stp.action:<12} {number(stp.predicted_top)} / {seen:>6} / "
                          f"{number(stp.measured_top)}                {number(stp.p_collapse, 2)}    "
                          f"{'yes' if stp.plan_changed else 'no'}")
+            lines += _arm_failure(first.steps[j] if j < len(first.steps) else None)
         return lines
     lines.append("  step object     top pred/meas (m)  bottom pred/meas   max|E1 err|  p(col)  collapsed")
-    for j, stp in enumerate(report.verifications[0].steps):
+    for j, stp in enumerate(first.steps):
         lines.append(f"  {j + 1:>4} {stp.object:<10} {number(stp.predicted_top)} / {number(stp.measured_top)}      "
                      f"{number(stp.predicted_bottom)} / {number(stp.measured_bottom)}    {number(stp.e1_error)}        "
                      f"{number(stp.p_collapse, 2)}    {'yes' if stp.collapsed else 'no'}")
+        lines += _arm_failure(stp)
     return lines
+
+
+def _arm_summary(steps) -> list[str]:
+    """By arm: how many pick-and-places placed their object, and what they cost."""
+    arms = [s.arm for s in steps if s.arm is not None]
+    if not arms:
+        return []
+    placed = sum(a["outcome"] == PLACED for a in arms)
+    return [f"  by arm: {placed}/{plural(len(arms), 'pick-and-place')} placed; "
+            f"{sum(a['seconds'] for a in arms):.1f} s wall (IK {sum(a['ik_seconds'] for a in arms):.2f} s, "
+            f"motion planning {sum(a['path_seconds'] for a in arms):.2f} s)"]
+
+
+def _arm_failure(step) -> list[str]:
+    """A line under a step the arm did not place as commanded: its failure and where it stopped."""
+    if step is None or step.arm is None or step.arm["outcome"] == PLACED:
+        return []
+    a = step.arm
+    return [f"       by arm: {a['outcome'].upper()}" + (f" (in {a['phase']})" if a["phase"] else "")]
 
 
 def _against_sim_lines(report: Report) -> list[str]:

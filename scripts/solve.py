@@ -2,7 +2,7 @@
 
     python scripts/solve.py domains/bridge.yaml [--oracle learned|sim] [--seed N] [--json]
         [--render out.png] [--graph out.graphml] [--no-verify] [--up] [--against-sim] [--pddl DIR] [--planner search|bilevel]
-        [--closed-loop]
+        [--closed-loop] [--execute drop|arm]
 
 Verification judges three things: the goal is met (no collapse, the constraints hold, a target is
 hit within its tolerance), the promise is kept (the measured objective value is the predicted one
@@ -53,6 +53,9 @@ def main() -> int:
                          "(default): the search, or bilevel for tasks of more than Settings.bilevel_above objects")
     ap.add_argument("--closed-loop", action="store_true",
                     help="execute one placement at a time, look with the depth camera, re-plan the rest")
+    ap.add_argument("--execute", choices=("drop", "arm"), default="drop",  # mogan_sym.executor.EXECUTIONS (no PyBullet yet)
+                    help="drop (default): each object released 15 cm over the compound; arm: a UR10 picks and places "
+                         "it from the depth camera (the plan then has no upside-down cups or poles: no regrasp)")
     args = ap.parse_args()
     global SPEC
     SPEC = args.spec
@@ -79,7 +82,7 @@ def main() -> int:
     from mogan_sym.solve import solve, text
     report = solve(task, args.oracle, verify=not args.no_verify, render=args.render, graph=args.graph,
                    against_sim=args.against_sim, via_up=args.up, closed_loop=args.closed_loop, report_dir=args.report,
-                   planner=args.planner, pddl_dir=args.pddl, started=process_start())
+                   planner=args.planner, pddl_dir=args.pddl, started=process_start(), execution=args.execute)
     for path in report.files:
         print(f"wrote {path}", file=sys.stderr)
     if args.json:

@@ -1,6 +1,8 @@
 """One HTML page per solve (``scripts/solve.py SPEC --report DIR``): DIR/index.html with its images
 as files beside it -- the spec, the plan, per step the side view with predicted and measured tops
-and the step's risk, the verdicts, and the search graph's best branches with the chosen plan marked."""
+and the step's risk, the verdicts, and the search graph's best branches with the chosen plan marked.
+Executed by arm, each step's arm record (outcome, grasp, seconds) and an animation of the arm
+building the compound (arm.gif)."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import networkx as nx
 
+from mogan_sym.reporting.film import write_gif
 from mogan_sym.reporting.pictures import side_view, top_view
 from mogan_sym.reporting.search_graph import draw_best_branches
 from mogan_sym.reporting.text import number, plural
@@ -71,6 +74,8 @@ def write_report(report: Report, folder: str | Path) -> list[Path]:
         v = d["verified"]
         objective = task.goal.objective.quantity is not None
         rows = [_row("search", e(result.status))]
+        if v is not None:
+            rows.append(_row("executed by", e(v["execution"])))
         if objective:
             rows.append(_row("predicted value", e(str(d["predicted"]["value"]))))
         rows.append(_row("plan risk (predicted)", number(d["predicted"]["risk"])))
@@ -111,8 +116,9 @@ def _steps(report: Report, folder: Path, written: list[Path]) -> list[str]:
     plan = report.result.state
     ver = report.verifications[0] if report.verifications else None
     pics = ver.pictures if ver is not None else None
+    by_arm = ver is not None and any(st.arm is not None for st in ver.steps)
     head = _row("step", "object", "action", "predicted top (m)", "measured top (m)", "p(collapse)", "collapsed",
-                "side view", head=True)
+                *(["by arm"] if by_arm else []), "side view", head=True)
     rows = []
     for j, (name, action) in enumerate(zip(plan.names, plan.actions)):
         done = ver is not None and j < len(ver.steps)
@@ -125,12 +131,33 @@ def _steps(report: Report, folder: Path, written: list[Path]) -> list[str]:
             side_view(pics.sides[j], plan, ver.state, upto=j + 1).save(p)
             written.append(p)
             img = f'<img src="{p.name}" alt="side view after step {j + 1}" width="420">'
+        arm = [_arm_cell(ver.steps[j].arm if done else None)] if by_arm else []
         rows.append(_row(str(j + 1), html.escape(name), html.escape(str(action)), number(plan.boxes[j, 5]), measured,
-                         number(plan.p_steps[j], 2), collapsed, img))
+                         number(plan.p_steps[j], 2), collapsed, *arm, img))
     out = ["<h2>Plan</h2>", "<table>" + head + "".join(rows) + "</table>"]
+    if ver is not None and getattr(ver, "film", None):
+        p = write_gif(folder / "arm.gif", ver.film)
+        written.append(p)
+        out += ["<h2>The arm at work</h2>", f"<p>noise seed {ver.seed}: the arm picks each object from the table "
+                f"and releases it over the compound ({len(ver.film)} frames)</p>",
+                f'<img src="{p.name}" alt="the arm building the compound">']
     if pics is not None:
         p = folder / "top.png"
         top_view(pics.top, ver.state.names).save(p)
         written.append(p)
         out += ["<h2>The top camera at the end</h2>", f'<img src="{p.name}" alt="top view">']
     return out
+
+
+def _arm_cell(rec: dict | None) -> str:
+    """A step's arm record: its outcome (and the phase a failure stopped in), the grasp, the seconds."""
+    if rec is None:
+        return ""
+    ok = rec["outcome"] == "placed"
+    outcome = (f'<span class="good">{html.escape(rec["outcome"])}</span>' if ok else
+               f'<span class="bad">{html.escape(rec["outcome"])}</span> (in {html.escape(rec["phase"])})')
+    g = rec["grasp"]
+    grasp = (f"grasp at yaw {g['yaw_deg']:g}&deg;, {100 * g['opening']:.1f} cm open"
+             + (", attached" if rec.get("attach") else "") if "yaw_deg" in g else "")
+    return (f"{outcome}<br>{grasp}<br>IK {rec['ik_seconds']:.3f} s, paths {rec['path_seconds']:.3f} s, "
+            f"{rec['seconds']:.2f} s in all")
