@@ -436,7 +436,7 @@ class Scene:
             self._arm = ArmDriver(self)
         return self._arm
 
-    def start_film(self, every: int = 48, size: tuple[int, int] = (320, 240)) -> "Film":
+    def start_film(self, every: int = 48, size: tuple[int, int] = (320, 240)) -> Film:
         """Film the scene from the report's camera beside the table, a frame every ``every`` steps
         from now on (:class:`~mogan_sym.world.film.Film`; it changes nothing in the simulation)."""
         from mogan_sym.world.film import Film
