@@ -42,6 +42,8 @@ class Host(Protocol):
 
     def sealed(self) -> AbstractContextManager: ...
 
+    def step(self) -> None: ...
+
 ARM_GROUP = 1  # the table's collision group: object rays (E2) never hit the arm
 HELD_SHIFT = 0.02  # m: the object moved this far in the hand since the grasp ...
 HELD_TURN = 20.0  # ... or turned this far (deg): it slipped
@@ -72,7 +74,7 @@ class ArmDriver:
 
     def _step(self) -> None:
         c = self.scene.client
-        c.stepSimulation()
+        self.scene.step()
         self._count += 1
         if self._touch and self._count % TOUCH_EVERY == 0 and not self._touched:
             self._touched = any(c.getContactPoints(self.arm.uid, uid) for uid in self._touch)
