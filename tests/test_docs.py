@@ -78,9 +78,9 @@ def test_a_spec_in_the_docs_is_read_as_load_spec_reads_it(check_docs, tmp_path):
 
 def test_what_waits_for_the_lead_is_pending_not_failing(check_docs, tmp_path):
     out = _check(check_docs, tmp_path, "\n".join([
-        "<!-- TODO(lead): the --execute flag comes with the arm -->", "",
-        "```bash", "python scripts/solve.py domains/tallest.yaml --execute arm", "```"]))
-    assert not out.failures and len(out.pending) == 1 and "--execute" in out.pending[0]
+        "<!-- TODO(lead): the --narrate flag comes with the voice issue -->", "",
+        "```bash", "python scripts/solve.py domains/tallest.yaml --narrate", "```"]))
+    assert not out.failures and len(out.pending) == 1 and "--narrate" in out.pending[0]
 
 
 def test_run_executes_short_commands_and_leaves_long_ones(check_docs, tmp_path):
