@@ -2,7 +2,7 @@
 """Evaluate the shipped models, judged in simulation.
 
     python scripts/evaluate.py prediction [--test data/test] [--json] [--plot results/prediction.png]
-    python scripts/evaluate.py plans [--protocol robust|one-draw] [--tier paper|large] [--models mogan,mds]
+    python scripts/evaluate.py plans [--protocol robust|one-draw] [--tier paper|large|novel] [--models mogan,mds]
         [--seed S[,S...]] [--draws 8] [--closed-loop] [--json]
     python scripts/evaluate.py bridge [--protocol robust|one-draw] [--sets N] [--bridge-models mogan,mogaan,moffan]
         [--closed-loop] [--json]
@@ -30,7 +30,9 @@ median. Every total carries its Wilson 95 % interval; every pair of models gets 
 test on the same tasks; ``--seed 11,12`` pools seeds (tasks paired within each seed).
 
 Tiers (``--tier``): ``paper`` (sizes 2-5, 10 sets), ``large`` (sizes 6-8, 10 sets, a best-found
-reference). ``--closed-loop`` executes each learned model's plan one placement at a time,
+reference), ``novel`` (sizes 2-4, 10 sets, each object replaced with probability 1/2, at least one a set,
+by one of its kind's family outside the inventory's sizes, defined in every task's spec; evaluation.tiers).
+``--closed-loop`` executes each learned model's plan one placement at a time,
 observing the compound with the depth camera and re-planning the rest. A model name
 ``NAME-single`` is the first member of NAME's ensemble alone; ``sim`` plans with the simulator
 oracle (seeded by the protocol, never by the verification's draws; closed loop: re-planning over
@@ -84,8 +86,9 @@ def main() -> int:
                     help="plans/bridge: judged on --draws fresh noise draws against the best majority median "
                          "(robust), or on one draw against the best three-draw median (one-draw, the paper's)")
     ap.add_argument("--draws", type=int, default=8, help="robust protocol: noise draws per plan (default 8)")
-    ap.add_argument("--tier", choices=("paper", "large"), default="paper",
-                    help="plans: sizes 2-5 enumerated (paper) or sizes 6-8 with a best-found reference (large)")
+    ap.add_argument("--tier", choices=("paper", "large", "novel"), default="paper",
+                    help="plans: sizes 2-5 enumerated (paper), sizes 6-8 with a best-found reference (large), or "
+                         "sizes 2-4 enumerated with objects drawn outside the inventory's sizes mixed in (novel)")
     ap.add_argument("--models", default="mogan,mds", help='comma-separated models to plan with (plans; sim: the simulator oracle; optimum: the '
                          "enumerated best order itself)")
     ap.add_argument("--sizes", type=size_range, default=None, help="compound sizes, e.g. 2-5 (default: the tier's)")
@@ -162,7 +165,8 @@ def main() -> int:
         runs = [run_plans(PlanRun(models, tuple(a.sizes or tier.sizes), a.configs or tier.configs, seed,
                                   protocol=a.protocol, draws=a.draws, exhaustive=tier.exhaustive,
                                   closed_loop=a.closed_loop, planner=a.planner, max_plan_risk=a.max_plan_risk,
-                                  confidence=a.confidence, cache=cache, execution=a.execute))
+                                  confidence=a.confidence, cache=cache, execution=a.execute,
+                                  novel_share=tier.novel_share))
                 for seed in a.seed]
         r = runs[0] if len(runs) == 1 else pooled(runs)
         plot_plans(a.plot or out / "plans.png", r["results"])
@@ -177,7 +181,7 @@ def main() -> int:
             seeds = ",".join(map(str, a.seed))
             what = (f"robust protocol, {r['draws']} draws" if a.protocol == "robust" else "one-draw protocol")
             print(plan_text(r["results"], f"Plan success (paper Table III layout), {what}, tier {tier.name}, "
-                                          f"seed {seeds}, judged in PyBullet{loop}"))
+                                          f"seed {seeds}, judged in PyBullet{loop}", paper=not tier.novel_share))
             print(paired_text(r["stats"]))
             if a.protocol == "one-draw":
                 print(robust_text(r["results"]))

@@ -17,6 +17,9 @@ import numpy as np
 from mogan_sym.inventory import Inventory, draw_member, drawn_name, extend_inventory
 
 FAMILY_STREAM = 0x46414D  # the spawn key of the draws' stream ("FAM"), apart from an episode's own
+# the novel-object sets' own spawn key ("NOV"): under FAMILY_STREAM, set (seed, size, 0) would draw exactly what
+# episode ``size`` of a collection seeded ``seed`` draws (SeedSequence pads its entropy with zeros)
+NOVEL_SET_STREAM = 0x4E4F56
 
 
 @dataclass(frozen=True)
@@ -72,17 +75,28 @@ def scene_objects(inventory: Inventory, names: Sequence[str], draws: Draws, seed
     return replace_with_members(inventory, names, draws, draws_rng(seed, scene))
 
 
-def novel_object_set(inventory: Inventory, mode: str, size: int, seed: int, index: int = 0,
-                     novel_share: float = 0.5) -> dict[str, list]:
-    """A seeded set of ``size`` objects for the novel-object tier: ``size`` instances drawn from the mode's
-    set, each replaced with probability ``novel_share`` (at least one) by a family member none of whose
-    sizes is the inventory's. Returns ``{"define": [spec dicts], "objects": [names]}``, a goal spec's
-    ``define:`` and ``objects:``."""
+def novel_set_rng(seed: int, size: int, index: int) -> np.random.Generator:
+    """The random stream of novel-object set ``index`` of ``size`` objects seeded ``seed`` (apart from every
+    collection's family draws)."""
+    return np.random.default_rng(np.random.SeedSequence([seed, size, index], spawn_key=(NOVEL_SET_STREAM,)))
+
+
+def pick_instances(inventory: Inventory, mode: str, size: int, rng: np.random.Generator) -> list[str]:
+    """``size`` distinct instances of the mode's set, in the set's order (a novel set's first draws)."""
     pool = [i.name for i in inventory.instances(inventory.mode(mode).set)]
     if not 1 <= size <= len(pool):
         raise ValueError(f"size: {size} objects, the {mode} set has {len(pool)}")
-    rng = np.random.default_rng(np.random.SeedSequence([seed, size, index], spawn_key=(FAMILY_STREAM,)))
-    names = [pool[i] for i in sorted(rng.choice(len(pool), size=size, replace=False))]
+    return [pool[i] for i in sorted(rng.choice(len(pool), size=size, replace=False))]
+
+
+def novel_object_set(inventory: Inventory, mode: str, size: int, seed: int, index: int = 0,
+                     novel_share: float = 0.5) -> dict[str, list]:
+    """A seeded set of ``size`` objects for the novel-object tier: ``size`` instances drawn from the mode's
+    set (:func:`pick_instances`), each replaced in place with probability ``novel_share`` (at least one) by a
+    member of its kind's family none of whose sizes is the inventory's. Returns ``{"define": [spec dicts],
+    "objects": [names]}``, a goal spec's ``define:`` and ``objects:``."""
+    rng = novel_set_rng(seed, size, index)
+    names = pick_instances(inventory, mode, size, rng)
     must = int(rng.integers(size))  # the one object replaced whatever the share says
     drawn, out = [], []
     kinds = inventory.families

@@ -80,7 +80,7 @@ def run_job(job: Job) -> Runs:
         runs = [executed(task, plan.names, plan.actions, sd, job.execution, boxes) for sd in job.seeds]
         return Runs(tuple(r.state for r in runs), arm=tuple(r.arm for r in runs))
     m = job.closed_loop
-    key = (m, task.objects, task.actions, task.seed)
+    key = (m, task.objects, task.actions, task.seed, task.inventory.digest)  # two novel sets share names
     if key not in _WORKER_ORACLES and m != SIM:
         if len(_WORKER_ORACLES) >= 8:
             _WORKER_ORACLES.clear()

@@ -8,6 +8,10 @@ tallest / shortest (max / min height), occluded / occluding (max count), height 
 collapse-free heights grouped at 1 cm, one group's mean picked by seed, tolerance 1 cm), pair
 (two objects drawn at random, their distance maximised or minimised).
 
+A tier may mix objects the models never saw into the sets (``novel_share``,
+:func:`mogan_sym.collection.families.novel_object_set`): they reach every task as the goal spec's
+``define:``, so the enumeration, the planners, the simulator and the verification build the same objects.
+
 Marginal compounds (a ball balanced on a ring's rim) stand or fall with a millimetre of
 placement noise, so one noise draw is no ground truth: each set is enumerated under three noise
 seeds, and an order counts only where it stands under all three; its value is the median of
@@ -33,8 +37,9 @@ from typing import Iterable
 import numpy as np
 
 from mogan_sym.backends import executor
+from mogan_sym.collection.families import novel_object_set
 from mogan_sym.evaluation.cache import cached
-from mogan_sym.inventory import Inventory, load_inventory
+from mogan_sym.inventory import Inventory, extend_inventory, load_inventory
 from mogan_sym.oracles.sim import SimOracle
 from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.spec import Task, task_from_dict
@@ -62,6 +67,11 @@ class ObjectSet:
     orders: list[list[State]] = field(default_factory=list)  # per robust order: its state under each draw
     exhaustive: bool = True
     placements: int = 0
+    define: tuple[dict, ...] = ()  # objects drawn outside the inventory, as a goal spec's define: entries
+
+    def spec(self, **more) -> dict:
+        """A goal spec over the set's objects (with ``define:`` where it has drawn ones), and ``more``."""
+        return set_spec(self.objects, self.define, **more)
 
     @property
     def finished(self) -> list[State]:
@@ -69,9 +79,23 @@ class ObjectSet:
         return [o[0] for o in self.orders]
 
 
+def set_spec(objects: Iterable[str], define: Iterable[dict] = (), **more) -> dict:
+    """A goal spec naming ``objects``, with ``define`` (drawn objects' specs) where there are any."""
+    define = [dict(d) for d in define]
+    return {"objects": list(objects), **({"define": define} if define else {}), **more}
+
+
+def set_inventory(define: Iterable[dict] = ()) -> Inventory:
+    """The shipped inventory with a set's drawn objects (itself when there are none)."""
+    inv = load_inventory()
+    define = [dict(d) for d in define]
+    return extend_inventory(inv, define, "define") if define else inv
+
+
 def enumerate_set(inv: Inventory, objects: tuple[str, ...], seed: int) -> tuple[list[State], int]:
-    """Every collapse-free order of ``objects`` in simulation (identical objects merged)."""
-    task = task_from_dict({"objects": list(objects), "objective": {"maximize": "height"}}, "enumerate")
+    """Every collapse-free order of ``objects`` (instances of ``inv``) in simulation (identical objects merged)."""
+    task = task_from_dict({"objects": list(objects), "objective": {"maximize": "height"}}, "enumerate",
+                          inventory=inv)
     sim = SimOracle(inv, objects, seed=seed)
     kinds = task.info.identity
     frontier = [task.root()]
@@ -93,12 +117,32 @@ def enumerate_set(inv: Inventory, objects: tuple[str, ...], seed: int) -> tuple[
         sim.close()
 
 
-def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
-                progress=None, cache: Path | None = None) -> list[ObjectSet]:
-    """``configs`` object sets per size that have at least one collapse-free order, enumerated
-    (``cache``: a folder keeping each set's enumeration, :func:`mogan_sym.evaluation.cache.cached`)."""
+Candidate = tuple[tuple[str, ...], tuple[dict, ...]]  # a set's object names and its drawn objects' specs
+
+
+def candidate_sets(size: int, seed: int, count: int, novel_share: float = 0.0, start: int = 0,
+                   rng: random.Random | None = None) -> list[Candidate]:
+    """``count`` candidate sets of ``size`` objects from the linear set (names sorted). With ``novel_share``,
+    candidate ``start + j`` is novel-object set ``start + j`` of ``seed``
+    (:func:`~mogan_sym.collection.families.novel_object_set`: each object replaced with that probability, at
+    least one, by a family member outside the inventory's sizes); else drawn from ``rng``."""
     inv = load_inventory()
+    if novel_share > 0.0:
+        out = []
+        for j in range(start, start + count):
+            s = novel_object_set(inv, "linear", size, seed, j, novel_share)
+            out.append((tuple(sorted(s["objects"])), tuple(s["define"])))
+        return out
     pool = [i.name for i in inv.instances(inv.mode("linear").set)]
+    rng = rng or random.Random(f"sets-{seed}-{size}")
+    return [(tuple(sorted(rng.sample(pool, size))), ()) for _ in range(count)]
+
+
+def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
+                progress=None, cache: Path | None = None, novel_share: float = 0.0) -> list[ObjectSet]:
+    """``configs`` object sets per size that have at least one collapse-free order, enumerated
+    (``cache``: a folder keeping each set's enumeration, :func:`mogan_sym.evaluation.cache.cached`;
+    ``novel_share``: sets mixing objects drawn outside the inventory's sizes in, :func:`candidate_sets`)."""
     out: list[ObjectSet] = []
     with executor(workers) as ex:
         for size in sizes:
@@ -106,11 +150,13 @@ def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
             kept: list[ObjectSet] = []
             tried = 0
             while len(kept) < configs:
-                cands = [tuple(sorted(rng.sample(pool, size))) for _ in range(configs - len(kept))]
+                cands = candidate_sets(size, seed, configs - len(kept), novel_share, tried, rng)
                 tried += len(cands)
-                for objs, (fin, n) in zip(cands, ex.map(_enumerate_job, cands, [seed] * len(cands), [cache] * len(cands))):
+                jobs = ex.map(_enumerate_job, [c[0] for c in cands], [seed] * len(cands), [cache] * len(cands),
+                              [c[1] for c in cands])
+                for (objs, define), (fin, n) in zip(cands, jobs):
                     if fin and len(kept) < configs:
-                        kept.append(ObjectSet(size, len(kept), objs, fin, True, n))
+                        kept.append(ObjectSet(size, len(kept), objs, fin, True, n, define))
                         if progress is not None:
                             progress.update(1)
                 if tried > 50 * configs:
@@ -119,9 +165,11 @@ def sample_sets(sizes: Iterable[int], configs: int, seed: int, workers: int = 2,
     return out
 
 
-def _enumerate_job(objects: tuple[str, ...], seed: int, cache: Path | None = None) -> tuple[list[list[State]], int]:
-    """The orders of ``objects`` that stand under every one of ``ENUM_SEEDS`` noise draws."""
-    inv = load_inventory()
+def _enumerate_job(objects: tuple[str, ...], seed: int, cache: Path | None = None,
+                   define: tuple[dict, ...] = ()) -> tuple[list[list[State]], int]:
+    """The orders of ``objects`` (``define``: the drawn ones among them) that stand under every one of
+    ``ENUM_SEEDS`` noise draws (kept under the inventory's digest, the drawn objects' specs included)."""
+    inv = set_inventory(define)
     return cached(cache, "sets", [list(objects), seed, ENUM_SEEDS, inv.digest], lambda: _enumerated(inv, objects, seed))
 
 
@@ -139,7 +187,7 @@ def task_specs(obj_set: ObjectSet, seed: int) -> dict[str, dict]:
     """The six goal specs of one object set (the height target and pair drawn by ``seed``)."""
     rng = random.Random(f"tasks-{seed}-{obj_set.size}-{obj_set.index}")
     objects = list(obj_set.objects)
-    base = {"objects": objects, "seed": seed}
+    base = obj_set.spec(seed=seed)
     heights = sorted(float(np.median([s.height for s in o])) for o in obj_set.orders)
     groups = defaultdict(list)
     for h in heights:

@@ -5,15 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 
 from mogan_sym.evaluation.plan_protocol import PAPER, PAPER_BRIDGE, TASKS
-from mogan_sym.evaluation.stats import ALPHA, wilson
+from mogan_sym.evaluation.stats import ALPHA, unpaired_p, wilson
 
 
 def _sum(cells: list[dict], key: str) -> int:
     return sum(int(c[key]) for c in cells)
 
 
-def plan_rows(results: dict) -> list[list[str]]:
-    """Rows: model, size, one 'success/total [no plan, failure]' cell per task, all, paper."""
+def plan_rows(results: dict, paper: bool = True) -> list[list[str]]:
+    """Rows: model, size, one 'success/total [no plan, failure]' cell per task, all, paper (``paper``
+    False: left blank, where the paper's inventory figures would be read as the table's own)."""
     rows = []
     for model, per_task in results.items():
         sizes = sorted({int(k) for cells in per_task.values() for k in cells})
@@ -36,12 +37,12 @@ def plan_rows(results: dict) -> list[list[str]]:
             s, n = _sum(cells_all, "success"), _sum(cells_all, "total")
             row.append(wilson(s, n).text())
             row.append(f"{sum(float(c['seconds']) for c in cells_all) / max(n, 1):.3f}")
-            paper = PAPER.get(model, {})
+            paper_row = PAPER.get(model, {}) if paper else {}
             if size == "all":
-                ps = [v for k, vals in paper.items() if k in sizes for v in vals]
+                ps = [v for k, vals in paper_row.items() if k in sizes for v in vals]
                 row.append(f"{sum(ps)}/{10 * len(ps)}" if ps else "")
             else:
-                row.append(f"{sum(paper[size])}/60" if size in paper else "")
+                row.append(f"{sum(paper_row[size])}/60" if size in paper_row else "")
             rows.append(row)
     return rows
 
@@ -49,16 +50,16 @@ def plan_rows(results: dict) -> list[list[str]]:
 HEAD = ["model", "size", *TASKS, "all", "search s/task", "paper"]
 
 
-def plan_text(results: dict, title: str) -> str:
-    rows = [HEAD] + plan_rows(results)
+def plan_text(results: dict, title: str, paper: bool = True) -> str:
+    rows = [HEAD] + plan_rows(results, paper)
     widths = [max(len(r[i]) for r in rows) for i in range(len(HEAD))]
     lines = [title, "cells: successes/tasks [no plan, failure]; all: successes/tasks = rate [Wilson 95 % interval]"]
     lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
     return "\n".join(lines)
 
 
-def plan_markdown(results: dict) -> str:
-    rows = plan_rows(results)
+def plan_markdown(results: dict, paper: bool = True) -> str:
+    rows = plan_rows(results, paper)
     out = ["| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD)]
     out += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(out)
@@ -72,6 +73,38 @@ def paired_text(stats: dict) -> str:
         lines.append(f" {mark} {p['a']} vs {p['b']}: {p['only_a']} only {p['a']}, {p['only_b']} only {p['b']} "
                      f"of {p['tasks']} tasks, p = {p['p_value']:.3g}")
     return "\n".join(lines)
+
+
+def totals(results: dict, model: str, sizes: tuple[int, ...]) -> tuple[int, int]:
+    """(successes, tasks) of ``model`` over every task at ``sizes``."""
+    cells = [c for per in results[model].values() for k, c in per.items() if int(k) in sizes]
+    return _sum(cells, "success"), _sum(cells, "total")
+
+
+def beside_inventory(novel: dict, inventory: dict, sizes: tuple[int, ...]) -> list[dict]:
+    """Per model of both tables: its success on the novel-object sets and on the inventory-only sets at
+    ``sizes`` (Wilson intervals), the difference in points, and Fisher's exact test of the two rates (other
+    sets: unpaired)."""
+    out = []
+    for m in novel:
+        if m not in inventory:
+            continue
+        a, b = wilson(*totals(novel, m, sizes)), wilson(*totals(inventory, m, sizes))
+        diff = None if not a.total or not b.total else round(100 * (a.rate - b.rate), 1)
+        out.append({"model": m, "sizes": list(sizes), "novel": a.to_dict(), "inventory": b.to_dict(), "points": diff,
+                    "p_value": round(unpaired_p(a.successes, a.total, b.successes, b.total), 4)})
+    return out
+
+
+def beside_markdown(rows: list[dict]) -> str:
+    """The novel-object figures beside the inventory-only ones, one row per model."""
+    out = ["| model | novel objects | inventory objects | difference (points) | p (Fisher, unpaired) |",
+           "|---|---|---|---|---|"]
+    for r in rows:
+        a, b = (wilson(r[k]["successes"], r[k]["total"]) for k in ("novel", "inventory"))
+        diff = "-" if r["points"] is None else f"{r['points']:+.1f}"
+        out.append(f"| {r['model']} | {a.text()} | {b.text()} | {diff} | {r['p_value']:.3g} |")
+    return "\n".join(out)
 
 
 def robust_text(results: dict) -> str:

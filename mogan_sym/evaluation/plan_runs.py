@@ -55,7 +55,9 @@ class PlanRun:
     and the simulator oracle's. ``closed_loop``: each planner's plan is executed closed loop;
     ``planner``: the search or ``bilevel``; ``max_plan_risk`` / ``confidence``: set in every task.
     ``execution``: the plans (not the enumeration, which stays the drop's) executed by ``drop`` or
-    ``arm``; by arm the planners plan without the steps the arm cannot execute.
+    ``arm``; by arm the planners plan without the steps the arm cannot execute. ``novel_share``: each
+    set mixes objects drawn from the families outside the inventory's sizes in (each object with this
+    probability, at least one; 0: inventory objects only), defined in every task's spec (enumerated sets only).
     """
 
     models: tuple[str, ...]
@@ -74,6 +76,7 @@ class PlanRun:
     workers: int = 2
     cache: Path | None = None  # a folder keeping the robust protocol's enumerations (model-independent)
     execution: str = DROP
+    novel_share: float = 0.0
 
     def __post_init__(self) -> None:
         if self.protocol not in PROTOCOLS:
@@ -82,6 +85,10 @@ class PlanRun:
             raise ValueError(f"unknown execution {self.execution!r} (known: {', '.join(EXECUTIONS)})")
         if OPTIMUM in self.models and not self.exhaustive:
             raise ValueError(f"model {OPTIMUM!r} needs exhaustive enumeration (sizes that are enumerated)")
+        if not 0.0 <= self.novel_share <= 1.0:
+            raise ValueError(f"novel_share: {self.novel_share:g} is not in [0, 1]")
+        if self.novel_share and not self.exhaustive:
+            raise ValueError("novel objects need exhaustive enumeration (sizes that are enumerated)")
 
     @property
     def seeds(self) -> tuple[int, ...]:
@@ -145,7 +152,7 @@ def _sets(run: PlanRun) -> list[ObjectSet]:
     bar = tqdm(total=len(run.sizes) * run.configs, desc="enumerate sets in simulation", unit="set")
     try:
         if run.exhaustive:
-            return sample_sets(run.sizes, run.configs, run.seed, run.workers, bar, run.cache)
+            return sample_sets(run.sizes, run.configs, run.seed, run.workers, bar, run.cache, run.novel_share)
         sets = sets_without_enumeration(list(run.sizes), run.configs, run.seed)
         bar.update(len(sets))
         return sets
@@ -177,12 +184,12 @@ def sets_without_enumeration(sizes: list[int], configs: int, seed: int, tries: i
     return out
 
 
-def _enumeration_task(objects: tuple[str, ...]) -> Task:
-    return task_from_dict({"objects": list(objects), "objective": {"maximize": "height"}}, "enumerate")
+def _enumeration_task(obj_set: ObjectSet) -> Task:
+    return task_from_dict(obj_set.spec(objective={"maximize": "height"}), "enumerate")
 
 
-def _draw_job(objects: tuple[str, ...], seed: int, cache: Path | None) -> tuple[dict, int]:
-    return dr.cached_enumeration(_enumeration_task(objects), seed, cache)
+def _draw_job(obj_set: ObjectSet, seed: int, cache: Path | None) -> tuple[dict, int]:
+    return dr.cached_enumeration(_enumeration_task(obj_set), seed, cache)
 
 
 def draw_tables(sets: list[ObjectSet], seeds: tuple[int, ...], workers: int,
@@ -193,12 +200,12 @@ def draw_tables(sets: list[ObjectSet], seeds: tuple[int, ...], workers: int,
     per: dict[tuple[int, int], dict[int, tuple[dict, int]]] = defaultdict(dict)
     bar = tqdm(total=len(jobs), desc=f"execute every order under {len(seeds)} draws", unit="draw")
     with executor(workers) as ex:
-        for (s, sd), out in zip(jobs, ex.map(_draw_job, [s.objects for s, _ in jobs], [sd for _, sd in jobs],
-                                             [cache] * len(jobs))):
+        bare = [replace(s, orders=[]) for s, _ in jobs]  # a job needs the objects, not the one-draw orders
+        for (s, sd), out in zip(jobs, ex.map(_draw_job, bare, [sd for _, sd in jobs], [cache] * len(jobs))):
             per[(s.size, s.index)][sd] = out
             bar.update(1)
     bar.close()
-    return {k: dr.table(_enumeration_task(next(s.objects for s in sets if (s.size, s.index) == k)), v)
+    return {k: dr.table(_enumeration_task(next(s for s in sets if (s.size, s.index) == k)), v)
             for k, v in per.items()}
 
 
@@ -469,7 +476,8 @@ def run_plans(run: PlanRun) -> dict:
            for m, per in results.items()}
     return {"protocol": run.protocol, "draws": len(run.seeds) if run.protocol == ROBUST else 1,
             "seed": run.seed, "results": out, "plans": plans, "stats": statistics(plans, list(run.models)),
-            "sets": [{"size": s.size, "objects": list(s.objects), "orders": len(s.orders),
+            "sets": [{"size": s.size, "objects": list(s.objects), **({"define": list(s.define)} if s.define else {}),
+                      "orders": len(s.orders),
                       "placements": s.placements + (tables[(s.size, s.index)].placements if tables else 0)}
                      for s in sets],
             "seconds": {"sets": round(t_sets, 1), "enumerate": round(t_enum, 1), "plan": round(t_plan, 1),

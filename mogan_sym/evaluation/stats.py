@@ -1,10 +1,12 @@
-"""Statistics for tables of successes: Wilson intervals and exact McNemar tests on paired tasks.
+"""Statistics for tables of successes: Wilson intervals, exact McNemar tests on paired tasks, and Fisher's
+exact test where two rates come from different tasks.
 
 Every method of an evaluation is run on the same tasks, so two methods are compared task by
 task: only the tasks one of them solved and the other did not (the discordant pairs) carry
 information, and under "no difference" each of those falls either way with probability 1/2
 (the exact McNemar test is that binomial test). A total gets the Wilson score interval, which
-keeps its coverage at rates near 100 %, where the normal approximation does not.
+keeps its coverage at rates near 100 %, where the normal approximation does not. Rates on different
+sets (a tier of novel objects beside the inventory's sets) cannot be paired: Fisher's exact test compares them.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from dataclasses import dataclass
 from itertools import combinations
 from typing import Hashable, Mapping
 
-from scipy.stats import binomtest
+from scipy.stats import binomtest, fisher_exact
 
 ALPHA = 0.05  # the significance level the reports state their verdicts at
 
@@ -50,6 +52,14 @@ def wilson(successes: int, total: int, level: float = 0.95) -> Interval:
         return Interval(0, 0, 0.0, 1.0, level)
     ci = binomtest(successes, total).proportion_ci(level, method="wilson")
     return Interval(successes, total, float(ci.low), float(ci.high), level)
+
+
+def unpaired_p(successes_a: int, total_a: int, successes_b: int, total_b: int) -> float:
+    """Fisher's exact two-sided p-value of two success rates on different tasks (1.0 where one has none)."""
+    if not total_a or not total_b:
+        return 1.0
+    table = [[successes_a, total_a - successes_a], [successes_b, total_b - successes_b]]
+    return float(fisher_exact(table).pvalue)
 
 
 @dataclass(frozen=True)

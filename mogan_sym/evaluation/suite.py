@@ -16,7 +16,8 @@ from mogan_sym.collection.testset import DEFAULT_TEST
 from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
 from mogan_sym.evaluation.cache import cached
 from mogan_sym.evaluation.draws import DRAWS, majority
-from mogan_sym.evaluation.plan_report import bridge_text, paired_text, plan_markdown, plot_plans, robust_text
+from mogan_sym.evaluation.plan_report import (beside_inventory, beside_markdown, bridge_text, paired_text, plan_markdown,
+                                              plot_plans, robust_text)
 from mogan_sym.evaluation.plan_runs import ONE_DRAW, OPTIMUM, ROBUST, PlanRun, pooled, run_plans
 from mogan_sym.evaluation.tiers import BRIDGE_SETS, TIERS
 from mogan_sym.evaluation.prediction_report import plot_tables, table_text
@@ -116,8 +117,9 @@ def success_rate(results: dict, model: str) -> float:
     return sum(c["success"] for c in cells) / max(sum(c["total"] for c in cells), 1)
 
 
-def _plan_section(title: str, r: dict, about: str, plot: Path | None) -> list[str]:
-    lines = [f"## {title}", "", about, "", plan_markdown(r["results"]), "", "```", paired_text(r["stats"]), "```", ""]
+def _plan_section(title: str, r: dict, about: str, plot: Path | None, paper: bool = True) -> list[str]:
+    lines = [f"## {title}", "", about, "", plan_markdown(r["results"], paper), "", "```", paired_text(r["stats"]), "```",
+             ""]
     if r["protocol"] == ONE_DRAW:
         lines += ["Robustness: " + robust_text(r["results"]).replace("\n", "; "), ""]
     s = r["seconds"]
@@ -171,12 +173,34 @@ def _kept(cache: Path | None, run: PlanRun | BridgeRun) -> dict:
                   compute)
 
 
+NOVEL_BESIDE = ("Beside the paper tier's figures at the same sizes (its inventory-only sets above, same seeds and "
+                "protocol): the difference in points, and Fisher's exact test of the two rates (other sets, so "
+                "unpaired).")
+
+
+def _novel_section(numbers: dict, paper_robust: dict, rows: tuple[str, ...], seeds: tuple[int, ...],
+                   cache: Path | None, workers: int, draws: int, out_dir: Path) -> list[str]:
+    """The novel-object tier under the robust protocol (seeds pooled), beside the paper tier at its sizes."""
+    novel = TIERS["novel"]
+    per_seed = [_kept(cache, PlanRun(rows, novel.sizes, novel.configs, sd, protocol=ROBUST, draws=draws,
+                                     workers=workers, cache=cache, novel_share=novel.novel_share)) for sd in seeds]
+    r = per_seed[0] if len(per_seed) == 1 else pooled(per_seed)
+    numbers["novel"] = r
+    numbers["novel_vs_inventory"] = beside = beside_inventory(r["results"], paper_robust["results"], novel.sizes)
+    sizes = f"{min(novel.sizes)}-{max(novel.sizes)}"
+    title = f"Novel objects, sizes {sizes} (robust protocol, {draws} draws; seeds {', '.join(map(str, seeds))} pooled)"
+    lines = _plan_section(title, r, novel.about[0].upper() + novel.about[1:] + ".", out_dir / "plans_novel.png",
+                          paper=False)
+    return lines + [NOVEL_BESIDE, "", beside_markdown(beside), ""]
+
+
 def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12), cache: Path | None = None,
            workers: int = 2, draws: int = DRAWS) -> dict:
     """Run every table into ``out_dir/results.md`` (+ plots, + results.json); returns the numbers.
 
     The paper tier runs under both protocols at every seed of ``seeds`` (pooled, tasks paired within
-    each seed); the larger sets and the bridges at the first seed. ``quick``: CI's gate, the robust
+    each seed); the larger sets and the bridges at the first seed; the closed loop and the novel-object tier
+    (beside the paper tier at its sizes) under the robust protocol at every seed. ``quick``: CI's gate, the robust
     protocol with 4 draws on 54 tasks and 3 bridges (:data:`QUICK`)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -239,6 +263,7 @@ def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12)
         numbers["closed_loop"] = closed[0] if len(closed) == 1 else pooled(closed)
         doc += _plan_section(f"Closed loop, sizes 2-5 (robust protocol, {draws} draws; seeds {seed_text} pooled)",
                              numbers["closed_loop"], CLOSED_ABOUT, out_dir / "plans_closed_loop.png")
+        doc += _novel_section(numbers, by_protocol[ROBUST], rows, seeds, cache, workers, draws, out_dir)
         rate_of = by_protocol[ROBUST]["results"]
     numbers["mogan_success"] = success_rate(rate_of, "mogan")
     numbers["random_success"] = success_rate(rate_of, "random")
