@@ -98,7 +98,8 @@ def novel_object_set(inventory: Inventory, mode: str, size: int, seed: int, inde
     rng = novel_set_rng(seed, size, index)
     names = pick_instances(inventory, mode, size, rng)
     must = int(rng.integers(size))  # the one object replaced whatever the share says
-    drawn, out = [], []
+    drawn: list[dict] = []
+    out: list[str] = []
     kinds = inventory.families
     for j, name in enumerate(names):
         kind = inventory.instance(name).kind
