@@ -39,7 +39,7 @@ oracle (seeded by the protocol, never by the verification's draws; closed loop: 
 the executed scene itself); ``optimum`` is no planner but the one-draw enumeration's best robust
 order, executed like every plan. ``plans`` also writes every plan's outcome to <out>/plan_tasks.json.
 ``all`` runs everything into docs/results.md; ``--quick`` (a fixed seed, 54 tasks at sizes 2-4 under
-the robust protocol with 4 draws, 3 bridges) exits 1 if MOGAN's plan success is below the gate
+the robust protocol with 4 draws, one bridge per model) exits 1 if MOGAN's plan success is below the gate
 (evaluation.suite.QUICK) or not ahead of random orders.
 """
 

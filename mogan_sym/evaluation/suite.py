@@ -24,8 +24,10 @@ from mogan_sym.evaluation.prediction_report import plot_tables, table_text
 
 PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
 FOLDER = {"linear": "linear", "bridge": "nonlinear"}
-# CI's gate: the robust protocol with 4 draws on 54 tasks; the threshold is what MOGAN measures there less a margin
-QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "draws": 4, "threshold": 0.88}
+# CI's gate: the robust protocol with 4 draws on 54 tasks (53 with a reference). MOGAN measures 48/53 = 90.6 %
+# there (random orders 62.3 %); the threshold is that less two tasks (46/53 = 86.8 %). One bridge per bridge model
+# checks the ablation's path end to end (a bridge search is minutes of CPU; the gate does not judge its success).
+QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 1, "draws": 4, "threshold": 0.86}
 
 
 def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:
@@ -201,7 +203,7 @@ def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12)
     The paper tier runs under both protocols at every seed of ``seeds`` (pooled, tasks paired within
     each seed); the larger sets and the bridges at the first seed; the closed loop and the novel-object tier
     (beside the paper tier at its sizes) under the robust protocol at every seed. ``quick``: CI's gate, the robust
-    protocol with 4 draws on 54 tasks and 3 bridges (:data:`QUICK`)."""
+    protocol with 4 draws on 54 tasks and one bridge (:data:`QUICK`)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     cmd = "python scripts/evaluate.py all" + (" --quick" if quick else f" --seed {','.join(map(str, seeds))}")
