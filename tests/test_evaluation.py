@@ -194,3 +194,21 @@ def test_a_finished_run_of_the_report_is_kept_and_a_changed_tree_keeps_nothing(t
     suite._kept(cache, run)
     suite._kept(cache, run)
     assert calls == [4, 5, 4, 4, 4]
+
+
+def test_a_stopped_report_leaves_the_tables_it_finished(tmp_path, monkeypatch):
+    from mogan_sym.evaluation import suite
+
+    class Stop(Exception):
+        pass
+
+    def kept(cache, run):
+        raise Stop  # the run is stopped at its first plan run, after the prediction stage
+
+    monkeypatch.setattr(suite, "_kept", kept)
+    monkeypatch.setattr(suite, "DEFAULT_TEST", tmp_path / "no_test_sets")
+    with pytest.raises(Stop):
+        suite.report(tmp_path / "out")
+    text = (tmp_path / "out" / "results.md").read_text()
+    assert "## Prediction error on the fixed test sets" in text and "collect_testset.py" in text
+    assert "## Not run yet" in text and "paper tier (robust), paper tier (one draw), sizes 6-8" in text

@@ -222,32 +222,52 @@ def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12)
         doc += ["## Bridges, quick set", "", "```", bridge_text(b["results"]), "```", ""]
         rate_of = r["results"]
     else:
-        details = prediction_details()
-        pred = prediction(details=details)
-        numbers["prediction"] = keyed(pred)
-        plot_tables(out_dir / "prediction.png", pred)
-        doc += ["## Prediction error on the fixed test sets (paper Table IV layout)", "", "```",
-                prediction_text(details), "```", "", "![prediction error](prediction.png)", ""]
+        path = out_dir / "results.md"
+        stages = ["prediction", "paper tier (robust)", "paper tier (one draw)", "sizes 6-8", "bridges",
+                  "closed loop", "novel objects"]
+
+        def done(stage: str) -> None:
+            """Write the report so far: a stopped run leaves every finished table (and resumes from them)."""
+            stages.remove(stage)
+            path.write_text("\n".join(doc + ["## Not run yet", "", "This report is written after each stage; "
+                                                "`evaluate.py all` resumes from the runs it kept. Still to run: "
+                                                + ", ".join(stages) + ".", ""]))
+
+        if Path(DEFAULT_TEST).exists():
+            details = prediction_details()
+            pred = prediction(details=details)
+            numbers["prediction"] = keyed(pred)
+            plot_tables(out_dir / "prediction.png", pred)
+            doc += ["## Prediction error on the fixed test sets (paper Table IV layout)", "", "```",
+                    prediction_text(details), "```", "", "![prediction error](prediction.png)", ""]
+        else:
+            doc += ["## Prediction error on the fixed test sets", "",
+                    f"Not run: no fixed test sets in {DEFAULT_TEST} (`python scripts/collect_testset.py`).", ""]
+        done("prediction")
         paper = TIERS["paper"]
         rows = ("mogan", "mds", "random", OPTIMUM, "sim")
+        seed_text = ", ".join(map(str, seeds))
         by_protocol = {}
-        for protocol in (ROBUST, ONE_DRAW):
+        for protocol, stage in ((ROBUST, "paper tier (robust)"), (ONE_DRAW, "paper tier (one draw)")):
             per_seed = [_kept(cache, PlanRun(rows, paper.sizes, paper.configs, sd, protocol=protocol, draws=draws,
                                              workers=workers, cache=cache)) for sd in seeds]
             by_protocol[protocol] = per_seed[0] if len(per_seed) == 1 else pooled(per_seed)
-        numbers["plans"] = by_protocol
-        seed_text = ", ".join(map(str, seeds))
-        doc += _plan_section(f"Plan success, sizes 2-5 (robust protocol, {draws} draws; seeds {seed_text} pooled)",
-                             by_protocol[ROBUST], ROBUST_ABOUT.format(n=draws, k=majority(draws)),
-                             out_dir / "plans_robust.png")
-        doc += _plan_section(f"Plan success, sizes 2-5 (one-draw protocol; seeds {seed_text} pooled)",
-                             by_protocol[ONE_DRAW], ONE_DRAW_ABOUT, out_dir / "plans_one_draw.png")
+            if protocol == ROBUST:
+                doc += _plan_section(f"Plan success, sizes 2-5 (robust protocol, {draws} draws; seeds {seed_text} "
+                                     "pooled)", by_protocol[ROBUST], ROBUST_ABOUT.format(n=draws, k=majority(draws)),
+                                     out_dir / "plans_robust.png")
+            else:
+                doc += _plan_section(f"Plan success, sizes 2-5 (one-draw protocol; seeds {seed_text} pooled)",
+                                     by_protocol[ONE_DRAW], ONE_DRAW_ABOUT, out_dir / "plans_one_draw.png")
+            numbers["plans"] = by_protocol
+            done(stage)
         large = TIERS["large"]
         big = _kept(cache, PlanRun(("mogan", "mds", "random", "sim"), large.sizes, large.configs, seeds[0],
                                    protocol=ROBUST, draws=draws, exhaustive=False, workers=workers, cache=cache))
         numbers["large"] = big
         doc += _plan_section(f"Plan success, sizes 6-8 (robust protocol, {draws} draws, seed {seeds[0]})", big,
                              large.about[0].upper() + large.about[1:] + ".", out_dir / "plans_large.png")
+        done("sizes 6-8")
         bridge_rows = ("mogan", "mogaan", "moffan", "random", "sim")
         b = _kept(cache, BridgeRun(bridge_rows, BRIDGE_SETS[ROBUST], seeds[0], protocol=ROBUST, draws=draws,
                                    workers=workers))
@@ -260,11 +280,13 @@ def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12)
                 bridge_text(b["results"]), paired_text(b["stats"]), "```", "",
                 f"One-draw protocol, the paper's {BRIDGE_SETS[ONE_DRAW]} tasks:", "", "```",
                 bridge_text(b1["results"]), "```", ""]
+        done("bridges")
         closed = [_kept(cache, PlanRun(("mogan", "sim"), paper.sizes, paper.configs, sd, protocol=ROBUST, draws=draws,
                                        closed_loop=True, workers=workers, cache=cache)) for sd in seeds]
         numbers["closed_loop"] = closed[0] if len(closed) == 1 else pooled(closed)
         doc += _plan_section(f"Closed loop, sizes 2-5 (robust protocol, {draws} draws; seeds {seed_text} pooled)",
                              numbers["closed_loop"], CLOSED_ABOUT, out_dir / "plans_closed_loop.png")
+        done("closed loop")
         doc += _novel_section(numbers, by_protocol[ROBUST], rows, seeds, cache, workers, draws, out_dir)
         rate_of = by_protocol[ROBUST]["results"]
     numbers["mogan_success"] = success_rate(rate_of, "mogan")
