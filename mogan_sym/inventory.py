@@ -15,7 +15,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
@@ -201,7 +201,7 @@ class CubeSpec(_ObjectBase):
 
 
 ObjectSpec = Annotated[
-    Union[PoleSpec, RingSpec, CupSpec, BallSpec, CubeSpec], Field(discriminator="kind")
+    PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec, Field(discriminator="kind")
 ]
 
 
@@ -225,7 +225,7 @@ class _FamilyBase(_Strict):
     spinning_friction: Span | None = None
 
     @model_validator(mode="after")
-    def _ordered(self) -> "_FamilyBase":
+    def _ordered(self) -> _FamilyBase:
         for key, span in self.spans().items():
             if span[0] > span[1]:
                 raise ValueError(f"{key}: [{span[0]:g}, {span[1]:g}] must go from low to high")
@@ -301,7 +301,7 @@ class InventoryFile(_Strict):
     families: Families = Families()
 
     @model_validator(mode="after")
-    def _references(self) -> "InventoryFile":
+    def _references(self) -> InventoryFile:
         names = [o.name for o in self.objects]
         seen: set[str] = set()
         for i, name in enumerate(names):

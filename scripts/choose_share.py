@@ -21,6 +21,11 @@ from dataclasses import replace
 from mogan_sym.cli import EXIT_CODES, run_main
 
 
+def _sizes(by_size: dict) -> str:
+    """E1 (dm) per scene size up to 8 objects, as ``size:E1`` pairs."""
+    return " ".join(f"{k}:{v['e1_dm']:.3f}" for k, v in by_size.items() if v["e1_dm"] is not None and int(k) <= 8)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(epilog=EXIT_CODES, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--inventory", required=True, help="a folder of inventory objects (its validation split is scored)")
@@ -35,7 +40,7 @@ def main() -> int:
     a = ap.parse_args()
     import torch
 
-    from mogan_sym.learning.share import choose, candidate
+    from mogan_sym.learning.share import candidate, choose
     from mogan_sym.models.config import TrainConfig
 
     torch.set_num_threads(a.threads)
@@ -48,11 +53,10 @@ def main() -> int:
         print(json.dumps({"candidates": rows, "chosen": pick["family"], "inventory_share": pick["inventory_share"]}))
         return 0
     for r in rows:
-        sizes = lambda t: " ".join(f"{k}:{v['e1_dm']:.3f}" for k, v in r[t].items() if v["e1_dm"] is not None and int(k) <= 8)
         print(f"{r['family'] or '(inventory only)'} share {r['inventory_share']:g}, {r['train_points']} training points, "
               f"{r['seconds']} s: point-weighted E1 inventory val {r['inventory_val_e1']:.4f}, novel val "
               f"{r['novel_val_e1']:.4f}" + (f", family val {r['family_val_e1']:.4f}" if "family_val_e1" in r else ""))
-        print(f"  inventory val {sizes('inventory_val')}\n  novel val     {sizes('novel_val')}")
+        print(f"  inventory val {_sizes(r['inventory_val'])}\n  novel val     {_sizes(r['novel_val'])}")
     print(f"chosen: {pick['family'] or '(inventory only)'} (inventory share {pick['inventory_share']:g})")
     return 0
 

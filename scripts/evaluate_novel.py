@@ -25,9 +25,9 @@ def main() -> int:
     ap.add_argument("--test", default="data/test", help="the fixed test sets (scripts/collect_testset.py)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args()
-    from mogan_sym.models.paths import LEARNED
     from mogan_sym.learning.novel import PANELS, TARGET_AUROC, TARGET_RATIO, compare_tables, has_part, spread_separation
     from mogan_sym.models.ensemble import ENSEMBLE_DIR
+    from mogan_sym.models.paths import LEARNED
 
     out: dict = {}
     lines = []
@@ -50,7 +50,7 @@ def main() -> int:
                 sep = spread_separation(path, a.test, folder)
                 rec["spread"] = {**sep, "by_size": {str(k): v for k, v in sep["by_size"].items()}}
                 w = sep["where_worse"]
-                lines.append(f"  E1 spread (dm) novel / inventory and its AUROC per placement / node: " + "; ".join(
+                lines.append("  E1 spread (dm) novel / inventory and its AUROC per placement / node: " + "; ".join(
                     f"{k}: {_f(r['spread_novel_dm'])} / {_f(r['spread_inventory_dm'])} {_f(r['auroc_placement'], 2)} / "
                     f"{_f(r['auroc_node'], 2)}" for k, r in sep["by_size"].items()))
                 lines.append(f"  pooled over the sizes where novel E1 is larger ({', '.join(map(str, w['sizes'])) or 'none'}): "

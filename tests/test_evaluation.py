@@ -156,7 +156,7 @@ def test_the_robust_protocol_judges_every_plan_on_the_same_draws(tmp_path):
     r = run_plans(run)
     assert r["protocol"] == "robust" and r["draws"] == 4
     cells = {m: [c["2"] for c in r["results"][m].values()] for m in ("mogan", OPTIMUM, "random")}
-    for m, cs in cells.items():
+    for cs in cells.values():
         assert all(c["total"] + c["no_reference"] == 1 for c in cs)
         assert all(c["failure"] == c["goal_not_met"] + c["short_of_reference"] for c in cs)
     assert sum(c["success"] for c in cells[OPTIMUM]) >= 5 and sum(c["success"] for c in cells["mogan"]) >= 5

@@ -18,8 +18,16 @@ from mogan_sym.collection.families import Draws, novel_object_set, replace_with_
 from mogan_sym.data import load_dataset
 from mogan_sym.data.stats import dataset_stats
 from mogan_sym.errors import DatasetError, InventoryError
-from mogan_sym.inventory import (DEFAULT_INVENTORY, draw_member, drawn_name, extend_inventory, family_spans,
-                                 is_inventory_size, load_inventory, outside_family)
+from mogan_sym.inventory import (
+    DEFAULT_INVENTORY,
+    draw_member,
+    drawn_name,
+    extend_inventory,
+    family_spans,
+    is_inventory_size,
+    load_inventory,
+    outside_family,
+)
 from mogan_sym.learning.coverage import Coverage, card_coverage, coverage_warning, training_coverage, why_untrained
 from mogan_sym.planning.spec import task_from_dict
 

@@ -3,8 +3,6 @@ promise and believes the camera, the robust protocol's draws, reference and stat
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 

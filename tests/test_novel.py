@@ -11,9 +11,9 @@ from mogan_sym.collection.families import Draws, scene_objects
 from mogan_sym.collection.testset import NOVEL, PARTS
 from mogan_sym.data.format import spec_row
 from mogan_sym.learning.descriptors import size_retrieval
-from mogan_sym.models.paths import AE_PATH, LEARNED
 from mogan_sym.learning.novel import auroc, compare_tables, novel_tables, spread_separation
 from mogan_sym.models.checkpoint import load_autoencoder
+from mogan_sym.models.paths import AE_PATH, LEARNED
 from mogan_sym.perception import crop_objects, segment_by_mask
 from mogan_sym.world import Scene
 

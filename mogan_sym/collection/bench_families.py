@@ -5,7 +5,7 @@ shared with other jobs slows every share alike)."""
 from __future__ import annotations
 
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
 from mogan_sym.collection.exploration import run_episode
 from mogan_sym.collection.families import Draws

@@ -40,8 +40,16 @@ from mogan_sym.backends import executor
 from mogan_sym.collection.families import Draws, scene_objects
 from mogan_sym.collection.retries import DEEP_TRIES, backtracking, first_standing
 from mogan_sym.collection.steering import steer_steps, steering_sha256
-from mogan_sym.data.format import (FORMAT_VERSION, EpisodeRecord, load_dataset, pack_chunk, read_manifest, spec_row,
-                                   write_chunk, write_manifest)
+from mogan_sym.data.format import (
+    FORMAT_VERSION,
+    EpisodeRecord,
+    load_dataset,
+    pack_chunk,
+    read_manifest,
+    spec_row,
+    write_chunk,
+    write_manifest,
+)
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import DEFAULT_INVENTORY, Inventory, load_inventory
 from mogan_sym.perception import crop_objects, segment_by_mask

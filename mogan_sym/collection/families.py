@@ -9,8 +9,8 @@ so the rest of an episode (its order, actions, spawn places) is drawn exactly as
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 

@@ -3,7 +3,7 @@ one stands) and policy ``deep``'s depth-first search, which also undoes placemen
 
 from __future__ import annotations
 
-from typing import Generator, Iterable
+from collections.abc import Generator, Iterable
 
 import numpy as np
 

@@ -19,8 +19,8 @@ the backend.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Iterator, Sequence
 
 import numpy as np
 import torch
@@ -28,9 +28,9 @@ import torch
 from mogan_sym.collection.retries import first_standing
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import Inventory
-from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.checkpoint import load_model
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, member_paths
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.planning.oracle import Query

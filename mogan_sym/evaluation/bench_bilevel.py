@@ -5,8 +5,8 @@ backend (local pool or Ray) runs per task with a generous budget."""
 from __future__ import annotations
 
 import random
+from collections.abc import Iterator
 from dataclasses import replace
-from typing import Iterator
 
 TASKS = {"tallest": {"maximize": "height"}, "shortest": {"minimize": "height"}, "occluded": {"maximize": "occluded"}}
 

@@ -8,8 +8,9 @@ import hashlib
 import json
 import os
 import pickle
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, TypeVar
+from typing import TypeVar
 
 T = TypeVar("T")
 VERSION = 1  # bump when the world's physics or the measured state changes: old entries are then ignored

@@ -28,8 +28,19 @@ from mogan_sym.backends import executor
 from mogan_sym.closed_loop import SIM
 from mogan_sym.evaluation import draws as dr
 from mogan_sym.evaluation.executions import Job, Runs, execution_counts, learned_oracle, merged_execution, run_jobs
-from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, best_order, judged,
-                                                random_plan, sample_sets, sim_optimum, task_specs, tolerance)
+from mogan_sym.evaluation.plan_protocol import (
+    ENUM_SEEDS,
+    TASKS,
+    VERIFY_SEEDS,
+    ObjectSet,
+    best_order,
+    judged,
+    random_plan,
+    sample_sets,
+    sim_optimum,
+    task_specs,
+    tolerance,
+)
 from mogan_sym.evaluation.stats import all_pairs, wilson
 from mogan_sym.executor import DROP, EXECUTIONS
 from mogan_sym.oracles.executable import executable_oracle

@@ -7,15 +7,15 @@ from pathlib import Path
 
 import numpy as np
 
+from mogan_sym.collection.testset import DEFAULT_TEST, floor_keys, floors, placement_keys, scored_parts, size_rule
 from mogan_sym.data.format import Dataset, dataset_inventory
-from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.calibration import coverage, reliability
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import dataset_graphs
 from mogan_sym.models.metrics import NodeErrors, by_depth, node_errors, table_from
-from mogan_sym.collection.testset import DEFAULT_TEST, floor_keys, floors, placement_keys, scored_parts, size_rule
+from mogan_sym.models.paths import AE_PATH
 
 # the interactions that decide plans: a ring over a ball, pole or cup, a ball into a cup, a cup on a ring
 KEY_PAIRS = ("ball|ring", "pole|ring", "cup|ring", "cup|ball", "ring|cup")

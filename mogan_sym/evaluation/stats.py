@@ -9,9 +9,9 @@ keeps its coverage at rates near 100 %, where the normal approximation does not.
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
 from itertools import combinations
-from typing import Hashable, Mapping
 
 from scipy.stats import binomtest
 

@@ -7,16 +7,16 @@ import json
 import time
 from pathlib import Path
 
-from mogan_sym.models.paths import LEARNED
-from mogan_sym.models.metrics import overall
-from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
 from mogan_sym.collection.testset import DEFAULT_TEST
 from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
 from mogan_sym.evaluation.draws import DRAWS, majority
 from mogan_sym.evaluation.plan_report import bridge_text, paired_text, plan_markdown, plot_plans, robust_text
 from mogan_sym.evaluation.plan_runs import ONE_DRAW, OPTIMUM, ROBUST, PlanRun, pooled, run_plans
-from mogan_sym.evaluation.tiers import BRIDGE_SETS, TIERS
+from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
 from mogan_sym.evaluation.prediction_report import plot_tables, table_text
+from mogan_sym.evaluation.tiers import BRIDGE_SETS, TIERS
+from mogan_sym.models.metrics import overall
+from mogan_sym.models.paths import LEARNED
 
 PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
 FOLDER = {"linear": "linear", "bridge": "nonlinear"}

@@ -12,12 +12,12 @@ from pathlib import Path
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import Dataset, dataset_inventory
 from mogan_sym.errors import DatasetError
+from mogan_sym.learning.coverage import training_coverage
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import ModelError, card_path, load_autoencoder, load_model, read_card, save_model
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, Ensemble, load_effect_model
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
-from mogan_sym.learning.coverage import training_coverage
 from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.train import TrainConfig, batch1_seconds_per_epoch, split_by_episode, train_model
 

@@ -18,12 +18,12 @@ from torch_geometric.loader import DataLoader
 
 from mogan_sym.collection.testset import DEFAULT_TEST, NOVEL_PART, load_part
 from mogan_sym.data.format import dataset_inventory
-from mogan_sym.models.paths import AE_PATH, LEARNED
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import dataset_graphs
 from mogan_sym.models.metrics import node_errors, table_from
+from mogan_sym.models.paths import AE_PATH, LEARNED
 
 # the shipped models scored, as evaluate.py prediction lays them out: panel -> (folder under learned/, models)
 PANELS = {"linear": ("linear", ("mogan", "mds")), "bridge": ("nonlinear", ("mogan", "mogaan", "moffan"))}

@@ -10,18 +10,18 @@ inventory-only model among them, when it is trained).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Sequence
 
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import dataset_inventory
 from mogan_sym.learning.fit import dataset_splits
-from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.config import TrainConfig
 from mogan_sym.models.features import dataset_graphs, feature_dim
 from mogan_sym.models.metrics import errors_by_size, overall
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.train import train_model
 
 TOLERANCE = 0.05  # inventory-validation E1 may be this much (relative) above the best candidate's

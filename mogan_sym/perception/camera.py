@@ -32,7 +32,7 @@ class CameraModel:
 
     @classmethod
     def from_fov(cls, width: int, height_px: int, fov_deg: float, target: tuple[float, float],
-                 height: float) -> "CameraModel":
+                 height: float) -> CameraModel:
         """The camera whose vertical field of view is ``fov_deg`` (square pixels)."""
         f = (height_px / 2) / math.tan(math.radians(fov_deg) / 2)
         return cls(width, height_px, f, f, width / 2, height_px / 2, (float(target[0]), float(target[1])), height)

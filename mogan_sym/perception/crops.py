@@ -16,8 +16,8 @@ same pipeline.
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
-from typing import Hashable, Mapping
 
 import numpy as np
 from scipy import ndimage

@@ -11,7 +11,7 @@ own joints: it has no other sensor.
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 

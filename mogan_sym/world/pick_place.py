@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 
@@ -65,7 +66,7 @@ class PickPlace:
     obstacles: tuple[Box, ...] = ()
     attach: bool = False
 
-    def released_at(self, xy: Sequence[float]) -> "PickPlace":
+    def released_at(self, xy: Sequence[float]) -> PickPlace:
         """The same command releasing at table point ``xy`` (the world's release noise added)."""
         return PickPlace(self.pick, self.pick_yaw, self.opening, self.top, self.held_half,
                          (float(xy[0]), float(xy[1]), self.release[2]), self.release_yaw, self.target,

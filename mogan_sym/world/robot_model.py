@@ -16,10 +16,10 @@ from __future__ import annotations
 import math
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from hashlib import sha256
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -65,7 +65,7 @@ class Box:
     bounds: tuple[float, float, float, float, float, float]
 
     @classmethod
-    def of(cls, b: Sequence[float] | np.ndarray) -> "Box":
+    def of(cls, b: Sequence[float] | np.ndarray) -> Box:
         return cls(tuple(float(v) for v in b))  # type: ignore[arg-type]
 
 

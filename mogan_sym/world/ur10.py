@@ -45,7 +45,7 @@ class GripperGeometry:
     tip: float  # the pads' lowest point
 
     @classmethod
-    def of(cls, g: GripperSpec) -> "GripperGeometry":
+    def of(cls, g: GripperSpec) -> GripperGeometry:
         palm_bottom = COUPLER + 2 * PALM_HALF[2]
         return cls(palm_bottom, palm_bottom + g.pad[2], palm_bottom + 2 * g.pad[2])
 
