@@ -72,6 +72,7 @@ def train_autoencoder(crops: np.ndarray, seed: int = 42, epochs: int = 150, batc
             v = nn.functional.mse_loss(model(val), val).item()
         if v < best:
             best, best_state = v, {k: t.clone() for k, t in model.state_dict().items()}
+    assert best_state is not None, "no epoch gave a finite validation loss"
     model.load_state_dict(best_state)
     model.eval()
     return model, {"val_mse": best, "train_crops": int(len(train)), "val_crops": int(n_val),

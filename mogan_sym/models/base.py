@@ -39,6 +39,8 @@ class EffectModel(nn.Module):
     name = "base"
     # answers a batch whose queries share compounds (GraphBatch.query_graph); else one graph per query
     shares_compounds = False
+    x_mean: torch.Tensor  # buffers (register_buffer)
+    x_std: torch.Tensor
 
     def __init__(self, feat_dim: int, **config) -> None:
         super().__init__()
@@ -71,8 +73,11 @@ class ThreeNetModel(EffectModel):
     """
 
     shares_compounds = True  # its networks are CompoundNets
+    net_e1: CompoundNet
+    net_e2: CompoundNet
+    net_e3: CompoundNet
 
-    def make_net(self, out_dim: int) -> nn.Module:  # pragma: no cover - subclasses define it
+    def make_net(self, out_dim: int) -> CompoundNet:  # pragma: no cover - subclasses define it
         raise NotImplementedError
 
     def stopping_groups(self) -> dict[str, tuple[str, ...]]:
@@ -92,7 +97,7 @@ class ThreeNetModel(EffectModel):
         e3 = scatter(e3_rows, rows.query, dim=0, dim_size=rows.num_queries, reduce="mean")
         return self.net_e2(x, new, batch, rows), e3
 
-    def forward(self, batch: Batch, rows: QueryRows | None = None) -> Prediction:
+    def forward(self, batch: Batch, *, rows: QueryRows | None = None) -> Prediction:
         x, new = self.normed(batch)
         rows = query_rows(batch) if rows is None else rows
         e2, e3 = self.e2_e3(x, new, batch, rows)

@@ -20,10 +20,11 @@ def reliability(p: np.ndarray, y: np.ndarray, bins: int = 10) -> dict:
     for b in range(bins):
         m = idx == b
         n = int(m.sum())
-        row = {"lo": b / bins, "hi": (b + 1) / bins, "n": n,
-               "p_mean": float(p[m].mean()) if n else None, "rate": float(y[m].mean()) if n else None}
-        if n:
-            ece += n / len(p) * abs(row["p_mean"] - row["rate"])
+        p_mean = float(p[m].mean()) if n else None
+        rate = float(y[m].mean()) if n else None
+        row = {"lo": b / bins, "hi": (b + 1) / bins, "n": n, "p_mean": p_mean, "rate": rate}
+        if p_mean is not None and rate is not None:  # (n > 0)
+            ece += n / len(p) * abs(p_mean - rate)
         rows.append(row)
     return {"ece": float(ece), "brier": float(((p - y) ** 2).mean()), "n": int(len(p)), "bins": rows}
 

@@ -13,14 +13,17 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import torch
 from torch import nn
 
-from mogan_sym.models.base import Prediction
+from mogan_sym.models.base import EffectModel, Prediction
 from mogan_sym.models.checkpoint import ModelError, load_model
 from mogan_sym.models.fused import FusedEnsemble, fusable
+from mogan_sym.models.mogan import Mogan
 from mogan_sym.models.noise import NOISE_FILE, attach_heads
 from mogan_sym.models.prefix import query_rows
 
@@ -31,7 +34,7 @@ class Ensemble(nn.Module):
     """The mean of ``members`` (E1, E2, hit logits, collapse probability) with the members' E1
     spread (``Prediction.e1_std``, dm, widened by ``e1_scale``) and a calibrated collapse logit."""
 
-    def __init__(self, members: list[nn.Module], platt: tuple[float, float] = (1.0, 0.0), e1_scale: float = 1.0) -> None:
+    def __init__(self, members: Sequence[EffectModel], platt: tuple[float, float] = (1.0, 0.0), e1_scale: float = 1.0) -> None:
         super().__init__()
         self.members = nn.ModuleList(members)
         self.name = members[0].name
@@ -51,7 +54,7 @@ class Ensemble(nn.Module):
             return None
         version = tuple(t._version for t in self._weights)
         if self._fused is None or self._fused[0] != version:
-            self._fused = (version, FusedEnsemble(list(self.members)))
+            self._fused = (version, FusedEnsemble(self._mogans()))
         return self._fused[1]
 
     def compound_offsets(self, batch, known: torch.Tensor | None = None) -> torch.Tensor:
@@ -59,7 +62,11 @@ class Ensemble(nn.Module):
         fused = self.fused()
         if fused is not None:
             return fused.compound_offsets(batch, known)
-        return torch.stack([m.compound_offsets(batch, known) for m in self.members], dim=1)
+        return torch.stack([m.compound_offsets(batch, known) for m in self._mogans()], dim=1)
+
+    def _mogans(self) -> list[Mogan]:
+        """The members where they are MOGANs: those that fuse, and those with compound offsets (rise and geo)."""
+        return cast("list[Mogan]", list(self.members))
 
     def raw(self, batch, offsets: torch.Tensor | None = None) -> list[Prediction]:
         kw = {"rows": query_rows(batch)} if self.shares_compounds else {}  # computed once for all members
@@ -82,8 +89,8 @@ class Ensemble(nn.Module):
         else:
             preds = self.raw(batch, offsets)
             e1, e2, hit, e3 = (torch.stack([getattr(p, f) for p in preds]) for f in ("e1", "e2", "hit", "e3"))
-            noise = None if preds[0].e1_noise is None else torch.stack([p.e1_noise for p in preds])
-            place = None if preds[0].place is None else torch.stack([p.place for p in preds], dim=1)
+            noise = _stacked([p.e1_noise for p in preds])
+            place = _stacked([p.place for p in preds], dim=1)
         p3 = torch.sigmoid(e3).mean(0).clamp(1e-6, 1 - 1e-6)
         a, b = self.platt
         return Prediction(e1.mean(0), e2.mean(0), hit.mean(0), a * torch.logit(p3) + b,
@@ -104,6 +111,11 @@ class Ensemble(nn.Module):
 
     def parameter_count(self) -> int:
         return sum(p.numel() for p in self.parameters())
+
+
+def _stacked(ts: list[torch.Tensor | None], dim: int = 0) -> torch.Tensor | None:
+    """The members' tensors stacked, or None where the first has none (members are alike: all or none have one)."""
+    return None if ts[0] is None else torch.stack([t for t in ts if t is not None], dim=dim)
 
 
 def noise_path(model_path: str | Path) -> Path:

@@ -43,7 +43,7 @@ def encode_objects(ae: AutoEncoder, crops: np.ndarray, depth: np.ndarray) -> np.
     return np.concatenate([z, np.asarray(depth, dtype=np.float32).reshape(len(z), 2)], axis=1).astype(np.float32)
 
 
-def with_actions(obj: np.ndarray, action_idx: Sequence[int], actions: Sequence[Action]) -> np.ndarray:
+def with_actions(obj: np.ndarray, action_idx: Sequence[int] | np.ndarray, actions: Sequence[Action]) -> np.ndarray:
     """Append orientation and one-hot slot to object features, where the mode has them."""
     slots, flips = action_layout(actions)
     if len(slots) == 1 and not flips:
@@ -65,7 +65,7 @@ def compound_offsets_from_boxes(boxes: np.ndarray) -> np.ndarray:
 
 
 def make_graph(nodes: np.ndarray, new: np.ndarray, rule: str, boxes: np.ndarray | None = None,
-               **targets: np.ndarray) -> Data:
+               **targets: np.ndarray | torch.Tensor) -> Data:
     """One compound sample: node features (k, F), the new object's (F,), edges by ``rule``."""
     k = len(nodes)
     d = Data(x=torch.as_tensor(nodes, dtype=torch.float32),

@@ -16,6 +16,8 @@ inference and its members everywhere else (training, calibration fits, anything 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
 from torch import nn
 from torch.nn import functional as F
@@ -26,14 +28,14 @@ from mogan_sym.models.prefix import QueryRows, graph_layout, prefixes, query_row
 SLOPE = 0.01  # nn.LeakyReLU's default, as every MOGAN layer uses it
 
 
-def fusable(members: list[nn.Module]) -> bool:
+def fusable(members: Sequence[nn.Module]) -> bool:
     """Whether :class:`FusedEnsemble` computes exactly what ``members`` compute one by one."""
     first = members[0]
     return all(type(m) is Mogan and m.config == first.config for m in members) and (
         first.e1_mode in ("geo", "rise") and all(m.noise is None for m in members))
 
 
-def _stack(layers: list[nn.Module], out: int | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+def _stack(layers: Sequence[nn.Linear], out: int | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """(G, in, out) weights and (G, 1, out) biases of G linear layers (torch's or PyG's; zero columns past a
     layer's own out)."""
     width = out or layers[0].weight.shape[0]
@@ -51,6 +53,11 @@ def _linears(seq: nn.Sequential) -> list[nn.Linear]:
     return [m for m in seq if isinstance(m, nn.Linear)]
 
 
+def _embedding(net: GraphEffectNet) -> nn.Sequential:
+    assert net.embed is not None  # fused members share one configuration: all embed, or none
+    return net.embed
+
+
 class StackedEncoders(nn.Module):
     """G ``GraphEffectNet`` encoders (embedding, GCN layers, mean and max pooling) as one."""
 
@@ -58,7 +65,7 @@ class StackedEncoders(nn.Module):
         super().__init__()
         self.embed = None
         if nets[0].embed is not None:
-            self.embed = [_stack([_linears(n.embed)[i] for n in nets]) for i in range(2)]
+            self.embed = [_stack([_linears(_embedding(n))[i] for n in nets]) for i in range(2)]
         self.convs = []
         for j in range(2 + len(nets[0].more)):
             convs = [(n.conv1, n.conv2, *n.more)[j] for n in nets]
@@ -125,6 +132,7 @@ class FusedEnsemble(nn.Module):
         self.k = len(members)
         self.mode = members[0].e1_mode
         self.x_mean, self.x_std = members[0].x_mean, members[0].x_std
+        self._norm: list[tuple[torch.Tensor, torch.Tensor]] | None
         if any(not torch.equal(m.x_mean, self.x_mean) or not torch.equal(m.x_std, self.x_std) for m in members):
             self._norm = [(m.x_mean, m.x_std) for m in members]  # members normalise on their own statistics
         else:

@@ -40,6 +40,8 @@ def compound_edges(k: int, rule: str = "chain:prev", boxes: np.ndarray | None = 
     links: list[tuple[int, int]] = []  # (later, earlier)
     if pairs == "chain":
         links = [(j, j - 1) for j in range(1, k)]
+    elif boxes is None:  # one object at most (checked above): no pair to link
+        links = []
     elif pairs == "alg1":
         links = [(j, j - 1) for j in range(1, k) if boxes_touch(boxes[j], boxes[j - 1])]
     else:

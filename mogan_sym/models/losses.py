@@ -44,5 +44,5 @@ def effect_loss(p: Prediction, batch, regression: str = "l1") -> tuple[torch.Ten
         "hit": F.binary_cross_entropy_with_logits(hit, th),
         "e3": F.binary_cross_entropy_with_logits(p.e3, batch.e3),
     }
-    total = sum(parts.values())
+    total = parts["e1"] + parts["e2"] + parts["hit"] + parts["e3"]
     return total, {k: float(v.detach()) for k, v in parts.items()}

@@ -3,17 +3,19 @@ padded) in place of the graph layers; the same decoder as MOGAN (the paper's abl
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
 from torch import nn
 from torch_geometric.data import Batch
 from torch_geometric.utils import to_dense_batch
 
-from mogan_sym.models.base import CompoundNet, ThreeNetModel, mlp
+from mogan_sym.models.base import CompoundNet, Prediction, ThreeNetModel, mlp
 from mogan_sym.models.prefix import QueryRows
 
 
 class FlatEffectNet(CompoundNet):
-    def __init__(self, feat_dim: int, out_dim: int, hidden: int, decoder: tuple[int, int], max_nodes: int) -> None:
+    def __init__(self, feat_dim: int, out_dim: int, hidden: int, decoder: Sequence[int], max_nodes: int) -> None:
         super().__init__()
         self.max_nodes = max_nodes
         self.compound = mlp([feat_dim * max_nodes, 2 * hidden])
@@ -34,10 +36,10 @@ class Moffan(ThreeNetModel):
         self.hidden, self.decoder, self.max_nodes = hidden, tuple(decoder), max_nodes
         self.build()
 
-    def make_net(self, out_dim: int) -> nn.Module:
+    def make_net(self, out_dim: int) -> FlatEffectNet:
         return FlatEffectNet(self.feat_dim, out_dim, self.hidden, self.decoder, self.max_nodes)
 
-    def forward(self, batch: Batch, rows: QueryRows | None = None):
+    def forward(self, batch: Batch, *, rows: QueryRows | None = None) -> Prediction:
         if int(torch.bincount(batch.batch).max()) > self.max_nodes:
             raise ValueError(f"MOFFAN takes compounds of at most {self.max_nodes} objects")
-        return super().forward(batch, rows)
+        return super().forward(batch, rows=rows)

@@ -27,6 +27,9 @@ are not built here: ``scripts/compare_models.py`` compares the variants that are
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
 import torch
 from torch import nn
 from torch_geometric.data import Batch
@@ -36,6 +39,9 @@ from torch_geometric.nn.conv.gcn_conv import gcn_norm
 from mogan_sym.models.base import CompoundNet, Prediction, ThreeNetModel, mlp
 from mogan_sym.models.features import DM
 from mogan_sym.models.prefix import GraphBatch, QueryRows, graph_layout, prefixes, query_rows, rollout, telescope
+
+if TYPE_CHECKING:
+    from mogan_sym.models.noise import PlaceNoise
 
 E1_MODES = ("node", "rise", "geo")
 
@@ -58,7 +64,9 @@ class GraphEffectNet(CompoundNet):
     ``per_graph`` answers once per graph, from its last node (the rise), instead of per node.
     """
 
-    def __init__(self, feat_dim: int, out_dim: int, hidden: int, decoder: tuple[int, int], conv=GCNConv,
+    decoder: nn.Sequential
+
+    def __init__(self, feat_dim: int, out_dim: int, hidden: int, decoder: Sequence[int], conv=GCNConv,
                  layers: int = 2, embed: bool = True, per_graph: bool = False, extra: int = 0) -> None:
         super().__init__()
         self.per_graph = per_graph
@@ -90,6 +98,9 @@ class Mogan(ThreeNetModel):
 
     name = "mogan"
     conv = GCNConv
+    net_e1: GraphEffectNet
+    net_e2: GraphEffectNet
+    net_e3: GraphEffectNet
 
     def __init__(self, feat_dim: int, hidden: int = 32, decoder: tuple[int, int] = (96, 48), layers: int = 2,
                  embed: bool = True, e1: str = "node", depth_col: int = 4, camera: float = 1.0) -> None:
@@ -99,12 +110,12 @@ class Mogan(ThreeNetModel):
                          depth_col=depth_col, **({"camera": camera} if e1 == "geo" else {}))
         self.depth_col, self.camera = depth_col, camera
         self.hidden, self.decoder = hidden, tuple(decoder)
-        self.opts = {"layers": layers, "embed": embed}
+        self.opts: dict[str, Any] = {"layers": layers, "embed": embed}
         self.e1_mode = e1
         self.build()
-        self.noise: nn.Module | None = None  # a fitted noise head (models/noise.py), attached when loaded
+        self.noise: PlaceNoise | None = None  # a fitted noise head (models/noise.py), attached when loaded
 
-    def make_net(self, out_dim: int) -> nn.Module:
+    def make_net(self, out_dim: int) -> GraphEffectNet:
         return GraphEffectNet(self.feat_dim, out_dim, self.hidden, self.decoder, type(self).conv,
                               extra=2 if self.e1_mode == "geo" else 0, **self.opts)
 
@@ -141,13 +152,13 @@ class Mogan(ThreeNetModel):
         c = self.depth_col
         return (self.camera - (x[first, c] * self.x_std[c] + self.x_mean[c])) * DM
 
-    def forward(self, batch: Batch, offsets: torch.Tensor | None = None, rows: QueryRows | None = None) -> Prediction:
+    def forward(self, batch: Batch, offsets: torch.Tensor | None = None, *, rows: QueryRows | None = None) -> Prediction:
         """Effects of each query's new object (one per graph, or ``batch.query_graph``'s); ``offsets``
         (rise and geo modes: :meth:`compound_offsets` of the batch's compounds, (N, 2)) skips
         recomputing the prefixes or the rollout; ``rows``: the batch's :func:`query_rows` (an
         ensemble's members share them)."""
         if self.e1_mode == "node":
-            return super().forward(batch, rows)
+            return super().forward(batch, rows=rows)
         rows = query_rows(batch) if rows is None else rows
         if self.e1_mode == "geo":
             return self._forward_geo(batch, offsets, rows)

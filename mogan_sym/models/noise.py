@@ -21,7 +21,9 @@ The heads of an ensemble live in ``<folder>/ensemble/noise.pt`` with a card ``no
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import torch
 from torch import nn
@@ -30,6 +32,9 @@ from torch_geometric.loader import DataLoader
 
 from mogan_sym.models.base import mlp
 from mogan_sym.models.prefix import query_rows
+
+if TYPE_CHECKING:
+    from mogan_sym.models.mogan import Mogan
 
 NOISE_FILE = "noise.pt"
 MIN_SCALE = 1e-3  # dm: a floor under the predicted Laplace scale (0.1 mm)
@@ -60,7 +65,7 @@ def laplace_nll(scale: torch.Tensor, residual: torch.Tensor, beta: float = 0.0) 
 
 
 @torch.no_grad()
-def place_residuals(member: nn.Module, graphs: list, batch_size: int = 512) -> tuple[torch.Tensor, torch.Tensor]:
+def place_residuals(member: Mogan, graphs: list, batch_size: int = 512) -> tuple[torch.Tensor, torch.Tensor]:
     """(decoder input rows (P, W), place residuals (P, 2) dm) of a geo ``member`` over the placements
     of ``graphs`` that stood, each on the measured geometry before it (``geo``)."""
     if getattr(member, "e1_mode", None) != "geo":
@@ -113,6 +118,7 @@ def fit_noise(inputs: torch.Tensor, residuals: torch.Tensor, val: tuple[torch.Te
         if v < best:
             best, best_epoch = v, epoch
             best_state = {k: t.clone() for k, t in head.state_dict().items()}
+    assert best_state is not None, "no epoch gave a finite validation loss"
     head.load_state_dict(best_state)
     head.eval()
     const = residuals.abs().mean(0).clamp_min(MIN_SCALE)
@@ -125,7 +131,7 @@ def save_heads(path: str | Path, heads: list[PlaceNoise], members: list[str]) ->
                                               for h in heads]}, path)
 
 
-def attach_heads(path: str | Path, members: list[nn.Module], names: list[str]) -> bool:
+def attach_heads(path: str | Path, members: Sequence[nn.Module], names: list[str]) -> bool:
     """Give each member its head from ``path`` (``member.noise``); False when there is no file.
     The file must name the same members in the same order."""
     path = Path(path)

@@ -146,6 +146,7 @@ def rollout(step: Callable[[GraphBatch, torch.Tensor], torch.Tensor], x: torch.T
 
     def force(where: torch.Tensor) -> None:
         if seen is not None:
+            assert known is not None  # seen is known's mask
             m = seen[where]
             b, t = known[where[m], 0], known[where[m], 1]
             bottom[where[m]], top[where[m]] = (b, t) if members is None else (b[:, None], t[:, None])

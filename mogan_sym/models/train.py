@@ -57,6 +57,7 @@ def train_model(train: list, val: list, feat_dim: int, cfg: TrainConfig = TrainC
     model = make_model(cfg.model, feat_dim, **model_config)
     model.set_stats(*_stats(train))
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched: torch.optim.lr_scheduler.LRScheduler
     if cfg.schedule == "cosine":
         sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.max_epochs)
     else:
@@ -68,7 +69,7 @@ def train_model(train: list, val: list, feat_dim: int, cfg: TrainConfig = TrainC
     groups = model.stopping_groups()
     best = {g: float("inf") for g in groups}
     best_epoch = {g: 0 for g in groups}
-    best_state = {g: {} for g in groups}
+    best_state: dict[str, dict[str, torch.Tensor]] = {g: {} for g in groups}
     start = time.perf_counter()
     epoch_times = []
     bar = tqdm(range(1, cfg.max_epochs + 1), desc=f"train {cfg.model}", disable=not progress)

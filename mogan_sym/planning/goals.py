@@ -45,6 +45,12 @@ class Objective:
         """Standard deviations between the mean and the optimised bound (0: the mean)."""
         return NormalDist().inv_cdf(self.confidence) if self.confidence else 0.0
 
+    @property
+    def aim(self) -> float:
+        """The value a target or closest objective aims at (``parse_objective`` gives each one)."""
+        assert self.value is not None, f"a {self.sense} objective without a value"
+        return self.value
+
     def measure(self, s: State) -> float | None:
         """The quantity's value on ``s`` (None: no objective, or not measurable on ``s``)."""
         if self.quantity is None or not self.quantity.defined(s):
@@ -64,9 +70,9 @@ class Objective:
         if self.sense == "minimize":
             return -(v + doubt)
         if self.sense == "closest":  # the nearer the better, however near
-            return -(abs(v - self.value) + doubt)
+            return -(abs(v - self.aim) + doubt)
         # every plan within the tolerance is as good; outside, the miss is what counts
-        return -max(0.0, abs(v - self.value) + doubt - self.tolerance)
+        return -max(0.0, abs(v - self.aim) + doubt - self.tolerance)
 
     def bound(self, s: State, reach: Reach) -> float:
         if self.quantity is None:
@@ -76,13 +82,14 @@ class Objective:
             return hi
         if self.sense == "minimize":
             return -lo
-        miss = max(0.0, lo - self.value, self.value - hi)
+        miss = max(0.0, lo - self.aim, self.aim - hi)
         return -miss if self.sense == "closest" else -max(0.0, miss - self.tolerance)
 
     def met(self, s: State) -> bool:
         if self.sense != "target":
             return True
-        return abs(self.quantity.value(s) - self.value) <= self.tolerance + 1e-9
+        assert self.quantity is not None, "a target objective without a quantity"
+        return abs(self.quantity.value(s) - self.aim) <= self.tolerance + 1e-9
 
     def promise_kept(self, predicted: float | None, measured: float | None) -> bool | None:
         """Whether a measured value is the one the plan promised, within the tolerance (None:
@@ -102,8 +109,8 @@ class Objective:
         if self.sense == "minimize":
             return measured <= optimum + tol
         if self.sense == "closest":
-            return abs(measured - self.value) <= abs(optimum - self.value) + tol
-        return abs(measured - self.value) <= max(abs(optimum - self.value), self.tolerance) + tol
+            return abs(measured - self.aim) <= abs(optimum - self.aim) + tol
+        return abs(measured - self.aim) <= max(abs(optimum - self.aim), self.tolerance) + tol
 
     def describe(self) -> str:
         if self.quantity is None:
@@ -179,6 +186,7 @@ class QuantityRange(Constraint):
     """``{quantity: NAME, min: A, max: B}``: the quantity's value within [A, B]."""
 
     name = "range"
+    params: RangeParams
 
     def __init__(self, params: RangeParams, quantity: Quantity) -> None:
         self.params = params
@@ -222,6 +230,7 @@ class Bridge(Constraint):
 
     name = "bridge"
     Params = BridgeParams
+    params: BridgeParams
 
     def check(self) -> list[tuple[str, str]]:
         p = self.params
@@ -277,6 +286,7 @@ class ObjectParams(BaseModel):
 
 class _OneObject(Constraint):
     Params = ObjectParams
+    params: ObjectParams
     shorthand = "object"
 
     def check(self) -> list[tuple[str, str]]:
@@ -341,6 +351,7 @@ class On(Constraint):
 
     name = "on"
     Params = OnParams
+    params: OnParams
 
     def check(self) -> list[tuple[str, str]]:
         p = self.params
@@ -428,6 +439,7 @@ class Order(Constraint):
 
     name = "order"
     Params = OrderParams
+    params: OrderParams
 
     def check(self) -> list[tuple[str, str]]:
         o = self.params.objects

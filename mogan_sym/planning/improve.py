@@ -117,6 +117,7 @@ class Replayer:
                 pre = p[:depth]
                 if pre not in self.cache:
                     parent = self.cache[p[:depth - 1]]
+                    assert parent is not None  # an alive plan's shorter prefixes were not cut
                     need.setdefault(pre, Query(parent, *p[depth - 1]))
             if need:
                 outs = self.oracle.predict(list(need.values()))
@@ -154,6 +155,7 @@ def improve(plan: State, root: State, goal: Goal, oracle: Oracle, actions: Seque
         if choice.chosen is current:
             stats.local_optimum = True
             break
+        assert choice.chosen is not None  # ``plan`` was offered
         current = choice.chosen
         stats.improved += 1
     stats.predictions = replay.predictions

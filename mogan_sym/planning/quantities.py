@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import ClassVar, Protocol, TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
@@ -145,7 +145,14 @@ class Quantity:
 QUANTITIES: dict[str, type[Quantity]] = {}
 
 
-def register_class(registry: dict, cls: type, what: str) -> None:
+class _Named(Protocol):
+    name: ClassVar[str]
+
+
+_N = TypeVar("_N", bound=_Named)
+
+
+def register_class(registry: dict[str, type[_N]], cls: type[_N], what: str) -> None:
     """Register ``cls`` under its name; the same class again (a plugin loaded twice) is a no-op."""
     if not cls.name:
         raise ValueError(f"a {what} class needs a name (class attribute `name`)")
@@ -184,6 +191,7 @@ class Height(Quantity):
 
     name = "height"
     Params = OneParams
+    params: OneParams
 
     def check(self) -> list[tuple[str, str]]:
         return unknown_names((self.params.of,), self.task, "of") if self.params.of else []
@@ -293,6 +301,7 @@ def _opaque(task: TaskInfo, names) -> list[bool]:
 class _OfObjects(Quantity):
     unit = "objects"
     Params = OfParams
+    params: OfParams
 
     def check(self) -> list[tuple[str, str]]:
         return unknown_names(self.params.of or (), self.task, "of")
@@ -382,6 +391,7 @@ class Distance(Quantity):
 
     name = "distance"
     Params = PairParams
+    params: PairParams
 
     def check(self) -> list[tuple[str, str]]:
         a, b = self.params.between

@@ -218,7 +218,7 @@ class _Search:
         # would spend the budget on one level of the tree
         self.width = p.budget.width if p.oracle.width is None else min(p.budget.width, p.oracle.width)
         self.chunk = p.oracle.chunk  # ... and in how many queries at a time
-        self.graph = nx.DiGraph()
+        self.graph: nx.DiGraph[int] = nx.DiGraph()
         self.ids: dict[tuple, int] = {p.root.key: 0}
         self.labels = {a: str(a) for a in p.actions}
         self.plans = {0: ""}

@@ -46,7 +46,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from mogan_sym.actions import Action, Orientation, action_grid
 from mogan_sym.errors import MoganError
 from mogan_sym.inventory import DEFAULT_INVENTORY, Inventory, extend_inventory, load_inventory
-from mogan_sym.planning.goals import CONSTRAINTS, Constraint, Goal, Objective, QuantityRange, RangeParams
+from mogan_sym.planning.goals import CONSTRAINTS, Constraint, Goal, Objective, QuantityRange, RangeParams, Sense
 from mogan_sym.planning.plugins import load_plugin
 from mogan_sym.planning.quantities import QUANTITIES, Quantity, Size, TaskInfo
 from mogan_sym.planning.search import Budget
@@ -187,7 +187,7 @@ def _quantity(where: str, key: str, name: str, params: dict, info: TaskInfo, als
 def parse_objective(where: str, spec: ObjectiveSpec | None, info: TaskInfo) -> Objective:
     if spec is None:
         return Objective("satisfy")
-    senses = [s for s in ("maximize", "minimize", "target", "closest") if getattr(spec, s) is not None]
+    senses: list[Sense] = [s for s in ("maximize", "minimize", "target", "closest") if getattr(spec, s) is not None]
     if len(senses) != 1:
         raise SpecError(where, "objective: give exactly one of maximize, minimize, target, closest")
     sense = senses[0]
@@ -310,9 +310,9 @@ def task_from_dict(raw: Any, where: str, base: Path = Path("."), inventory: Inve
     mode_slots = inventory.slots(spec.mode)
     slot_names = [s.name for s in mode_slots]
     chosen = spec.actions.slots or slot_names
-    for i, s in enumerate(chosen):
-        if s not in slot_names:
-            raise SpecError(where, f"actions.slots[{i}]: unknown slot {s!r} in mode {spec.mode} "
+    for i, slot in enumerate(chosen):
+        if slot not in slot_names:
+            raise SpecError(where, f"actions.slots[{i}]: unknown slot {slot!r} in mode {spec.mode} "
                                    f"(known: {', '.join(slot_names)})")
     slots = tuple(s for s in mode_slots if s.name in chosen)
     orientations = tuple(spec.actions.orientations or inventory.mode(spec.mode).orientations)

@@ -212,6 +212,7 @@ def _climb(task: Task, oracle: Oracle, budget: Budget, dive: SearchResult, info:
     time was asked for (``refine_seconds``, the spec's ``improve_seconds``) and some is left, by the search from the
     climbed plan after it (which may prove it optimal). By default the climb alone: after a dive of 10-12 objects
     a second of the search rarely changes the plan (module docstring)."""
+    assert dive.state is not None  # climbed only from a dive that found a plan
     better, how = improve(dive.state, task.root(), task.goal, oracle, task.actions, task.info.identity, seconds)
     info["local"] = asdict(how)
     result = dive
@@ -228,6 +229,7 @@ def _climb(task: Task, oracle: Oracle, budget: Budget, dive: SearchResult, info:
         for f in ("expanded", "generated", "oracle_calls", "merged", "cut_collapse", "cut_risk", "pruned_bound",
                   "pruned_constraint", "finished_rejected", "oracle_seconds"):
             setattr(result.stats, f, getattr(result.stats, f) + getattr(dive.stats, f))
+        assert result.state is not None  # the climbed plan was the search's incumbent
         mark_chosen(result.graph, graft(result.graph, result.state, {a: str(a) for a in task.actions}))
     return result
 

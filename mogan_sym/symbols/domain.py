@@ -31,6 +31,7 @@ import unified_planning.model as upm
 from unified_planning.shortcuts import And, BoolType, Int, MinimizeActionCosts, Not, Or, UserType
 
 from mogan_sym.actions import Action, Orientation
+from mogan_sym.planning.goals import First, In, Last, On, Order
 from mogan_sym.symbols.effects import GRID, Abstraction, Summary
 
 
@@ -182,14 +183,14 @@ class _Domain:
         self.started = fluent("started")
         self.needs_pairs: list[tuple[str, str]] = []
         for c in goal.constraints:
-            if type(c).name == "first":
+            if isinstance(c, First):
                 self.needs_pairs += [(n, c.params.object) for n in task.objects if n != c.params.object]
-            elif type(c).name == "order":
+            elif isinstance(c, Order):
                 self.needs_pairs += list(zip(c.params.objects[1:], c.params.objects))
-        self.closing = [c.params.object for c in goal.constraints if type(c).name == "last"]
+        self.closing = [c.params.object for c in goal.constraints if isinstance(c, Last)]
         self.closed = fluent("closed") if self.closing else None
-        self.on = fluent("on", o=obj_t, u=obj_t) if any(type(c).name == "on" for c in goal.constraints) else None
-        self.inside = (fluent("inside", o=obj_t, u=obj_t) if any(type(c).name == "in" for c in goal.constraints)
+        self.on = fluent("on", o=obj_t, u=obj_t) if any(isinstance(c, On) for c in goal.constraints) else None
+        self.inside = (fluent("inside", o=obj_t, u=obj_t) if any(isinstance(c, In) for c in goal.constraints)
                        else None)
         self.bridged = fluent("bridged") if bridge else None
         self.spanning = fluent("spanning", o=obj_t) if bridge else None
@@ -255,10 +256,12 @@ class _Domain:
         self._place(op, act, o, ctx, pre, eff)
         here = self.slots[slot]
         if leveled:
+            assert self.lvl is not None  # a leveled placement is a leg's: the task has a bridge
             la, lb = act.parameter("la"), act.parameter("lb")
             pre += [self.add(self.leg_steps(s.rise))(la, lb), self.lvl(here, la)]
             eff += [(self.lvl(here, la), False), (self.lvl(here, lb), True)]
         if risk_steps:
+            assert self.rk is not None  # risk steps are counted only with the risk counter
             ra, rb = act.parameter("ra"), act.parameter("rb")
             pre += [self.rk(ra), self.radd(risk_steps)(ra, rb)]
             eff += [(self.rk(ra), False), (self.rk(rb), True)]
@@ -307,15 +310,18 @@ class _Domain:
             pre.append(empty(here))
             eff += [(empty(here), False), (surface(here, o), True)]
             if bridge is not None and self.leg_steps(s.rise) and slot in bridge.params.legs:
+                assert self.lvl is not None  # a bridge has the lvl fluent
                 eff += [(self.lvl(here, self.levels[0]), False),
                         (self.lvl(here, self.levels[min(self.leg_steps(s.rise), self.n_levels - 1)]), True)]
         elif op.kind == "bare":
             pre += [surface(here, ctx[0]), hollow(here)]
             if bridge is not None and slot == bridge.params.top:
+                assert self.spanning is not None  # a bridge has the spanning fluent
                 pre.append(Not(self.spanning(ctx[0])))
             eff += ([(surface(here, ctx[0]), False), (surface(here, o), True)] if s.rises
                     else [(hollow(here), False), (inner(here, o), True)])
         elif op.kind == "over":  # onto the span: its legs' surfaces and the span in the context
+            assert bridge is not None and self.bridged is not None  # spans are discovered only for a bridge
             leg0, leg1 = (self.slots[x] for x in bridge.params.legs)
             pre += [surface(leg0, ctx[0]), surface(leg1, ctx[1]), surface(here, ctx[2]), hollow(here), self.bridged()]
             eff += ([(surface(here, ctx[2]), False), (surface(here, o), True)] if s.rises
@@ -325,6 +331,9 @@ class _Domain:
             eff += ([(surface(here, ctx[0]), False), (surface(here, o), True), (inner(here, ctx[1]), False),
                      (hollow(here), True)] if s.rises else [(inner(here, ctx[1]), False), (inner(here, o), True)])
         else:  # span
+            assert bridge is not None  # spans are discovered only for a bridge, which has these fluents:
+            assert self.lvl is not None and self.capped is not None
+            assert self.bridged is not None and self.spanning is not None
             leg0, leg1 = (self.slots[x] for x in bridge.params.legs)
             la = act.parameter("la")
             capped = self.capped
@@ -339,7 +348,7 @@ class _Domain:
             p.set_initial_value(self.waiting(self.objs[n]), True)
         for c in self.cnt:
             p.set_initial_value(c(self.levels[0]), True)
-        if self.lvl is not None:
+        if self.lvl is not None and self.bridge is not None:  # the lvl fluent exists exactly with a bridge
             for leg in self.bridge.params.legs:
                 p.set_initial_value(self.lvl(self.slots[leg], self.levels[0]), True)
         if self.rk is not None:
@@ -355,20 +364,21 @@ class _Domain:
                 p.add_goal(placed(o_))
         p.add_goal(self.started())
         for c in self.goal.constraints:
-            name = type(c).name
-            if name in ("first", "last"):
+            if isinstance(c, First | Last):
                 p.add_goal(placed(objs[c.params.object]))
-            elif name == "order":
+            elif isinstance(c, Order):
                 p.add_goal(And(*(placed(objs[x]) for x in c.params.objects)))
-            elif name == "on":
+            elif isinstance(c, On):
+                assert self.on is not None  # made for every task with an on constraint
                 p.add_goal(self.on(objs[c.params.object], objs[c.params.support]))
-            elif name == "in":
+            elif isinstance(c, In):
+                assert self.inside is not None  # made for every task with an in constraint
                 p.add_goal(self.inside(objs[c.params.object], objs[c.params.container]))
         if self.bridged is not None:
             p.add_goal(self.bridged())
-        for f, c in zip(self.cnt, self.ab.counters):
-            lo = 0 if c.lo is None else max(0, c.lo)
-            hi = self.n_levels - 1 if c.hi is None else min(self.n_levels - 1, c.hi)
+        for f, counter in zip(self.cnt, self.ab.counters):
+            lo = 0 if counter.lo is None else max(0, counter.lo)
+            hi = self.n_levels - 1 if counter.hi is None else min(self.n_levels - 1, counter.hi)
             if hi < lo:  # no level meets the range: the problem is unsolvable, as it is
                 p.add_goal(Not(self.started()))
             else:

@@ -162,10 +162,12 @@ def goal_counters(task: Task) -> tuple[list[Counter], Bridge | None, list[str]]:
             left.append(c.describe())
     obj = goal.objective
     if obj.sense == "target":
-        if _additive(obj.quantity) and task.mode == "linear":
-            u = _unit(obj.quantity)
-            counters.append(Counter(obj.quantity, u, int(-(-round((obj.value - obj.tolerance) / u, 6) // 1)),
-                                    int(round((obj.value + obj.tolerance) / u, 6) // 1), obj.describe()))
+        target = obj.quantity
+        assert target is not None, "a target objective without a quantity"
+        if _additive(target) and task.mode == "linear":
+            u = _unit(target)
+            counters.append(Counter(target, u, int(-(-round((obj.aim - obj.tolerance) / u, 6) // 1)),
+                                    int(round((obj.aim + obj.tolerance) / u, 6) // 1), obj.describe()))
         else:
             left.append(obj.describe())
     return counters, bridge, left
@@ -233,8 +235,10 @@ class _Asker:
         self.goal = task.goal
         self.identity = task.info.identity
         obj = self.goal.objective
-        self.additive = obj.quantity is not None and obj.sense in ("maximize", "minimize") and _additive(obj.quantity)
-        self.ounit = _unit(obj.quantity) if self.additive else None
+        q = obj.quantity
+        # the objective's quantity where each placement's gain in it is a symbol (an additive maximum or minimum)
+        self.gained = q if q is not None and obj.sense in ("maximize", "minimize") and _additive(q) else None
+        self.ounit = _unit(self.gained) if self.gained is not None else None
         self.root = task.root()
         self.wants_in = any(type(c).name == "in" for c in self.goal.constraints)  # else summaries as without it
         self.cache: dict[tuple, Summary] = {}
@@ -243,7 +247,7 @@ class _Asker:
     def key(self, steps: Sequence[Step], name: str, action: Action) -> tuple:
         return tuple((self.identity[n], a) for n, a in steps) + ((self.identity[name], action),)
 
-    def ask(self, kind: str, contexts: list[tuple[Step, ...]], places) -> list[Record]:
+    def ask(self, kind: str, contexts: Sequence[tuple[Step, ...]], places) -> list[Record]:
         """Summaries of every (context, object, action) asked, one oracle query per new key."""
         asks, new = [], []
         for steps in contexts:
@@ -283,16 +287,17 @@ class _Asker:
         inside = (tuple(j for j in range(before.size) if pr.inserted(after, after.size - 1, j))
                   if self.wants_in else ())
         deltas = tuple(round((_value(c.quantity, after) - _value(c.quantity, before)) / c.unit) for c in self.counters)
-        obj = self.goal.objective
-        gain = (round((_value(obj.quantity, after) - _value(obj.quantity, before)) / self.ounit)
-                if self.additive else 0)
+        g, unit = self.gained, self.ounit
+        gain = round((_value(g, after) - _value(g, before)) / unit) if g is not None and unit is not None else 0
         return Summary(code, int(rise), deltas, int(gain), rests, round(-100 * math.log(max(1e-6, 1.0 - p))), inside)
 
     def _across(self, before: State, after: State, box, p: float) -> tuple[str, int, tuple[int, ...]]:
         """A span's code, rise over the legs' level, and rests: it holds only resting across both legs."""
-        legs = [before.slot_top(s) for s in self.bridge.params.legs]
+        bridge = self.bridge
+        assert bridge is not None  # spans are asked only of a task with a bridge
+        legs = [before.slot_top(s) for s in bridge.params.legs]
         level = sum(legs) / 2
-        tol = self.bridge.params.tolerance  # the bridge predicate's own test of resting across
+        tol = bridge.params.tolerance  # the bridge predicate's own test of resting across
         across = all(pr.resting_on(after, after.size - 1, j, tol) for j in range(before.size))
         collapsed = after.collapsed or p >= self.goal.max_risk or not across
         rise = max(0, round((box[5] - level) / GRID))
