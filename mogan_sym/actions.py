@@ -9,7 +9,8 @@ in a mode's action list, which is what the dataset stores.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, fields
+from dataclasses import Field, dataclass, fields
+from typing import Any, ClassVar
 
 
 class Orientation(str, enum.Enum):  # noqa: UP042 (str() of a member is its name; specs and cards store .value)
@@ -28,6 +29,8 @@ class _CachedHash:
     """A frozen dataclass whose hash (of its fields, as the generated one) is computed once: search
     keys hash actions very often. Each class sets ``__hash__ = _CachedHash.__hash__`` (a frozen
     dataclass would generate its own). The cache is not pickled: string hashes differ between processes."""
+
+    __dataclass_fields__: ClassVar[dict[str, Field[Any]]]  # each subclass is a dataclass
 
     def __hash__(self) -> int:
         h = self.__dict__.get("_hash")

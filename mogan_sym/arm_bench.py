@@ -128,6 +128,7 @@ def _run_case(inv: Inventory, case: tuple, seed: int, attach: bool) -> dict:
         pl = ex.step(scene, test, action, top, boxes)
         seconds, cpu = time.perf_counter() - t1, time.process_time() - c1
         look, look_cpu = t1 - t0, c1 - c0
+    assert pl.arm is not None  # an arm step's placement carries its record
     new = pl.after.states[-1]
     moved = max((float(np.linalg.norm(a.position - b.position)) for a, b in zip(pl.before.states, pl.after.states)),
                 default=0.0)
@@ -204,8 +205,7 @@ def identify(inv: Inventory, scenes: int, objects: int, first_seed: int, latent_
     t0 = time.process_time()
     for k in range(scenes):
         names = [str(n) for n in rng.choice(pool, size=objects, replace=False)]
-        kw = {} if latent_scale is None else {"latent_scale": latent_scale}
-        ex = ArmExecutor(inv, names, **kw)
+        ex = ArmExecutor(inv, names) if latent_scale is None else ArmExecutor(inv, names, latent_scale=latent_scale)
         with Scene(inv, names, seed=first_seed + k, park=False, spawn_yaw_deg=SPAWN_YAW) as scene:
             with scene.sealed():
                 seen = ex.observe(scene.look())

@@ -101,6 +101,7 @@ def catalogue(inventory: Inventory, specs: Sequence[str]) -> dict[str, Reference
     cam = inventory.camera
     with Scene(inventory, names, seed=0) as scene:
         frame = scene.render()
+        assert frame.mask is not None  # the simulator's render carries its mask
         masks = {n: frame.mask == uid for uid, n in frame.labels.items()}
     crops = [crop_one(frame, masks[n], cam.crop_window, cam.crop_size) for n in names]
     z = latents(np.stack([c.image for c in crops]))

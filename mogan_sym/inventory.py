@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -610,7 +611,7 @@ def _digest(data: InventoryFile) -> str:
     return hashlib.sha256(data.model_dump_json(exclude={"arm", "families"}).encode()).hexdigest()
 
 
-_OBJECT = TypeAdapter(ObjectSpec)
+_OBJECT: TypeAdapter[ObjectSpec] = TypeAdapter(ObjectSpec)
 
 
 def extend_inventory(inv: Inventory, objects: list, where: str, key: str = "define") -> Inventory:
@@ -652,7 +653,9 @@ def family_spans(spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec | dic
     """The family parameters of an object spec (or spec dict), those its kind's family ranges, and its depth
     (which every family ties to the width: square footprints)."""
     d = spec if isinstance(spec, dict) else spec.model_dump()
-    fam = {"pole": PoleFamily, "ring": RingFamily, "cup": CupFamily, "ball": BallFamily, "cube": CubeFamily}[d["kind"]]
+    families: dict[str, type[_FamilyBase]] = {"pole": PoleFamily, "ring": RingFamily, "cup": CupFamily,
+                                              "ball": BallFamily, "cube": CubeFamily}
+    fam = families[d["kind"]]
     out = {}
     for key in (*fam.model_fields, "depth"):
         if key == "colour":
@@ -660,12 +663,13 @@ def family_spans(spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec | dic
         v = d.get(key)
         if v is None and key in ("lateral_friction", "rolling_friction", "spinning_friction"):
             continue
+        assert v is not None, f"{key}: every object spec has its kind's sizes"
         out[key] = float(v)
     return out
 
 
 def outside_family(spec: PoleSpec | RingSpec | CupSpec | BallSpec | CubeSpec | dict,
-                   ranges: dict[str, tuple[float, float] | list[float]]) -> list[tuple[str, float, tuple[float, float]]]:
+                   ranges: Mapping[str, tuple[float, float] | list[float]]) -> list[tuple[str, float, tuple[float, float]]]:
     """(parameter, value, (low, high)) for every family parameter of ``spec`` outside ``ranges``
     (a friction the family does not set counts as the physics default, and is outside a set one)."""
     out = []

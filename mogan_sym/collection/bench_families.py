@@ -13,7 +13,7 @@ from mogan_sym.inventory import Inventory
 
 
 def draw_cost(inventory: Inventory, mode: str = "linear", episodes: int = 60, seed: int = 5,
-              shares: Sequence[float] = (1.0, 0.5, 0.0), policy: str = "random") -> dict[str, dict[str, float]]:
+              shares: Sequence[float] = (1.0, 0.5, 0.0), policy: str = "random") -> dict[str, dict[str, float | None]]:
     """{share: {points, cpu_s, points_per_cpu_s, cpu_vs_inventory}} over episodes 1..``episodes`` of ``seed``."""
     run_episode(inventory, mode, seed, 0, policy)  # imports and first-use costs out of the figures
     acc = {s: [0, 0.0] for s in shares}

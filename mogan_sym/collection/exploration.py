@@ -29,9 +29,11 @@ across even legs stands while one across uneven legs falls.
 from __future__ import annotations
 
 import os
+from collections.abc import Generator
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from tqdm import tqdm
@@ -53,7 +55,7 @@ from mogan_sym.data.format import (
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import DEFAULT_INVENTORY, Inventory, load_inventory
 from mogan_sym.perception import crop_objects, segment_by_mask
-from mogan_sym.world import Scene
+from mogan_sym.world import Placement, Scene
 
 CHUNK_EPISODES = 8
 POLICIES = ("random", "legs", "undo", "steer", "deep")
@@ -80,7 +82,8 @@ def _order(inventory: Inventory, mode: str, chosen: list[str], policy: str, epis
     return list(zip(legs, [int(a) for a in leg_actions])) + list(zip(rest, picks[2:]))
 
 
-def _undo_steps(scene: Scene, names: list[str], n_actions: int, rng: np.random.Generator):
+def _undo_steps(scene: Scene, names: list[str], n_actions: int,
+                rng: np.random.Generator) -> Generator[tuple[str, int], Placement, None]:
     """Policy ``undo``: (object, action index) tries; ``send(placement)`` reports each outcome.
 
     At every step the objects left are tried in a fresh random order: a try that collapses is
@@ -138,14 +141,18 @@ def run_episode(inventory: Inventory, mode: str, seed: int, episode: int, policy
             objects["obj_spec"] = np.stack([spec_row(s) for s in specs])
         placed_actions: dict[str, int] = {}  # by name: policy deep undoes placements that stood
         # all are generators: undo's, steer's and deep's are told each outcome, the fixed order ignores it
+        steps: Generator[tuple[str, int], Placement, None]
         if policy == "steer":
+            assert steer_model is not None, "policy steer needs steer_model"
             steps = steer_steps(scene, chosen, inventory, mode, frame, segments, steer_model, rng)
         elif policy == "undo":
             steps = _undo_steps(scene, chosen, len(actions), rng)
         elif policy == "deep":
             steps = backtracking(scene, chosen, len(actions), rng, max_tries=DEEP_TRIES)
         else:
-            steps = (s for s in _order(inventory, mode, chosen, policy, episode, rng))
+            # a generator expression takes whatever is sent to it and ignores it (typeshed says None only)
+            steps = cast("Generator[tuple[str, int], Placement, None]",
+                         (s for s in _order(inventory, mode, chosen, policy, episode, rng)))
         pl = None
         while True:
             try:

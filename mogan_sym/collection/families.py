@@ -50,7 +50,8 @@ def replace_with_members(inventory: Inventory, names: Sequence[str], draws: Draw
     """(the inventory with the drawn objects, the scene's names): each of ``names`` kept with probability
     ``draws.inventory_share``, else replaced in place by a member of its kind's family (kinds without a
     family are kept)."""
-    out, specs = [], []
+    out: list[str] = []
+    specs: list[dict] = []
     for name in names:
         kind = inventory.instance(name).kind
         if inventory.families.of(kind) is None or rng.random() < draws.inventory_share:
@@ -84,7 +85,8 @@ def novel_object_set(inventory: Inventory, mode: str, size: int, seed: int, inde
     rng = np.random.default_rng(np.random.SeedSequence([seed, size, index], spawn_key=(FAMILY_STREAM,)))
     names = [pool[i] for i in sorted(rng.choice(len(pool), size=size, replace=False))]
     must = int(rng.integers(size))  # the one object replaced whatever the share says
-    drawn, out = [], []
+    drawn: list[dict] = []
+    out: list[str] = []
     kinds = inventory.families
     for j, name in enumerate(names):
         kind = inventory.instance(name).kind

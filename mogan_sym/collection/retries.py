@@ -7,11 +7,11 @@ from collections.abc import Generator, Iterable
 
 import numpy as np
 
-from mogan_sym.world import Scene
+from mogan_sym.world import Placement, Scene
 
 
 def first_standing(scene: Scene, tries: Iterable[tuple[str, int]]
-                   ) -> Generator[tuple[str, int], object, tuple[str, int, object] | None]:
+                   ) -> Generator[tuple[str, int], Placement, tuple[str, int, Placement] | None]:
     """Yield (object, action index) tries, each told its placement by ``send``; a try that collapses
     is undone (the scene restored to before it) and the next is tried. Returns the first try that
     stood with its placement, or None when none did. ``tries`` may be lazy: it is drawn one at a time."""
@@ -32,7 +32,7 @@ DEEP_WIDTH = 4  # objects tried at one level of policy ``deep`` before it backs 
 
 
 def backtracking(scene: Scene, names: Iterable[str], n_actions: int, rng: np.random.Generator,
-                 max_tries: int = DEEP_TRIES, width: int = DEEP_WIDTH) -> Generator[tuple[str, int], object, None]:
+                 max_tries: int = DEEP_TRIES, width: int = DEEP_WIDTH) -> Generator[tuple[str, int], Placement, None]:
     """Policy ``deep``: a depth-first search over placements in the scene, told each outcome by ``send``.
 
     At every level the objects left are tried in a fresh random order, each with an action drawn

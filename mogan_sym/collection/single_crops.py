@@ -5,7 +5,9 @@ both orientations, photographed by the scene's camera and cropped by the shared 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
@@ -47,4 +49,5 @@ def collect_single_crops(inventory: Inventory, scenes: int = 60, seed: int = 0, 
 def save_single_crops(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(path, **arrays)
+    named: Mapping[str, Any] = arrays  # numpy's stub: **arrays might name its allow_pickle
+    np.savez_compressed(path, **named)

@@ -19,7 +19,7 @@ the backend.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +36,7 @@ from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.state import State
 from mogan_sym.verify import measured_child
-from mogan_sym.world import Scene
+from mogan_sym.world import Placement, Scene
 
 STEER_SHARE = 0.5  # the share of steps whose tries the model orders
 
@@ -90,7 +90,7 @@ def two_step_risk(oracle: LearnedOracle, state: State, tries: Sequence[tuple[str
 
 def steer_steps(scene: Scene, names: list[str], inventory: Inventory, mode: str, frame: DepthFrame,
                 segments: dict[str, np.ndarray], model_path: str | Path,
-                rng: np.random.Generator) -> Iterator[tuple[str, int]]:
+                rng: np.random.Generator) -> Generator[tuple[str, int], Placement, None]:
     """(object, action index) tries; ``send(placement)`` reports each outcome (as ``undo``)."""
     actions = inventory.actions(mode)
     kinds = {n: inventory.instance(n).spec.name for n in names}

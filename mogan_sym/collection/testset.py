@@ -23,6 +23,7 @@ collection resumes and a finished one is checked by its manifest.
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,7 +32,7 @@ import numpy as np
 from mogan_sym.collection.exploration import CHUNK_EPISODES, collect
 from mogan_sym.collection.families import Draws
 from mogan_sym.data import load_dataset
-from mogan_sym.data.format import Dataset
+from mogan_sym.data.format import DataPoint, Dataset
 from mogan_sym.errors import DatasetError
 
 DEFAULT_TEST = Path("data/test")
@@ -102,7 +103,7 @@ def size_rule(mode: str, part: str, k: int) -> bool:
     return k >= TALL if part in TALL_PARTS else k < TALL
 
 
-def placement_keys(ds: Dataset):
+def placement_keys(ds: Dataset) -> Iterator[tuple[tuple[int, int], DataPoint]]:
     """(key, point) for every point in order; key = (episode, index of the point in its episode): the same
     placement in a repeat of the episode has the same key."""
     count: dict[int, int] = defaultdict(int)
@@ -111,7 +112,7 @@ def placement_keys(ds: Dataset):
         count[p.episode] += 1
 
 
-def _points_by_key(ds: Dataset) -> dict[tuple, object]:
+def _points_by_key(ds: Dataset) -> dict[tuple[int, int], DataPoint]:
     return dict(placement_keys(ds))
 
 

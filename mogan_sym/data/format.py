@@ -62,9 +62,10 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -152,7 +153,8 @@ def _fsync_write(path: Path, write) -> None:
 
 def write_chunk(path: Path, arrays: dict[str, np.ndarray]) -> str:
     """Write a chunk atomically; returns the sha256 of the file's bytes."""
-    _fsync_write(path, lambda f: np.savez_compressed(f, **arrays))
+    named: Mapping[str, Any] = arrays  # numpy's stub: **arrays might name its allow_pickle
+    _fsync_write(path, lambda f: np.savez_compressed(f, **named))
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
@@ -209,6 +211,8 @@ class Dataset:
         r0, r1 = int(ch["pt_row"][p]), int(ch["pt_row"][p + 1])
         objs = ch["cp_obj"][r0:r1] + o0
         new = int(ch["pt_new"][p]) + o0
+        kinds, new_kind = ((tuple(str(k) for k in ch["obj_kind"][objs]), str(ch["obj_kind"][new]))
+                           if "obj_kind" in ch else ((), ""))  # (DataPoint's defaults: a folder without kinds)
         return DataPoint(
             episode=int(ch["ep_id"][e]), k=int(ch["pt_k"][p]),
             names=tuple(str(n) for n in ch["obj_name"][objs]), new=str(ch["obj_name"][new]),
@@ -218,8 +222,7 @@ class Dataset:
             pos=ch["cp_pos"][r0:r1], quat=ch["cp_quat"][r0:r1], aabb=ch["cp_aabb"][r0:r1],
             aabb_after=ch["cp_aabb_after"][r0:r1], new_aabb=ch["pt_new_aabb"][p],
             e1=ch["e1"][r0:r1], e2=ch["e2"][r0:r1], e2_hit=ch["e2_hit"][r0:r1], e3=bool(ch["pt_e3"][p]),
-            **({"kinds": tuple(str(k) for k in ch["obj_kind"][objs]), "new_kind": str(ch["obj_kind"][new])}
-               if "obj_kind" in ch else {}),
+            kinds=kinds, new_kind=new_kind,
         )
 
     def object_arrays(self) -> dict[str, np.ndarray]:

@@ -40,11 +40,11 @@ def bilevel_row(raw: dict, where: str) -> dict | None:
     if r.state is None:
         return None
     v = execute(task, r.state, seed=task.verify_seeds[0])
-    obj = task.goal.objective
+    predicted = task.goal.objective.measure(r.state)
     return {"seconds": round(r.stats.seconds, 3),
             "status": r.status, "level": (r.planner or {}).get("level"),
             "proposals": (r.planner or {}).get("proposals"), "placed": r.state.size,
-            "predicted": round(obj.measure(r.state), 4), "measured": None if v.value is None else round(v.value, 4),
+            "predicted": None if predicted is None else round(predicted, 4), "measured": None if v.value is None else round(v.value, 4),
             "verified": bool(v.success), "goal_met": bool(v.goal_met), "promise_kept": bool(v.promise_kept)}
 
 
@@ -84,6 +84,7 @@ def judged(row: dict, best: dict, task) -> dict:
     if m is None:  # nothing measurable: it collapsed
         out["meets_best"] = False
         return out
-    out["gap"] = round(gap(task, m, b), 4)
+    g = gap(task, m, b)
+    out["gap"] = None if g is None else round(g, 4)
     out["meets_best"] = bool(row["verified"]) and bool(task.goal.objective.optimal(m, b))
     return out

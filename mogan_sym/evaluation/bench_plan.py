@@ -16,6 +16,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -35,7 +36,7 @@ def bench_task(quantity: str, size: int, sets: int, seed: int) -> dict:
     inv = load_inventory()
     pool = [i.name for i in inv.instances(inv.mode("linear").set)]
     rng = random.Random(f"{quantity}-{size}-{seed}")
-    rows = []
+    rows: list[dict[str, Any]] = []
     for _ in range(sets):
         objects = rng.sample(pool, size)
         task = task_from_dict({"objects": objects, "objective": {"maximize": quantity}}, f"bench:{quantity}:{size}")

@@ -76,8 +76,8 @@ def _distinct(planned: list[Planned]) -> tuple[list[Planned], dict[int, int]]:
 def _execute(distinct: list[Planned], run: ArmVsDrop) -> tuple[list[Runs], list[Runs], float]:
     """Each distinct plan dropped under seeds A and B and executed by arm under A (with the wall seconds
     the arm's jobs took on ``run.workers`` processes)."""
-    drops = [Job(p.spec, p.steps, (SEED_A, SEED_B)) for p in distinct]
-    arms = [Job(p.spec, p.steps, (SEED_A,), None, run.budget_seconds, ARM, p.boxes) for p in distinct]
+    drops = [Job(p.spec, p.found_steps(), (SEED_A, SEED_B)) for p in distinct]
+    arms = [Job(p.spec, p.found_steps(), (SEED_A,), None, run.budget_seconds, ARM, p.boxes) for p in distinct]
     bar = tqdm(total=len(drops), desc="drop, seeds A and B", unit="plan")
     dropped = run_jobs(drops, run.workers, bar)
     bar.close()
@@ -103,7 +103,9 @@ def run_arm_vs_drop(run: ArmVsDrop) -> dict:
     dropped, armed, arm_wall = _execute(distinct, run)
     # rows: each model by drop (seed A) and by arm (seed A)
     rows = [f"{m}-drop" for m in run.models] + [f"{m}-arm" for m in run.models]
-    items, states, arm_of = [], {}, {}
+    items: list[Planned] = []
+    states: dict[int, tuple] = {}
+    arm_of: dict[int, Runs] = {}
     for how in ("drop", "arm"):
         for i, p in enumerate(planned):
             k = len(items)
@@ -149,7 +151,7 @@ def _failures(plans: list[dict], m: str, planned, armed, of) -> dict:
     rows = {(_key(p), p["model"]): p for p in plans}
     lost: dict[str, int] = {}
     gained = 0
-    examples = []
+    examples: list[dict] = []
     for p in plans:
         if p["model"] != f"{m}-drop":
             continue

@@ -201,7 +201,7 @@ def reference(task: Task, candidates: Iterable[Judged]) -> float | None:
         return max(meds)
     if sense == "minimize":
         return min(meds)
-    value = task.goal.objective.value
+    value = task.goal.objective.aim
     return min(meds, key=lambda v: abs(v - value))
 
 
@@ -223,7 +223,7 @@ def succeeds(task: Task, j: Judged, ref: float | None, tol: float) -> bool:
         return med >= ref - tol - 1e-9
     if sense == "minimize":
         return med <= ref + tol + 1e-9
-    value = task.goal.objective.value
+    value = task.goal.objective.aim
     return abs(med - value) <= abs(ref - value) + tol + 1e-9
 
 

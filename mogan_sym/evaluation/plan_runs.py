@@ -114,6 +114,11 @@ class Planned:
     reference_only: bool = False  # a candidate of the best-found reference, not a reported row
     predicted: State | None = field(default=None, repr=False)  # the planner's plan with its prediction
 
+    def found_steps(self) -> tuple[tuple[str, str], ...]:
+        """``steps`` of an item that has a plan (callers leave out those without)."""
+        assert self.steps is not None, f"{self.model} found no plan for {self.key}"
+        return self.steps
+
     @property
     def boxes(self) -> tuple[tuple[float, ...], ...] | None:
         """The plan's predicted boxes, which an arm releases over (None: a fixed order, no prediction)."""
@@ -346,7 +351,8 @@ def _arm_row(r: Runs | None) -> dict:
 def count_one_draw(planned, runs, run: PlanRun, optima, arm_of: dict[int, Runs]) -> tuple[dict, list[dict]]:
     """The one-draw protocol's cells and plan rows: each plan's first execution against the set's
     best three-draw median (``optima``: the budgeted optimum where the sets are not enumerated)."""
-    results = {m: {t: defaultdict(lambda: _cell(ONE_DRAW)) for t in TASKS} for m in run.models}
+    results: dict[str, dict[str, defaultdict[int, dict]]] = {
+        m: {t: defaultdict(lambda: _cell(ONE_DRAW)) for t in TASKS} for m in run.models}
     plans = []
     tasks: dict[tuple, Task] = {}
     for i, item in enumerate(planned):
@@ -392,7 +398,8 @@ def count_one_draw(planned, runs, run: PlanRun, optima, arm_of: dict[int, Runs])
 def count_robust(planned, runs, run: PlanRun, tables, arm_of: dict[int, Runs]) -> tuple[dict, list[dict]]:
     """The robust protocol's cells and plan rows: each plan's draws against the best majority median
     (the sets' enumerated orders under the same draws, ``tables``; else every plan's)."""
-    results = {m: {t: defaultdict(lambda: _cell(ROBUST)) for t in TASKS} for m in run.models}
+    results: dict[str, dict[str, defaultdict[int, dict]]] = {
+        m: {t: defaultdict(lambda: _cell(ROBUST)) for t in TASKS} for m in run.models}
     judged_of: dict[int, dr.Judged] = {}
     tasks: dict[tuple, Task] = {}
     for i, item in enumerate(planned):

@@ -65,6 +65,7 @@ def score(model_path: str | Path, tg: TestGraphs, ensemble: bool = True) -> dict
     graphs, pairs = tg.graphs(meta["edges"])
     err = node_errors(net, graphs)
     table = table_from(err)
+    assert tg.on_floor is not None  # (graphs sets it)
     like = tg.on_floor[err.graph] & ~err.collapsed  # the nodes the floor is measured on
     for k, row in table.items():
         row["floor_dm"] = tg.floor.get(k, {}).get("floor_dm")

@@ -188,7 +188,7 @@ def _dropped(run: RealWorldRun, tables: dict, planned: list[Planned]) -> dict[in
                 out[i] = found
                 continue
         missing.append(i)
-    done = run_jobs([Job(planned[i].spec, planned[i].steps, run.seeds) for i in missing], run.workers)
+    done = run_jobs([Job(planned[i].spec, planned[i].found_steps(), run.seeds) for i in missing], run.workers)
     out.update({i: r.states for i, r in zip(missing, done)})
     return out
 

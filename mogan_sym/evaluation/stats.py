@@ -12,8 +12,11 @@ from __future__ import annotations
 from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
 from itertools import combinations
+from typing import TypeVar
 
 from scipy.stats import binomtest
+
+K = TypeVar("K", bound=Hashable)  # a task's key
 
 ALPHA = 0.05  # the significance level the reports state their verdicts at
 
@@ -77,7 +80,7 @@ class Paired:
                 f"(of {self.tasks}); exact McNemar p = {self.p_value:.3g}, {verdict} at {ALPHA:g}")
 
 
-def mcnemar(a: str, b: str, outcomes_a: Mapping[Hashable, bool], outcomes_b: Mapping[Hashable, bool]) -> Paired:
+def mcnemar(a: str, b: str, outcomes_a: Mapping[K, bool], outcomes_b: Mapping[K, bool]) -> Paired:
     """The exact McNemar test of method ``a`` against ``b`` over the tasks both have an outcome for."""
     shared = outcomes_a.keys() & outcomes_b.keys()
     only_a = sum(1 for t in shared if outcomes_a[t] and not outcomes_b[t])
@@ -87,6 +90,6 @@ def mcnemar(a: str, b: str, outcomes_a: Mapping[Hashable, bool], outcomes_b: Map
     return Paired(a, b, len(shared), only_a, only_b, p)
 
 
-def all_pairs(outcomes: Mapping[str, Mapping[Hashable, bool]]) -> list[Paired]:
+def all_pairs(outcomes: Mapping[str, Mapping[K, bool]]) -> list[Paired]:
     """The exact McNemar test of every pair of methods (in the mapping's order) on their shared tasks."""
     return [mcnemar(a, b, outcomes[a], outcomes[b]) for a, b in combinations(outcomes, 2)]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import TypedDict
 
 from mogan_sym.collection.testset import DEFAULT_TEST
 from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
@@ -21,7 +22,16 @@ from mogan_sym.models.paths import LEARNED
 PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
 FOLDER = {"linear": "linear", "bridge": "nonlinear"}
 # CI's gate: the robust protocol with 4 draws on 54 tasks; the threshold is what MOGAN measures there less a margin
-QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "draws": 4, "threshold": 0.88}
+class Quick(TypedDict):
+    sizes: list[int]
+    configs: int
+    seed: int
+    bridges: int
+    draws: int
+    threshold: float  # CI fails below this MOGAN plan success
+
+
+QUICK: Quick = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "draws": 4, "threshold": 0.88}
 
 
 def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:

@@ -8,6 +8,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import Dataset, dataset_inventory
@@ -113,7 +114,7 @@ def train_and_save(data: Folders, model: str, out: str | Path, edges: str = "cha
         b1 = batch1_seconds_per_epoch(net, train)
         info["batch1_seconds_per_epoch"] = b1
         info["speedup_per_epoch_vs_batch1"] = b1 / info["seconds_per_epoch"]
-    card = {
+    card: dict[str, Any] = {
         "data": {**data_record(folders[0], sets[0]),
                  **({"more": [data_record(f, d) for f, d in zip(folders[1:], sets[1:])]} if len(sets) > 1 else {}),
                  "split": {"train": len(train), "val": len(val), "test": len(test)}},

@@ -5,13 +5,14 @@ the per-node records behind the breakdowns (by depth below the top, by kind pair
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch
+from torch import nn
 from torch_geometric.loader import DataLoader
-
-from mogan_sym.models.base import EffectModel
 
 
 @dataclass
@@ -32,8 +33,9 @@ class NodeErrors:
 
 
 @torch.no_grad()
-def node_errors(model: EffectModel, graphs: list, batch_size: int = 256) -> NodeErrors:
-    """Every node's and graph's errors over ``graphs`` (E2 counts 0 where no hit is predicted)."""
+def node_errors(model: nn.Module, graphs: list, batch_size: int = 256) -> NodeErrors:
+    """Every node's and graph's errors over ``graphs`` of an effect model or an ensemble of them (E2 counts 0 where
+    no hit is predicted)."""
     model.eval()
     cols: dict[str, list[np.ndarray]] = defaultdict(list)
     base = 0
@@ -77,7 +79,7 @@ def table_from(err: NodeErrors) -> dict[int, dict[str, float | None]]:
     return out
 
 
-def errors_by_size(model: EffectModel, graphs: list, batch_size: int = 256) -> dict[int, dict[str, float | None]]:
+def errors_by_size(model: nn.Module, graphs: list, batch_size: int = 256) -> dict[int, dict[str, float | None]]:
     """{tower size k: {e1_dm, e2_dm, e3, brier, n}} over ``graphs`` (see :func:`table_from`)."""
     return table_from(node_errors(model, graphs, batch_size))
 
@@ -92,8 +94,8 @@ def by_depth(err: NodeErrors, deepest: int = 6) -> dict[int, dict[str, float]]:
     return out
 
 
-def overall(table: dict[int, dict[str, float]]) -> dict[str, float]:
-    """Point-weighted means over sizes."""
+def overall(table: Mapping[int, Mapping[str, Any]]) -> dict[str, float]:
+    """Point-weighted means over sizes (of :func:`table_from`'s rows: a size's E1, E2 may be None)."""
     n = sum(v["n"] for v in table.values())
     out: dict[str, float] = {}
     for key in ("e1_dm", "e2_dm", "e3", "brier"):

@@ -21,9 +21,10 @@ from mogan_sym.errors import MoganError
 from mogan_sym.inventory import Inventory
 from mogan_sym.models.autoencoder import state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder
-from mogan_sym.models.ensemble import load_effect_model
+from mogan_sym.models.ensemble import Ensemble, load_effect_model
 from mogan_sym.models.features import DM, encode_objects, with_actions
 from mogan_sym.models.graph import compound_edges
+from mogan_sym.models.mogan import Mogan
 from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.prefix import GraphBatch, extend_many
 from mogan_sym.oracles.observe import footprints, object_crops
@@ -123,6 +124,7 @@ class LearnedOracle(Oracle):
             known = None  # open loop: nothing was seen, no per-state work
             if any(any(queries[i].state.seen) for i in idx):
                 known = torch.from_numpy(np.concatenate([_seen_places(queries[i].state) for i in idx]).astype(np.float32))
+            assert isinstance(self.model, Mogan | Ensemble)  # rise and geo models, the ones with compound offsets
             off = self.model.compound_offsets(g, known=known)
             for j, key in enumerate(todo):
                 self._offset_cache[key] = off[first[j]:first[j + 1]]

@@ -18,11 +18,14 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 from scipy import ndimage
 
 from mogan_sym.perception.camera import DepthFrame
+
+K = TypeVar("K", bound=Hashable)  # how a caller names its segments
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 MIN_HEIGHT = 0.004  # pixels lower than this over the table cannot be told from it by depth alone
@@ -122,7 +125,7 @@ def crop_one(frame: DepthFrame, mask: np.ndarray, window: float, size: int, key:
     return ObjectCrop(key, img.astype(np.float32), dmin, dmax, (float(centre[0]), float(centre[1])), int(mask.sum()))
 
 
-def crop_objects(frame: DepthFrame, segments: Mapping[Hashable, np.ndarray], window: float,
-                 size: int = 32) -> dict[Hashable, ObjectCrop]:
+def crop_objects(frame: DepthFrame, segments: Mapping[K, np.ndarray], window: float,
+                 size: int = 32) -> dict[K, ObjectCrop]:
     """The crop of every segment, keyed as ``segments`` is."""
     return {k: crop_one(frame, m, window, size, k) for k, m in segments.items()}

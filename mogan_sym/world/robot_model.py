@@ -31,6 +31,7 @@ from mogan_sym.world.planner import CHECK_STEP, rrt_connect
 IK_TOLERANCE = 2e-4  # m: a solve counts when the TCP lies this close to its target ...
 IK_ANGLE = 0.01  # rad: ... and the tool's orientation this close
 COLLISION_MARGIN = 0.005  # m: configurations nearer than this to an obstacle are in collision
+Joints = Sequence[float] | np.ndarray  # the six arm joint angles (rad)
 REST = (0.0, -1.6, 1.6, -1.5708, -1.5708, 0.0)  # elbow up, tool down: the null space's rest pose
 
 
@@ -47,7 +48,7 @@ def urdf_path(arm: ArmSpec) -> str:
 
 def base_pose(arm: ArmSpec) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
     yaw = math.radians(arm.base_yaw_deg)
-    return tuple(arm.base), (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
+    return arm.base, (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
 
 
 def tool_down(yaw: float) -> tuple[float, float, float, float]:
@@ -104,18 +105,18 @@ class RobotModel:
         self.set(arm.park)
 
     # ---------------------------------------------------------------- kinematics
-    def set(self, q: Sequence[float]) -> None:
+    def set(self, q: Joints) -> None:
         for j, v in zip(ur10.ARM_JOINTS, q):
             self.client.resetJointState(self.uid, j, float(v))
 
-    def tcp(self, q: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def tcp(self, q: Joints | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The TCP's world position and orientation quaternion (at ``q``, else as set)."""
         if q is not None:
             self.set(q)
         s = self.client.getLinkState(self.uid, ur10.TCP_LINK, computeForwardKinematics=1)
         return np.array(s[4]), np.array(s[5])
 
-    def ik(self, position: Sequence[float], yaw: float, seed: Sequence[float] | None = None,
+    def ik(self, position: Sequence[float], yaw: float, seed: Joints | None = None,
            refine: bool = True) -> np.ndarray | None:
         """Joint angles putting the TCP at ``position`` pointing down at ``yaw``, or None.
 
@@ -216,7 +217,7 @@ class RobotModel:
             shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=list(held.half))
             self._held = c.createMultiBody(0, shape, basePosition=(0.0, 0.0, -5.0))
 
-    def collides(self, q: Sequence[float], ignore_table: bool = False, margin: float = COLLISION_MARGIN) -> bool:
+    def collides(self, q: Joints, ignore_table: bool = False, margin: float = COLLISION_MARGIN) -> bool:
         """Whether the arm (and what it holds) at ``q`` comes within ``margin`` of an obstacle."""
         c = self.client
         self.set(q)
@@ -234,13 +235,13 @@ class RobotModel:
                 return True
         return False
 
-    def segment_free(self, q0: Sequence[float], q1: Sequence[float], ignore_table: bool = False) -> bool:
+    def segment_free(self, q0: Joints, q1: Joints, ignore_table: bool = False) -> bool:
         """Whether the straight joint-space line from ``q0`` to ``q1`` stays clear."""
         q0, q1 = np.asarray(q0, float), np.asarray(q1, float)
         n = max(1, int(math.ceil(np.abs(q1 - q0).max() / CHECK_STEP)))
         return not any(self.collides(q0 + (q1 - q0) * (k / n), ignore_table) for k in range(n + 1))
 
-    def connect(self, q0: Sequence[float], q1: Sequence[float], seconds: float = 1.0) -> list[np.ndarray] | None:
+    def connect(self, q0: Joints, q1: Joints, seconds: float = 1.0) -> list[np.ndarray] | None:
         """A collision-free joint path from ``q0`` to ``q1``: the straight line where it is free,
         else OMPL's RRT-Connect (shortened); None when neither finds one."""
         t0 = time.perf_counter()

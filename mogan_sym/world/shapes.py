@@ -96,7 +96,7 @@ def _ring_segments(r_in: float, r_out: float, z0: float, z1: float, n: int, tape
             "box",
             (wall / 2 * math.cos(phi), half_len, slant / 2),
             (r_mid * math.cos(theta), r_mid * math.sin(theta), z0 + h / 2),
-            tuple(float(v) for v in q),
+            (float(q[0]), float(q[1]), float(q[2]), float(q[3])),
         ))
     return pieces
 

@@ -14,6 +14,7 @@ the pads close along the tool's y axis.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from mogan_sym.inventory import GripperSpec
@@ -50,7 +51,7 @@ class GripperGeometry:
         return cls(palm_bottom, palm_bottom + g.pad[2], palm_bottom + 2 * g.pad[2])
 
 
-def _xyz(v: tuple[float, float, float]) -> str:
+def _xyz(v: Sequence[float]) -> str:
     return " ".join(f"{x:.6f}" for x in v)
 
 
