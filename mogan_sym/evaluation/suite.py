@@ -175,7 +175,7 @@ def _kept(cache: Path | None, run: PlanRun | BridgeRun) -> dict:
     commit = _commit() if cache is not None else None
     fields = {k: v for k, v in dataclasses.asdict(run).items() if k not in ("workers", "cache")}
     compute = (lambda: run_plans(run)) if isinstance(run, PlanRun) else (lambda: run_bridges(run))
-    if commit is None:
+    if commit is None or cache is None:  # (no cache: no commit asked for)
         return compute()
     return cached(Path(cache).parent / "runs", type(run).__name__, [commit, json.loads(json.dumps(fields, default=str))],
                   compute)

@@ -23,18 +23,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import torch
 from torch import nn
 from torch.nn import functional as F
 from torch_geometric.loader import DataLoader
 
-from mogan_sym.models.base import mlp
+from mogan_sym.models.base import ThreeNetModel, mlp
 from mogan_sym.models.prefix import query_rows
-
-if TYPE_CHECKING:
-    from mogan_sym.models.mogan import Mogan
 
 NOISE_FILE = "noise.pt"
 MIN_SCALE = 1e-3  # dm: a floor under the predicted Laplace scale (0.1 mm)
@@ -65,7 +61,7 @@ def laplace_nll(scale: torch.Tensor, residual: torch.Tensor, beta: float = 0.0) 
 
 
 @torch.no_grad()
-def place_residuals(member: Mogan, graphs: list, batch_size: int = 512) -> tuple[torch.Tensor, torch.Tensor]:
+def place_residuals(member: ThreeNetModel, graphs: list, batch_size: int = 512) -> tuple[torch.Tensor, torch.Tensor]:
     """(decoder input rows (P, W), place residuals (P, 2) dm) of a geo ``member`` over the placements
     of ``graphs`` that stood, each on the measured geometry before it (``geo``)."""
     if getattr(member, "e1_mode", None) != "geo":
