@@ -132,6 +132,7 @@ def run_closed_loop(task: Task, oracle: Oracle | str, seed: int, first: State | 
             measured = measured_child(measured, name, action, pl, kinds)
             vsteps.append(step_of(plan, j, measured, pl.arm))
             if pictures:
+                assert framing is not None  # (the loop runs on a plan, the first one at first)
                 sides.append(scene.render_side(framing))
             # the plan's own prediction of this step, then corrected by what the camera sees
             predicted = belief.child(name, action, plan.boxes[j], plan.e1[j], plan.e2[j], plan.hit[j], False,

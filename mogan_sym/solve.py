@@ -84,7 +84,8 @@ class Report:
         s = r.state
         predicted = None
         if s is not None:
-            predicted = {"value": None if obj.quantity is None else round(obj.measure(s), 4),
+            value = obj.measure(s)  # (None: no objective; a plan's objective is always measurable on it)
+            predicted = {"value": None if value is None else round(value, 4),
                          "height": round(s.height, 4), "risk": round(s.risk, 4),
                          "tops": [round(float(t), 4) for t in s.boxes[:, 5]]}
         verified = None
@@ -125,7 +126,7 @@ def gap(task: Task, measured: float | None, optimum: float | None) -> float | No
         return optimum - measured
     if obj.sense == "minimize":
         return measured - optimum
-    return abs(measured - obj.value)
+    return abs(measured - obj.aim)
 
 
 def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render: str | Path | None = None,
@@ -159,6 +160,7 @@ def solve(task: Task, oracle_kind: str = "learned", verify: bool = True, render:
     if render is not None and first is not None:
         from mogan_sym.reporting.pictures import write_render
 
+        assert first.pictures is not None  # a render asks the verification for its pictures
         report.files += write_render(render, first.pictures, first_plan(report), first.state)
     if report_dir is not None:
         from mogan_sym.reporting.html import write_report
@@ -198,7 +200,9 @@ def _solve_with(task: Task, oracle: Oracle, oracle_kind: str, verify: bool, rend
 
 def first_plan(report: Report) -> State:
     """The plan the first verification executed (the closed loop's final plan, else the search's)."""
-    return report.loops[0].final_plan if report.loops else report.result.state
+    plan = report.loops[0].final_plan if report.loops else report.result.state
+    assert plan is not None  # a verification executed one
+    return plan
 
 
 def simulator_search(task: Task, execution: str = DROP) -> tuple[SearchResult, list[Verification]]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -15,6 +16,9 @@ from mogan_sym.perception.crops import segment_by_mask
 from mogan_sym.planning.spec import Task
 from mogan_sym.planning.state import State
 from mogan_sym.world.scene import Placement, Scene
+
+if TYPE_CHECKING:
+    from mogan_sym.reporting.pictures import Pictures
 
 VISIBLE_PIXELS = 20  # an object showing fewer pixels to the top camera counts as hidden
 
@@ -53,7 +57,7 @@ class Verification:
     visible: int  # placed objects the top camera sees at the end
     state: State = field(repr=False)
     constraints: list[dict] = field(default_factory=list)  # per constraint: holds, measured and predicted value
-    pictures: object = field(default=None, repr=False)  # reporting.pictures.Pictures, when asked for
+    pictures: Pictures | None = field(default=None, repr=False)  # when asked for
     film: list | None = field(default=None, repr=False)  # by arm with pictures: RGB frames of the arm at work
     # closed loop: the promise is the first plan's prediction; the last re-plan's (its steps as observed) beside it
     replanned: float | None = None
@@ -193,6 +197,7 @@ def judge_measured(task: Task, plan: State, measured: State, steps: list[Step], 
     kept = obj.promise_kept(predicted, value)
     met = not violated
     if kept is False and complete:
+        assert obj.quantity is not None  # only an objective's quantity makes a promise
         violated = violated + [f"promise: {obj.quantity.label()} measured {value:.3f}, predicted {predicted:.3f} "
                                f"(tolerance {obj.tolerance:g} {obj.quantity.unit})"]
     checks = []

@@ -114,6 +114,7 @@ def write_report(report: Report, folder: str | Path) -> list[Path]:
 def _steps(report: Report, folder: Path, written: list[Path]) -> list[str]:
     """The plan table, with a side view after each step when the verification took pictures."""
     plan = report.result.state
+    assert plan is not None  # the table is of a plan
     ver = report.verifications[0] if report.verifications else None
     pics = ver.pictures if ver is not None else None
     by_arm = ver is not None and any(st.arm is not None for st in ver.steps)
@@ -121,17 +122,18 @@ def _steps(report: Report, folder: Path, written: list[Path]) -> list[str]:
                 *(["by arm"] if by_arm else []), "side view", head=True)
     rows = []
     for j, (name, action) in enumerate(zip(plan.names, plan.actions)):
-        done = ver is not None and j < len(ver.steps)
-        measured = number(ver.steps[j].measured_top) if done else ("not placed" if ver is not None else "not verified")
-        collapsed = "" if not done else ('<span class="bad">yes</span>' if ver.steps[j].collapsed
-                                         else '<span class="good">no</span>')
+        executed = ver.steps[j] if ver is not None and j < len(ver.steps) else None
+        measured = (number(executed.measured_top) if executed is not None
+                    else ("not placed" if ver is not None else "not verified"))
+        collapsed = "" if executed is None else ('<span class="bad">yes</span>' if executed.collapsed
+                                             else '<span class="good">no</span>')
         img = ""
-        if pics is not None and j < len(pics.sides):
+        if pics is not None and ver is not None and j < len(pics.sides):
             p = folder / f"step_{j + 1}.png"
             side_view(pics.sides[j], plan, ver.state, upto=j + 1).save(p)
             written.append(p)
             img = f'<img src="{p.name}" alt="side view after step {j + 1}" width="420">'
-        arm = [_arm_cell(ver.steps[j].arm if done else None)] if by_arm else []
+        arm = [_arm_cell(executed.arm if executed is not None else None)] if by_arm else []
         rows.append(_row(str(j + 1), html.escape(name), html.escape(str(action)), number(plan.boxes[j, 5]), measured,
                          number(plan.p_steps[j], 2), collapsed, *arm, img))
     out = ["<h2>Plan</h2>", "<table>" + head + "".join(rows) + "</table>"]
@@ -141,7 +143,7 @@ def _steps(report: Report, folder: Path, written: list[Path]) -> list[str]:
         out += ["<h2>The arm at work</h2>", f"<p>noise seed {ver.seed}: the arm picks each object from the table "
                 f"and releases it over the compound ({len(ver.film)} frames)</p>",
                 f'<img src="{p.name}" alt="the arm building the compound">']
-    if pics is not None:
+    if pics is not None and ver is not None:
         p = folder / "top.png"
         top_view(pics.top, ver.state.names).save(p)
         written.append(p)

@@ -76,6 +76,7 @@ def top_view(frame: DepthFrame, names: tuple[str, ...], pad: int = 30, scale: in
     (:func:`top_labels`) inside the picture."""
     masks = {n: m for n, m in segment_by_mask(frame).items() if n in names}
     rgb = frame.rgb
+    assert rgb is not None  # the top camera's render has colour
     r0, c0, r1, c1 = 0, 0, rgb.shape[0], rgb.shape[1]
     if masks:
         rows, cols = np.nonzero(np.any(list(masks.values()), axis=0))

@@ -18,7 +18,7 @@ def best_branches(graph: nx.DiGraph, k: int = 8) -> nx.DiGraph:
         while n is not None and n not in keep:
             keep.add(n)
             n = graph.nodes[n].get("parent")
-    sub = nx.DiGraph()
+    sub: nx.DiGraph[int] = nx.DiGraph()
     for n in keep:
         sub.add_node(n, **graph.nodes[n])
     for n in keep:

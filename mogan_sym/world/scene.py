@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import contextlib
 import time
+from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Callable, Collection, Iterator, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -260,7 +261,7 @@ class Scene:
         return self._bodies[name].shape
 
     @contextlib.contextmanager
-    def sealed(self) -> Iterator["Scene"]:
+    def sealed(self) -> Iterator[Scene]:
         """While inside, the simulator's state cannot be read: poses, snapshots, contacts, the
         segmentation mask and labels raise :class:`SealedError` (the execution path sees the world
         through :meth:`look` only); the arm's own placements still measure, for the judge."""
@@ -336,7 +337,8 @@ class Scene:
                                              lightDirection=(-0.4, -1.0, 1.0))
         labels = {b.uid: n for n, b in self._bodies.items() if b.uid >= 0}
         return SideFrame(np.reshape(np.asarray(rgb, dtype=np.uint8), (h, w, 4))[..., :3].copy(),
-                         np.reshape(np.asarray(seg), (h, w)), labels, tuple(float(v) for v in centre), float(dist),
+                         np.reshape(np.asarray(seg), (h, w)), labels,
+                         (float(centre[0]), float(centre[1]), float(centre[2])), float(dist),
                          float((h / 2) / t))
 
     def touching_table(self, name: str) -> bool:
@@ -428,7 +430,7 @@ class Scene:
         record.steps += more
         return replace(pl, e3=pl.e3 or record.outcome in driver.failed_steps, arm=record)
 
-    def arm_driver(self) -> "ArmDriver":
+    def arm_driver(self) -> ArmDriver:
         """The arm in this scene (built at its park pose the first time it is asked for)."""
         if self._arm is None:
             from mogan_sym.world.arm_scene import ArmDriver
@@ -543,7 +545,7 @@ class Scene:
         except pybullet.error:
             pass
 
-    def __enter__(self) -> "Scene":
+    def __enter__(self) -> Scene:
         return self
 
     def __exit__(self, *exc: object) -> None:
