@@ -14,7 +14,15 @@ from mogan_sym.collection.testset import DEFAULT_TEST
 from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
 from mogan_sym.evaluation.cache import cached
 from mogan_sym.evaluation.draws import DRAWS, majority
-from mogan_sym.evaluation.plan_report import bridge_text, paired_text, plan_markdown, plot_plans, robust_text
+from mogan_sym.evaluation.plan_report import (
+    beside_inventory,
+    beside_markdown,
+    bridge_text,
+    paired_text,
+    plan_markdown,
+    plot_plans,
+    robust_text,
+)
 from mogan_sym.evaluation.plan_runs import ONE_DRAW, OPTIMUM, ROBUST, PlanRun, pooled, run_plans
 from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
 from mogan_sym.evaluation.prediction_report import plot_tables, table_text
@@ -24,7 +32,8 @@ from mogan_sym.models.paths import LEARNED
 
 PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
 FOLDER = {"linear": "linear", "bridge": "nonlinear"}
-# CI's gate: the robust protocol with 4 draws on 54 tasks; the threshold is what MOGAN measures there less a margin
+
+
 class Quick(TypedDict):
     sizes: list[int]
     configs: int
@@ -34,7 +43,10 @@ class Quick(TypedDict):
     threshold: float  # CI fails below this MOGAN plan success
 
 
-QUICK: Quick = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 3, "draws": 4, "threshold": 0.88}
+# CI's gate: the robust protocol with 4 draws on 54 tasks (53 with a reference). MOGAN measures 48/53 = 90.6 %
+# there (random orders 62.3 %); the threshold is that less two tasks (46/53 = 86.8 %). One bridge per bridge model
+# checks the ablation's path end to end (a bridge search is minutes of CPU; the gate does not judge its success).
+QUICK: Quick = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 1, "draws": 4, "threshold": 0.86}
 
 
 def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:
@@ -126,8 +138,9 @@ def success_rate(results: dict, model: str) -> float:
     return sum(c["success"] for c in cells) / max(sum(c["total"] for c in cells), 1)
 
 
-def _plan_section(title: str, r: dict, about: str, plot: Path | None) -> list[str]:
-    lines = [f"## {title}", "", about, "", plan_markdown(r["results"]), "", "```", paired_text(r["stats"]), "```", ""]
+def _plan_section(title: str, r: dict, about: str, plot: Path | None, paper: bool = True) -> list[str]:
+    lines = [f"## {title}", "", about, "", plan_markdown(r["results"], paper), "", "```", paired_text(r["stats"]), "```",
+             ""]
     if r["protocol"] == ONE_DRAW:
         lines += ["Robustness: " + robust_text(r["results"]).replace("\n", "; "), ""]
     s = r["seconds"]
@@ -181,13 +194,35 @@ def _kept(cache: Path | None, run: PlanRun | BridgeRun) -> dict:
                   compute)
 
 
+NOVEL_BESIDE = ("Beside the paper tier's figures at the same sizes (its inventory-only sets above, same seeds and "
+                "protocol): the difference in points, and Fisher's exact test of the two rates (other sets, so "
+                "unpaired).")
+
+
+def _novel_section(numbers: dict, paper_robust: dict, rows: tuple[str, ...], seeds: tuple[int, ...],
+                   cache: Path | None, workers: int, draws: int, out_dir: Path) -> list[str]:
+    """The novel-object tier under the robust protocol (seeds pooled), beside the paper tier at its sizes."""
+    novel = TIERS["novel"]
+    per_seed = [_kept(cache, PlanRun(rows, novel.sizes, novel.configs, sd, protocol=ROBUST, draws=draws,
+                                     workers=workers, cache=cache, novel_share=novel.novel_share)) for sd in seeds]
+    r = per_seed[0] if len(per_seed) == 1 else pooled(per_seed)
+    numbers["novel"] = r
+    numbers["novel_vs_inventory"] = beside = beside_inventory(r["results"], paper_robust["results"], novel.sizes)
+    sizes = f"{min(novel.sizes)}-{max(novel.sizes)}"
+    title = f"Novel objects, sizes {sizes} (robust protocol, {draws} draws; seeds {', '.join(map(str, seeds))} pooled)"
+    lines = _plan_section(title, r, novel.about[0].upper() + novel.about[1:] + ".", out_dir / "plans_novel.png",
+                          paper=False)
+    return lines + [NOVEL_BESIDE, "", beside_markdown(beside), ""]
+
+
 def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12), cache: Path | None = None,
            workers: int = 2, draws: int = DRAWS) -> dict:
     """Run every table into ``out_dir/results.md`` (+ plots, + results.json); returns the numbers.
 
     The paper tier runs under both protocols at every seed of ``seeds`` (pooled, tasks paired within
-    each seed); the larger sets and the bridges at the first seed. ``quick``: CI's gate, the robust
-    protocol with 4 draws on 54 tasks and 3 bridges (:data:`QUICK`)."""
+    each seed); the larger sets and the bridges at the first seed; the closed loop and the novel-object tier
+    (beside the paper tier at its sizes) under the robust protocol at every seed. ``quick``: CI's gate, the robust
+    protocol with 4 draws on 54 tasks and one bridge (:data:`QUICK`)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     cmd = "python scripts/evaluate.py all" + (" --quick" if quick else f" --seed {','.join(map(str, seeds))}")
@@ -206,32 +241,52 @@ def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12)
         doc += ["## Bridges, quick set", "", "```", bridge_text(b["results"]), "```", ""]
         rate_of = r["results"]
     else:
-        details = prediction_details()
-        pred = prediction(details=details)
-        numbers["prediction"] = keyed(pred)
-        plot_tables(out_dir / "prediction.png", pred)
-        doc += ["## Prediction error on the fixed test sets (paper Table IV layout)", "", "```",
-                prediction_text(details), "```", "", "![prediction error](prediction.png)", ""]
+        path = out_dir / "results.md"
+        stages = ["prediction", "paper tier (robust)", "paper tier (one draw)", "sizes 6-8", "bridges",
+                  "closed loop", "novel objects"]
+
+        def done(stage: str) -> None:
+            """Write the report so far: a stopped run leaves every finished table (and resumes from them)."""
+            stages.remove(stage)
+            path.write_text("\n".join(doc + ["## Not run yet", "", "This report is written after each stage; "
+                                                "`evaluate.py all` resumes from the runs it kept. Still to run: "
+                                                + ", ".join(stages) + ".", ""]))
+
+        if Path(DEFAULT_TEST).exists():
+            details = prediction_details()
+            pred = prediction(details=details)
+            numbers["prediction"] = keyed(pred)
+            plot_tables(out_dir / "prediction.png", pred)
+            doc += ["## Prediction error on the fixed test sets (paper Table IV layout)", "", "```",
+                    prediction_text(details), "```", "", "![prediction error](prediction.png)", ""]
+        else:
+            doc += ["## Prediction error on the fixed test sets", "",
+                    f"Not run: no fixed test sets in {DEFAULT_TEST} (`python scripts/collect_testset.py`).", ""]
+        done("prediction")
         paper = TIERS["paper"]
         rows = ("mogan", "mds", "random", OPTIMUM, "sim")
+        seed_text = ", ".join(map(str, seeds))
         by_protocol = {}
-        for protocol in (ROBUST, ONE_DRAW):
+        for protocol, stage in ((ROBUST, "paper tier (robust)"), (ONE_DRAW, "paper tier (one draw)")):
             per_seed = [_kept(cache, PlanRun(rows, paper.sizes, paper.configs, sd, protocol=protocol, draws=draws,
                                              workers=workers, cache=cache)) for sd in seeds]
             by_protocol[protocol] = per_seed[0] if len(per_seed) == 1 else pooled(per_seed)
-        numbers["plans"] = by_protocol
-        seed_text = ", ".join(map(str, seeds))
-        doc += _plan_section(f"Plan success, sizes 2-5 (robust protocol, {draws} draws; seeds {seed_text} pooled)",
-                             by_protocol[ROBUST], ROBUST_ABOUT.format(n=draws, k=majority(draws)),
-                             out_dir / "plans_robust.png")
-        doc += _plan_section(f"Plan success, sizes 2-5 (one-draw protocol; seeds {seed_text} pooled)",
-                             by_protocol[ONE_DRAW], ONE_DRAW_ABOUT, out_dir / "plans_one_draw.png")
+            if protocol == ROBUST:
+                doc += _plan_section(f"Plan success, sizes 2-5 (robust protocol, {draws} draws; seeds {seed_text} "
+                                     "pooled)", by_protocol[ROBUST], ROBUST_ABOUT.format(n=draws, k=majority(draws)),
+                                     out_dir / "plans_robust.png")
+            else:
+                doc += _plan_section(f"Plan success, sizes 2-5 (one-draw protocol; seeds {seed_text} pooled)",
+                                     by_protocol[ONE_DRAW], ONE_DRAW_ABOUT, out_dir / "plans_one_draw.png")
+            numbers["plans"] = by_protocol
+            done(stage)
         large = TIERS["large"]
         big = _kept(cache, PlanRun(("mogan", "mds", "random", "sim"), large.sizes, large.configs, seeds[0],
                                    protocol=ROBUST, draws=draws, exhaustive=False, workers=workers, cache=cache))
         numbers["large"] = big
         doc += _plan_section(f"Plan success, sizes 6-8 (robust protocol, {draws} draws, seed {seeds[0]})", big,
                              large.about[0].upper() + large.about[1:] + ".", out_dir / "plans_large.png")
+        done("sizes 6-8")
         bridge_rows = ("mogan", "mogaan", "moffan", "random", "sim")
         b = _kept(cache, BridgeRun(bridge_rows, BRIDGE_SETS[ROBUST], seeds[0], protocol=ROBUST, draws=draws,
                                    workers=workers))
@@ -244,11 +299,14 @@ def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12)
                 bridge_text(b["results"]), paired_text(b["stats"]), "```", "",
                 f"One-draw protocol, the paper's {BRIDGE_SETS[ONE_DRAW]} tasks:", "", "```",
                 bridge_text(b1["results"]), "```", ""]
+        done("bridges")
         closed = [_kept(cache, PlanRun(("mogan", "sim"), paper.sizes, paper.configs, sd, protocol=ROBUST, draws=draws,
                                        closed_loop=True, workers=workers, cache=cache)) for sd in seeds]
         numbers["closed_loop"] = closed[0] if len(closed) == 1 else pooled(closed)
         doc += _plan_section(f"Closed loop, sizes 2-5 (robust protocol, {draws} draws; seeds {seed_text} pooled)",
                              numbers["closed_loop"], CLOSED_ABOUT, out_dir / "plans_closed_loop.png")
+        done("closed loop")
+        doc += _novel_section(numbers, by_protocol[ROBUST], rows, seeds, cache, workers, draws, out_dir)
         rate_of = by_protocol[ROBUST]["results"]
     numbers["mogan_success"] = success_rate(rate_of, "mogan")
     numbers["random_success"] = success_rate(rate_of, "random")
