@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -57,11 +58,11 @@ def settings() -> Settings:
 
 
 @contextlib.contextmanager
-def overridden(**changes: object) -> Iterator[Settings]:
+def overridden(**changes: Any) -> Iterator[Settings]:
     """The settings with ``changes`` in force inside the ``with`` block, restored after it."""
     global _current
     before = _current
-    _current = replace(before, **changes)  # type: ignore[arg-type]
+    _current = replace(before, **changes)
     try:
         yield _current
     finally:

@@ -31,7 +31,7 @@ from mogan_sym.oracles.observe import footprints, object_crops
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.perception.crops import segment_by_mask
 from mogan_sym.planning.geometry import Footprint, boxes_from_e1, first_box
-from mogan_sym.planning.oracle import Oracle, Outcome, Query
+from mogan_sym.planning.oracle import Oracle, Outcome, Query, answered
 from mogan_sym.planning.state import State
 
 CHUNK = 8192  # graphs per forward pass
@@ -144,7 +144,7 @@ class LearnedOracle(Oracle):
             idx = deep[start:start + CHUNK]
             for i, o in zip(idx, self._predict([queries[i] for i in idx])):
                 out[i] = o
-        return out  # type: ignore[return-value]
+        return answered(out)
 
     def _predict(self, queries: list[Query]) -> list[Outcome]:
         if self.model.shares_compounds:  # one compound per state: the encoders run once for all its children

@@ -15,7 +15,7 @@ import numpy as np
 
 from mogan_sym.actions import Action
 from mogan_sym.inventory import Inventory
-from mogan_sym.planning.oracle import Oracle, Outcome, Query
+from mogan_sym.planning.oracle import Oracle, Outcome, Query, answered
 from mogan_sym.world.scene import SavedScene, Scene
 
 
@@ -118,7 +118,9 @@ def _start(inventory: Inventory, objects: list[str], seed: int) -> None:
 
 
 def _answer_all(jobs: list[tuple]) -> list[Outcome]:
-    return [_WORKER.answer(*job) for job in jobs]  # type: ignore[union-attr]
+    worker = _WORKER
+    assert worker is not None  # the pool's initializer (_start) made it
+    return [worker.answer(*job) for job in jobs]
 
 
 class ParallelSimOracle(Oracle):
@@ -166,7 +168,7 @@ class ParallelSimOracle(Oracle):
                 child = _path(q.state.names + (q.name,), q.state.actions + (q.action,))
                 self._owner.setdefault(child, w)
                 out[i] = self._known.setdefault(child, o)  # a path answered twice keeps its first answer
-        return out  # type: ignore[return-value]
+        return answered(out)
 
     def close(self) -> None:
         for pool in self.pools:

@@ -39,6 +39,14 @@ class Outcome:
         return self.p_collapse >= 0.5
 
 
+def answered(out: Sequence[Outcome | None]) -> list[Outcome]:
+    """``out``, an oracle's answers filled in out of order, once every query has one."""
+    missing = [i for i, o in enumerate(out) if o is None]
+    if missing:
+        raise RuntimeError(f"queries {missing[:5]} got no answer")
+    return [o for o in out if o is not None]
+
+
 class Oracle(ABC):
     """Anything with a batched ``predict``; ``name`` says which model or simulator it is.
 

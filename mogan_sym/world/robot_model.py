@@ -67,7 +67,8 @@ class Box:
 
     @classmethod
     def of(cls, b: Sequence[float] | np.ndarray) -> Box:
-        return cls(tuple(float(v) for v in b))  # type: ignore[arg-type]
+        x0, y0, z0, x1, y1, z1 = (float(v) for v in b)
+        return cls((x0, y0, z0, x1, y1, z1))
 
 
 @dataclass
