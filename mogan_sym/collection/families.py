@@ -9,8 +9,8 @@ so the rest of an episode (its order, actions, spawn places) is drawn exactly as
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -53,7 +53,8 @@ def replace_with_members(inventory: Inventory, names: Sequence[str], draws: Draw
     """(the inventory with the drawn objects, the scene's names): each of ``names`` kept with probability
     ``draws.inventory_share``, else replaced in place by a member of its kind's family (kinds without a
     family are kept)."""
-    out, specs = [], []
+    out: list[str] = []
+    specs: list[dict] = []
     for name in names:
         kind = inventory.instance(name).kind
         if inventory.families.of(kind) is None or rng.random() < draws.inventory_share:

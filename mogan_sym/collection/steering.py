@@ -19,8 +19,8 @@ the backend.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Generator, Sequence
 from pathlib import Path
-from typing import Iterator, Sequence
 
 import numpy as np
 import torch
@@ -28,15 +28,15 @@ import torch
 from mogan_sym.collection.retries import first_standing
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import Inventory
-from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.checkpoint import load_model
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, member_paths
+from mogan_sym.models.paths import AE_PATH
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.planning.oracle import Query
 from mogan_sym.planning.state import State
 from mogan_sym.verify import measured_child
-from mogan_sym.world import Scene
+from mogan_sym.world import Placement, Scene
 
 STEER_SHARE = 0.5  # the share of steps whose tries the model orders
 
@@ -90,7 +90,7 @@ def two_step_risk(oracle: LearnedOracle, state: State, tries: Sequence[tuple[str
 
 def steer_steps(scene: Scene, names: list[str], inventory: Inventory, mode: str, frame: DepthFrame,
                 segments: dict[str, np.ndarray], model_path: str | Path,
-                rng: np.random.Generator) -> Iterator[tuple[str, int]]:
+                rng: np.random.Generator) -> Generator[tuple[str, int], Placement, None]:
     """(object, action index) tries; ``send(placement)`` reports each outcome (as ``undo``)."""
     actions = inventory.actions(mode)
     kinds = {n: inventory.instance(n).spec.name for n in names}

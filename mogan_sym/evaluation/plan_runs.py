@@ -28,8 +28,19 @@ from mogan_sym.backends import executor
 from mogan_sym.closed_loop import SIM
 from mogan_sym.evaluation import draws as dr
 from mogan_sym.evaluation.executions import Job, Runs, execution_counts, learned_oracle, merged_execution, run_jobs
-from mogan_sym.evaluation.plan_protocol import (ENUM_SEEDS, TASKS, VERIFY_SEEDS, ObjectSet, best_order, judged,
-                                                random_plan, sample_sets, sim_optimum, task_specs, tolerance)
+from mogan_sym.evaluation.plan_protocol import (
+    ENUM_SEEDS,
+    TASKS,
+    VERIFY_SEEDS,
+    ObjectSet,
+    best_order,
+    judged,
+    random_plan,
+    sample_sets,
+    sim_optimum,
+    task_specs,
+    tolerance,
+)
 from mogan_sym.evaluation.stats import all_pairs, wilson
 from mogan_sym.executor import DROP, EXECUTIONS
 from mogan_sym.oracles.executable import executable_oracle
@@ -109,6 +120,11 @@ class Planned:
     extra: dict = field(default_factory=dict)  # planner counts: within_budget, symbolic, proposal_held
     reference_only: bool = False  # a candidate of the best-found reference, not a reported row
     predicted: State | None = field(default=None, repr=False)  # the planner's plan with its prediction
+
+    def found_steps(self) -> tuple[tuple[str, str], ...]:
+        """``steps`` of an item that has a plan (callers leave out those without)."""
+        assert self.steps is not None, f"{self.model} found no plan for {self.key}"
+        return self.steps
 
     @property
     def boxes(self) -> tuple[tuple[float, ...], ...] | None:
@@ -342,7 +358,8 @@ def _arm_row(r: Runs | None) -> dict:
 def count_one_draw(planned, runs, run: PlanRun, optima, arm_of: dict[int, Runs]) -> tuple[dict, list[dict]]:
     """The one-draw protocol's cells and plan rows: each plan's first execution against the set's
     best three-draw median (``optima``: the budgeted optimum where the sets are not enumerated)."""
-    results = {m: {t: defaultdict(lambda: _cell(ONE_DRAW)) for t in TASKS} for m in run.models}
+    results: dict[str, dict[str, defaultdict[int, dict]]] = {
+        m: {t: defaultdict(lambda: _cell(ONE_DRAW)) for t in TASKS} for m in run.models}
     plans = []
     tasks: dict[tuple, Task] = {}
     for i, item in enumerate(planned):
@@ -388,7 +405,8 @@ def count_one_draw(planned, runs, run: PlanRun, optima, arm_of: dict[int, Runs])
 def count_robust(planned, runs, run: PlanRun, tables, arm_of: dict[int, Runs]) -> tuple[dict, list[dict]]:
     """The robust protocol's cells and plan rows: each plan's draws against the best majority median
     (the sets' enumerated orders under the same draws, ``tables``; else every plan's)."""
-    results = {m: {t: defaultdict(lambda: _cell(ROBUST)) for t in TASKS} for m in run.models}
+    results: dict[str, dict[str, defaultdict[int, dict]]] = {
+        m: {t: defaultdict(lambda: _cell(ROBUST)) for t in TASKS} for m in run.models}
     judged_of: dict[int, dr.Judged] = {}
     tasks: dict[tuple, Task] = {}
     for i, item in enumerate(planned):

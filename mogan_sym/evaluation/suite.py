@@ -8,26 +8,45 @@ import json
 import subprocess
 import time
 from pathlib import Path
+from typing import TypedDict
 
-from mogan_sym.models.paths import LEARNED
-from mogan_sym.models.metrics import overall
-from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
 from mogan_sym.collection.testset import DEFAULT_TEST
 from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
 from mogan_sym.evaluation.cache import cached
 from mogan_sym.evaluation.draws import DRAWS, majority
-from mogan_sym.evaluation.plan_report import (beside_inventory, beside_markdown, bridge_text, paired_text, plan_markdown,
-                                              plot_plans, robust_text)
+from mogan_sym.evaluation.plan_report import (
+    beside_inventory,
+    beside_markdown,
+    bridge_text,
+    paired_text,
+    plan_markdown,
+    plot_plans,
+    robust_text,
+)
 from mogan_sym.evaluation.plan_runs import ONE_DRAW, OPTIMUM, ROBUST, PlanRun, pooled, run_plans
-from mogan_sym.evaluation.tiers import BRIDGE_SETS, TIERS
+from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
 from mogan_sym.evaluation.prediction_report import plot_tables, table_text
+from mogan_sym.evaluation.tiers import BRIDGE_SETS, TIERS
+from mogan_sym.models.metrics import overall
+from mogan_sym.models.paths import LEARNED
 
 PANELS = {"linear": ("mogan", "mds"), "bridge": ("mogan", "mogaan", "moffan")}
 FOLDER = {"linear": "linear", "bridge": "nonlinear"}
+
+
+class Quick(TypedDict):
+    sizes: list[int]
+    configs: int
+    seed: int
+    bridges: int
+    draws: int
+    threshold: float  # CI fails below this MOGAN plan success
+
+
 # CI's gate: the robust protocol with 4 draws on 54 tasks (53 with a reference). MOGAN measures 48/53 = 90.6 %
 # there (random orders 62.3 %); the threshold is that less two tasks (46/53 = 86.8 %). One bridge per bridge model
 # checks the ablation's path end to end (a bridge search is minutes of CPU; the gate does not judge its success).
-QUICK = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 1, "draws": 4, "threshold": 0.86}
+QUICK: Quick = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 1, "draws": 4, "threshold": 0.86}
 
 
 def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:
@@ -169,7 +188,7 @@ def _kept(cache: Path | None, run: PlanRun | BridgeRun) -> dict:
     commit = _commit() if cache is not None else None
     fields = {k: v for k, v in dataclasses.asdict(run).items() if k not in ("workers", "cache")}
     compute = (lambda: run_plans(run)) if isinstance(run, PlanRun) else (lambda: run_bridges(run))
-    if commit is None:
+    if commit is None or cache is None:  # (no cache: no commit asked for)
         return compute()
     return cached(Path(cache).parent / "runs", type(run).__name__, [commit, json.loads(json.dumps(fields, default=str))],
                   compute)

@@ -21,16 +21,17 @@ from mogan_sym.errors import MoganError
 from mogan_sym.inventory import Inventory
 from mogan_sym.models.autoencoder import state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder
-from mogan_sym.models.ensemble import load_effect_model
+from mogan_sym.models.ensemble import Ensemble, load_effect_model
 from mogan_sym.models.features import DM, encode_objects, with_actions
 from mogan_sym.models.graph import compound_edges
+from mogan_sym.models.mogan import Mogan
 from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.prefix import GraphBatch, extend_many
 from mogan_sym.oracles.observe import footprints, object_crops
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.perception.crops import segment_by_mask
 from mogan_sym.planning.geometry import Footprint, boxes_from_e1, first_box
-from mogan_sym.planning.oracle import Oracle, Outcome, Query
+from mogan_sym.planning.oracle import Oracle, Outcome, Query, answered
 from mogan_sym.planning.state import State
 
 CHUNK = 8192  # graphs per forward pass
@@ -123,6 +124,7 @@ class LearnedOracle(Oracle):
             known = None  # open loop: nothing was seen, no per-state work
             if any(any(queries[i].state.seen) for i in idx):
                 known = torch.from_numpy(np.concatenate([_seen_places(queries[i].state) for i in idx]).astype(np.float32))
+            assert isinstance(self.model, Mogan | Ensemble)  # rise and geo models, the ones with compound offsets
             off = self.model.compound_offsets(g, known=known)
             for j, key in enumerate(todo):
                 self._offset_cache[key] = off[first[j]:first[j + 1]]
@@ -142,7 +144,7 @@ class LearnedOracle(Oracle):
             idx = deep[start:start + CHUNK]
             for i, o in zip(idx, self._predict([queries[i] for i in idx])):
                 out[i] = o
-        return out  # type: ignore[return-value]
+        return answered(out)
 
     def _predict(self, queries: list[Query]) -> list[Outcome]:
         if self.model.shares_compounds:  # one compound per state: the encoders run once for all its children
