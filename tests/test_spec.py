@@ -114,3 +114,9 @@ def test_fuzzed_specs_fail_only_with_a_one_line_error(tmp_path_factory, raw):
         assert text.startswith(f"{p}: ") and "\n" not in text
         key = text[len(str(p)) + 2:].split(":")[0].split(".")[0].split("[")[0].split(" ")[0]
         assert key in spec or key == "define" or key in ("objective", "constraints"), text
+
+
+def test_a_quantity_given_as_a_list_is_one_line_naming_the_key():
+    # found by the fuzzer: a list is no key to look up (it raised TypeError: unhashable type)
+    with pytest.raises(SpecError, match=r"constraints\[0\].quantity: a quantity's name \(one of distance, .*\), not \[\]"):
+        task_from_dict({"task": "q", "objects": ["cube", "pole"], "constraints": [{"quantity": []}]}, "q.yaml")

@@ -171,6 +171,8 @@ def model_path(name: str, mode: str, base: Path = Path(".")) -> Path:
 
 
 def _quantity(where: str, key: str, name: str, params: dict, info: TaskInfo, also: tuple[str, ...] = ()) -> Quantity:
+    if not isinstance(name, str):  # YAML gives any value: a list is not even a key to look up
+        raise SpecError(where, f"{key}: a quantity's name (one of {', '.join(sorted(QUANTITIES))}), not {name!r}")
     if name not in QUANTITIES:
         raise SpecError(where, f"{key}: {unknown_name('quantity', name, QUANTITIES)}")
     cls = QUANTITIES[name]
