@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -175,7 +176,8 @@ def test_beyond_six_objects_fast_downward_proposes_once_and_not_where_every_obje
     none = plan_bilevel(task, oracle, refine_seconds=0.0)
     assert none.planner["proposals"] == 0 and none.planner["level"] == "search"
     assert none.state is not None and none.state.size == 12
-    four = plan_bilevel(task, oracle, proposals=4, refine_seconds=0.0)
+    # four Fast Downward calls need their share of the budget even on a loaded machine (the count is what is tested)
+    four = plan_bilevel(task, oracle, budget=replace(task.budget, seconds=30.0), proposals=4, refine_seconds=0.0)
     assert four.planner["proposals"] == 4 and len(four.planner["banned"]) == 4 and four.planner["level"] == "search"
     some = task_from_dict({**raw, "use_all": False}, "test")
     once = plan_bilevel(some, make_oracle(some), refine_seconds=0.0)
