@@ -1,10 +1,22 @@
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from mogan_sym.actions import Action, Orientation
 from mogan_sym.inventory import Inventory, load_inventory
 from mogan_sym.world import Scene
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Under pytest-xdist (``-n 2``) each worker keeps torch to one thread: two workers with torch's
+    default two threads each oversubscribe two cores (no test compares figures across thread counts
+    but test_collect's steering test, which sets its own)."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        import torch
+
+        torch.set_num_threads(1)
 
 
 @pytest.fixture(scope="session")
