@@ -7,7 +7,7 @@
 # python scripts/budget_curve.py domains/bridge.yaml --budgets 8:1,64:1300 --seeds 2000-2059).
 # (A set the shipped MOGAN ensemble bridges under all five verification seeds 1000-1004: the
 # third of random six-object sets drawn with seed "pick-main-bridge-2"; the first two fail. Over
-# the evaluation's ten random sets it manages far fewer -- see README, "Results".)
+# the evaluation's ten random sets it manages far fewer -- docs/results.md, "Bridges".)
 task: bridge
 description: A bridge over the centre slot from four cubes and two cups (3 slots x 2 orientations).
 mode: nonlinear

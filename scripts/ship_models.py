@@ -3,7 +3,7 @@
 the test fixtures; plot each one's train/validation E1 per size against epochs into results/.
 
 python scripts/ship_models.py [--only NAME] [--mode linear|nonlinear] [--test data/test] [--member SEED] [--families]
-(needs the data folders of mogan_sym/shipped.py; README "Learning" has the commands)
+(needs the data folders of mogan_sym/learning/shipped.py; docs/method.md, "The shipped datasets", has the commands)
 
 ``--member SEED`` trains an ensemble member instead: the same data, split and configuration with
 initialisation seed SEED, into learned/<mode>/<model>/ensemble/sSEED/ (then scripts/calibrate.py).

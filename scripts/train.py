@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Train an effect model: python scripts/train.py --model mogan|mds|mogaan|moffan --data data/linear
 
-MOGAN's architecture options (README "Learning" has what each measured): ``--e1 rise`` (the
+MOGAN's architecture options (docs/learning.md, "The models", has what each measured): ``--e1 rise`` (the
 telescoped rise), ``--e1 geo`` (each node's place below the top), ``--layers N``, ``--no-embed``;
 ``--paper`` is the paper's configuration (2 GCN layers, no residual embedding, MSE, step decay).
 """

@@ -1,6 +1,6 @@
 """What ships in ``learned/``: each model's data (and the command that collects it), edges,
 architecture options and training configuration -- one place for ``scripts/ship_models.py``,
-the learning curve and README."""
+the learning curve and docs/learning.md."""
 
 from __future__ import annotations
 
@@ -62,17 +62,17 @@ BRIDGE_DATA = "data/bridge_legs"
 BRIDGE_COLLECT = "python scripts/collect.py --points 12000 --seed 0 --out data/bridge_legs --mode nonlinear --policy legs"
 
 # every shipped model trains for at most 25 minutes on 2 cores. The linear models: the random 50,000 points and
-# 20,000 steered ones, batches of 256 for 150 epochs (lr 8e-3, ~17 minutes a model; the same regime on the random
-# points alone is not better: README "Training")
+# 20,000 steered ones, batches of 256 for 150 epochs (lr 8e-3; the same regime on the random points alone is not
+# better: docs/learning.md, "Training", which gives each model's minutes)
 LINEAR_CONFIG = TrainConfig(batch_size=256, lr=8e-3, schedule="cosine", max_epochs=150, patience=150,
                             max_seconds=1500.0, curve_every=5)
 BRIDGE_CONFIG = TrainConfig(schedule="cosine", max_epochs=80, patience=80, max_seconds=1500.0, curve_every=5)
-# MOGAAN: the regime grid on validation (README "Baselines on the same grid") chooses batches of 128
+# MOGAAN: the regime grid on validation (docs/learning.md, "Training") chooses batches of 128
 MOGAAN_CONFIG = replace(BRIDGE_CONFIG, batch_size=128, lr=6e-3, max_epochs=175, patience=175)
 MOGAN_OPTIONS = {"e1": "rise"}
 # the linear MOGAN: geo E1 (each network reads where every object sits below the compound's top; the E1 network
 # predicts the new object's place), 70 epochs, the step budget at which it was compared with the other variants
-# (~13 minutes a model two at a time; README "Learning")
+# (docs/learning.md, "How E1 is predicted")
 LINEAR_MOGAN_CONFIG = replace(LINEAR_CONFIG, max_epochs=70, patience=70)
 
 SHIPPED_LINEAR_MOGAN = Shipped("linear", "mogan", LINEAR_DATA, LINEAR_COLLECT, "chain:prev", {"e1": "geo"},
@@ -87,7 +87,7 @@ SHIPPED: tuple[Shipped, ...] = (
 )
 
 
-# Objects drawn from the inventory's families (README "Objects"), beside the inventory folders: what the models are
+# Objects drawn from the inventory's families (docs/method.md, "Object families"), beside the inventory folders: what the models are
 # retrained on for objects they never saw (``scripts/ship_models.py --families``). Each folder keeps a share of
 # inventory objects per episode (FAMILY_SHARE, chosen on validation: scripts/choose_share.py).
 FAMILY_SHARE = 0.5
