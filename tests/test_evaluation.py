@@ -182,18 +182,45 @@ def test_a_finished_run_of_the_report_is_kept_and_a_changed_tree_keeps_nothing(t
 
     calls = []
     monkeypatch.setattr(suite, "run_plans", lambda run: calls.append(run.seed) or {"seed": run.seed})
-    monkeypatch.setattr(suite, "_commit", lambda: "c0ffee")
+    monkeypatch.setattr(suite, "_code_digest", lambda: "c0ffee")
     cache = tmp_path / "draws"
     run = PlanRun(("mogan",), (2,), 1, seed=4, cache=cache)
     assert suite._kept(cache, run) == {"seed": 4} and suite._kept(cache, run) == {"seed": 4}
     assert calls == [4]  # the second report resumed with the kept run
     assert suite._kept(cache, PlanRun(("mogan",), (2,), 1, seed=5, cache=cache)) == {"seed": 5} and calls == [4, 5]
-    monkeypatch.setattr(suite, "_commit", lambda: "beef")  # another commit: computed again
+    monkeypatch.setattr(suite, "_code_digest", lambda: "beef")  # other code: computed again
     suite._kept(cache, run)
-    monkeypatch.setattr(suite, "_commit", lambda: None)  # a working tree with changes: never kept
+    monkeypatch.setattr(suite, "_code_digest", lambda: None)  # code with changes: never kept
     suite._kept(cache, run)
     suite._kept(cache, run)
     assert calls == [4, 5, 4, 4, 4]
+
+
+def test_the_kept_runs_key_follows_the_code_not_the_docs(tmp_path):
+    import subprocess
+
+    from mogan_sym.evaluation import suite
+
+    def git(*args: str) -> None:
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                       capture_output=True)
+
+    (tmp_path / "mogan_sym").mkdir()
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "mogan_sym" / "a.py").write_text("x = 1\n")
+    (tmp_path / "docs" / "a.md").write_text("a\n")
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-qm", "one")
+    first = suite._code_digest(tmp_path)
+    assert first is not None
+    (tmp_path / "docs" / "a.md").write_text("b\n")
+    git("commit", "-qam", "docs")
+    assert suite._code_digest(tmp_path) == first  # a docs-only commit keeps the runs
+    (tmp_path / "mogan_sym" / "a.py").write_text("x = 2\n")
+    assert suite._code_digest(tmp_path) is None  # uncommitted code: nothing kept
+    git("commit", "-qam", "code")
+    assert suite._code_digest(tmp_path) not in (None, first)
 
 
 def test_a_stopped_report_leaves_the_tables_it_finished(tmp_path, monkeypatch):

@@ -4,6 +4,7 @@ sizes, and the one results report (docs/results.md with its plots)."""
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import subprocess
 import time
@@ -169,23 +170,31 @@ CLOSED_ABOUT = ("The same tasks and draws, each plan executed one placement at a
                 "oracle re-plans from the executed scene (sim). Judged as above, against the first plan's promise.")
 
 
-def _commit() -> str | None:
-    """The repository's commit when its tracked files are unchanged (else None: nothing is kept)."""
-    root = Path(__file__).resolve().parents[2]
+# what decides a run's figures: the code, the shipped models and the inventory (not the docs, tests or scripts)
+DECIDING = ("mogan_sym", "learned", "domains", "pyproject.toml")
+
+
+def _code_digest(root: Path | None = None) -> str | None:
+    """A digest of the tracked files that decide the figures (:data:`DECIDING`) when none of them has
+    changes (else None: nothing is kept). A commit that changes only the docs keeps the runs."""
+    root = Path(__file__).resolve().parents[2] if root is None else root
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+        files = subprocess.run(["git", "ls-files", "-s", "--", *DECIDING], cwd=root, capture_output=True,
+                               text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", *DECIDING], cwd=root,
                                capture_output=True, text=True, check=True)
     except (OSError, subprocess.CalledProcessError):
         return None
-    return None if dirty.stdout.strip() else head.stdout.strip()
+    if dirty.stdout.strip() or not files.stdout.strip():
+        return None
+    return hashlib.sha256(files.stdout.encode()).hexdigest()
 
 
 def _kept(cache: Path | None, run: PlanRun | BridgeRun) -> dict:
     """``run``'s results, kept beside the enumerations (``cache``'s sibling folder ``runs``) under the
-    run's settings and the repository's commit: an ``evaluate.py all`` stopped half-way resumes with
-    the runs it finished. Nothing is kept from a working tree with changes (its code is not a commit)."""
-    commit = _commit() if cache is not None else None
+    run's settings and the digest of the code and models (:func:`_code_digest`): an ``evaluate.py all``
+    stopped half-way resumes with the runs it finished. Nothing is kept from code with uncommitted changes."""
+    commit = _code_digest() if cache is not None else None
     fields = {k: v for k, v in dataclasses.asdict(run).items() if k not in ("workers", "cache")}
     compute = (lambda: run_plans(run)) if isinstance(run, PlanRun) else (lambda: run_bridges(run))
     if commit is None or cache is None:  # (no cache: no commit asked for)
