@@ -32,20 +32,30 @@ class Settings:
     # within seconds; beyond, LAMA's first plan on the smaller problem without the risk counter.
     small: int = 6
     # Proposals at most: up to ``small`` objects; beyond with use_all: false; beyond with use_all:
-    # true (there the pair contexts the symbols come from cannot see a tall column's risk, so no
-    # proposal holds and the dive starts at once).
-    proposals: tuple[int, int, int] = (4, 1, 0)
+    # true. Beyond ``small`` none: with use_all: true the pair contexts the symbols come from cannot
+    # see a tall column's risk, so no proposal holds; with use_all: false LAMA's first plan is a short
+    # column (one object of 15 for a tallest tower) that the search must rebuild in its refinement
+    # time; the dive's first plan climbed for ``climb_rounds`` rounds was better on 25 of 72 tasks,
+    # worse on 14, and stood in PyBullet on 69 against 54 (docs/symbols.md, "Beyond six objects";
+    # python scripts/bench_auto.py climb --seeds 101,102,103,104,105,106 --rounds 4).
+    proposals: tuple[int, int, int] = (4, 0, 0)
     # How long A* may take (up to ``small`` objects; larger: LAMA alone), at most half of what is left.
     optimal_seconds: tuple[float, float] = (15.0, 0.0)
     # Refinement of a checked proposal or a dive's plan when the spec asks for none.
     refine_seconds: float = 1.0
+    # Rounds of the plan-space hill climb that refines the dive's plan beyond ``small`` objects, at
+    # most (None: until its local optimum). A budget in rounds, not seconds: the same plan on every
+    # run. Chosen on seeds 101-106 among 3, 4, 5, 6 and none (bench_auto.py climb): 3 was worse on 22
+    # of 72 tasks, better on 1; longer climbs reached riskier plans that fell more often in PyBullet
+    # (59-61 of 72 stood, against 69).
+    climb_rounds: int | None = 4
     # The share of the budget that proposals may take at most: the rest stays for the search.
     symbolic_share: float = 0.5
     # The default planner (``auto``) plans tasks of more than this many objects bilevel, the
     # others with the search. On tallest towers with use_all: false the search proves its plan
-    # optimal at 6 objects; at 7 to 12 it ran out of a 20 s budget on 11 of 12 object sets, while
-    # the bilevel planner returned in a few seconds with a lower predicted value
-    # (``python scripts/bench_auto.py sizes --seeds 101,102`` prints both per size).
+    # optimal at 6 objects in a fraction of a second, at 7 to 10 in 0.2-13 s, and runs out of a 20 s
+    # budget at 12; the bilevel planner returns in 0.04-0.13 s, with a lower predicted value on 9 of
+    # those 10 sets (``python scripts/bench_auto.py sizes --seeds 101,102`` prints both per size).
     bilevel_above: int = 6
 
 

@@ -164,24 +164,50 @@ def test_without_a_held_proposal_the_first_plan_is_refined_for_the_refinement_bu
     assert full.planner["local"]["local_optimum"] and full.stats.first_plan_expanded == quick.stats.first_plan_expanded
 
 
-def test_beyond_six_objects_fast_downward_proposes_once_and_not_where_every_object_must_be_placed():
-    """Twelve objects, all to be placed: the model refutes Fast Downward's plan, and the plans it proposes after
-    each ban (asked for with ``proposals=4``: four refuted). By default such a task gets no proposal (the dive finds
-    the plan); with ``use_all: false`` it gets one, and that one holds."""
+def test_beyond_six_objects_fast_downward_proposes_only_when_asked():
+    """Twelve objects: by default no proposal, whether every object must be placed or not (the dive finds the
+    plan, and the symbols are not even discovered); asked for ``proposals=4`` where all must be placed, the model
+    refutes Fast Downward's plan and the plans it proposes after each ban (four refuted); asked for one with
+    ``use_all: false``, it holds."""
     objects = ["ball_1", "ball_4", "ball_5", "cube", "cup_10_5", "cup_6_5", "pole", "ring_10_5", "ring_12", "ring_8",
                "ring_9", "ring_9_7"]
     raw = {"task": "all12", "objects": objects, "objective": {"maximize": "height"}, "budget": {"seconds": 8}}
     task = task_from_dict(raw, "test")
     oracle = make_oracle(task)
-    none = plan_bilevel(task, oracle, refine_seconds=0.0)
-    assert none.planner["proposals"] == 0 and none.planner["level"] == "search"
-    assert none.state is not None and none.state.size == 12
+    some = task_from_dict({**raw, "use_all": False}, "test")
+    for t, budget in ((task, replace(task.budget, expansions=1)), (some, some.budget)):  # (a dive of all 12 is slow)
+        none = plan_bilevel(t, oracle, budget=budget, refine_seconds=0.0)
+        assert none.planner["proposals"] == 0 and none.planner["level"] == "search"
+        assert none.planner["categories"] is None
+    assert none.state is not None
     # four Fast Downward calls need their share of the budget even on a loaded machine (the count is what is tested)
     four = plan_bilevel(task, oracle, budget=replace(task.budget, seconds=30.0), proposals=4, refine_seconds=0.0)
     assert four.planner["proposals"] == 4 and len(four.planner["banned"]) == 4 and four.planner["level"] == "search"
-    some = task_from_dict({**raw, "use_all": False}, "test")
-    once = plan_bilevel(some, make_oracle(some), refine_seconds=0.0)
+    once = plan_bilevel(some, oracle, proposals=1, refine_seconds=0.0)
     assert once.planner["proposals"] == 1 and once.planner["level"] in ("symbolic", "refined")
+
+
+def test_beyond_six_objects_the_default_refinement_is_a_budget_in_rounds():
+    """All 15 objects of the linear set, the tallest tower of any of them (its climb needs more than four rounds to
+    its local optimum): by default the dive's plan is climbed for ``Settings.climb_rounds`` rounds, so two runs give
+    the same plan; unbounded, the climb goes on."""
+    from mogan_sym.inventory import load_inventory
+    from mogan_sym.settings import overridden, settings
+
+    inv = load_inventory("domains/inventory.yaml")
+    objects = sorted(i.name for i in inv.instances() if i.spec.name in inv.data.sets["linear"])
+    task = task_from_dict({"task": "tallest15", "objects": objects, "objective": {"maximize": "height"},
+                           "use_all": False}, "test")
+    oracle = make_oracle(task)
+    first, again = plan(task, oracle, "auto"), plan(task, oracle, "auto")  # bilevel beyond six objects
+    assert first.planner is not None and first.planner["proposals"] == 0
+    how = first.planner["local"]
+    assert how["rounds"] == settings().climb_rounds == 4 and not how["local_optimum"] and how["improved"] >= 1
+    assert (first.state.names, first.state.actions) == (again.state.names, again.state.actions)
+    assert again.planner["local"]["predictions"] == how["predictions"]
+    with overridden(climb_rounds=None):
+        longer = plan(task, oracle, "auto")
+    assert longer.planner["local"]["rounds"] > 4 and longer.planner["local"]["local_optimum"]
 
 
 def test_beyond_six_objects_the_dives_plan_is_refined_by_the_hill_climb():

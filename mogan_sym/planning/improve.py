@@ -9,7 +9,7 @@ i on; one cut there -- a predicted collapse, a step or plan risk over the goal's
 nothing more). The finished ones are offered to the search's own
 :class:`~mogan_sym.planning.search.Choice` (the least likely to fail within the objective's slack
 of the best score), and its choice is the next round's plan, until a
-round changes nothing (a local optimum) or the time is up.
+round changes nothing (a local optimum), ``rounds`` rounds have run, or the time is up.
 
 Where the best-first search cannot improve a first plan in its time -- many objects, every one
 placed: its frontier holds thousands of states whose bounds all beat the plan -- the changes that
@@ -130,9 +130,11 @@ class Replayer:
 
 
 def improve(plan: State, root: State, goal: Goal, oracle: Oracle, actions: Sequence[Action],
-            identities: Mapping[str, str], seconds: float) -> tuple[State, ImproveStats]:
-    """The plan the hill climb ends at from ``plan`` (a finished plan from ``root``) within ``seconds``, and
-    what it did. The result is ``plan`` itself when no neighbour is preferred to it."""
+            identities: Mapping[str, str], seconds: float, rounds: int | None = None) -> tuple[State, ImproveStats]:
+    """The plan the hill climb ends at from ``plan`` (a finished plan from ``root``) within ``seconds`` and at
+    most ``rounds`` rounds (None: no limit), and what it did. The result is ``plan`` itself when no neighbour is
+    preferred to it. Bounded by rounds alone, the climb is a pure function of its arguments: the same plan on
+    every run and machine."""
     t0 = time.perf_counter()
     stats = ImproveStats()
     choice = Choice(goal.objective.slack)
@@ -140,7 +142,7 @@ def improve(plan: State, root: State, goal: Goal, oracle: Oracle, actions: Seque
     replay = Replayer(root, goal, oracle, identities)
     tried: set[tuple] = {_kind_key(tuple(zip(plan.names, plan.actions)), identities)}
     current = plan
-    while time.perf_counter() - t0 < seconds:
+    while time.perf_counter() - t0 < seconds and (rounds is None or stats.rounds < rounds):
         steps = tuple(zip(current.names, current.actions))
         left = [n for n in root.left if n not in current.names]
         cands = list(neighbours(steps, left, actions, identities, goal.use_all, seen=tried))

@@ -10,20 +10,22 @@ checks and refines, the best-first search is the fallback.
    plan risk limits, every constraint and target). A proposal that fails loses the operator
    of its failing step (a collapse or a risk limit), or where only the goal fails, of its first
    step whose full-model outcome contradicts the symbol (else its last), and the planner
-   proposes again, up to ``Settings.proposals`` times (fewer beyond ``Settings.small`` objects).
+   proposes again, up to ``Settings.proposals`` times (by default none beyond ``Settings.small`` objects,
+   and then nothing is discovered either).
 4. A checked proposal is the incumbent of the best-first branch-and-bound, which refines it --
    a better order, slots, orientations under the objective -- for ``refine_seconds`` (it
    proves optimality at once when the incumbent is as good as the bound allows). Without a
    checked proposal the search runs alone with what is left of the budget (proposals take at
    most ``Settings.symbolic_share`` of it), diving for a first plan (``Budget.dive``) and
-   refining that one for ``refine_seconds`` too: up to ``Settings.small`` objects by the search,
-   beyond by the plan-space hill climb of :mod:`~mogan_sym.planning.improve`. There the search's
-   frontier is thousands of states whose bounds all beat the plan, so a second of it rarely
-   changes a plan of all objects, while the climb reaches its local optimum in under a second;
+   refining that one: up to ``Settings.small`` objects by the search for ``refine_seconds``,
+   beyond by ``Settings.climb_rounds`` rounds of the plan-space hill climb of
+   :mod:`~mogan_sym.planning.improve` (a budget in rounds: the same plan on every run). There the
+   search's frontier is thousands of states whose bounds all beat the plan, so a second of it
+   rarely changes a plan of all objects, while a round of the climb takes a tenth of a second;
    where refinement time is asked for (``refine_seconds``, the spec's ``improve_seconds``) the
-   search goes on from the climbed plan for what is left of it. These are the large tasks the
-   symbols could not solve, where a proof of the optimum rarely fits the budget: the direct
-   search (``--planner search``) is the one that proves optima.
+   climb goes on to its local optimum within it and the search from the climbed plan for what is
+   left. These are the large tasks, where a proof of the optimum rarely fits the budget: the
+   direct search (``--planner search``) is the one that proves optima.
 
 ``result.planner`` says which level solved it: ``symbolic`` (the proposal is the plan),
 ``refined`` (the search improved on it) or ``search`` (no proposal held; ``local``: what the
@@ -181,10 +183,14 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
     refine = refine_seconds if refine_seconds is not None else (
         task.budget.improve_seconds if task.budget.improve_seconds is not None else settings().refine_seconds)
     asked = refine_seconds is not None or task.budget.improve_seconds is not None  # (not the default)
-    ab = discover(task, oracle)
-    found = checked_proposal(task, oracle, ab, proposals, settings().symbolic_share * budget.seconds - (time.perf_counter() - t0))
-    info = {**found.info, "level": "search", "categories": len(ab.members()),
-            "symbolic_seconds": round(found.seconds, 4)}
+    if proposals > 0:
+        ab = discover(task, oracle)
+        found = checked_proposal(task, oracle, ab, proposals,
+                                 settings().symbolic_share * budget.seconds - (time.perf_counter() - t0))
+        categories: int | None = len(ab.members())
+    else:  # no proposal asked for: the symbols are not discovered at all
+        found, categories = Proposals(None, set(), {"engines": [], "proposals": 0, "operators": 0, "banned": []}, 0.0), None
+    info = {**found.info, "level": "search", "categories": categories, "symbolic_seconds": round(found.seconds, 4)}
     incumbent = found.states[-1] if found.states else None
     left = max(0.0, budget.seconds - (time.perf_counter() - t0))
     large = len(task.objects) > settings().small
@@ -197,8 +203,8 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
         b = replace(budget, seconds=left, dive=True, improve_seconds=0.0 if large else refine)
     result = search(SearchProblem.of(task, oracle, b), incumbent=incumbent)
     if large and result.state is not None and incumbent is None:
-        result = _climb(task, oracle, budget, result, info, min(max(0.0, budget.seconds - (time.perf_counter() - t0)),
-                                                              refine), asked)
+        left = max(0.0, budget.seconds - (time.perf_counter() - t0))
+        result = _climb(task, oracle, budget, result, info, min(left, refine) if asked else left, asked)
     if incumbent is not None:
         info["level"] = "symbolic" if result.state is incumbent else "refined"
     result.planner = info
@@ -208,12 +214,14 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
 
 def _climb(task: Task, oracle: Oracle, budget: Budget, dive: SearchResult, info: dict, seconds: float,
            asked: bool) -> SearchResult:
-    """The dive's plan refined within ``seconds``: by the hill climb to its local optimum, and where the refinement
-    time was asked for (``refine_seconds``, the spec's ``improve_seconds``) and some is left, by the search from the
-    climbed plan after it (which may prove it optimal). By default the climb alone: after a dive of 10-12 objects
-    a second of the search rarely changes the plan (module docstring)."""
+    """The dive's plan refined within ``seconds``. By default by ``Settings.climb_rounds`` rounds of the hill climb
+    (fewer at its local optimum): a budget in rounds, so the same task gives the same plan on every run and machine,
+    ``seconds`` (what is left of the task's budget) only a cap. Where the refinement time was asked for
+    (``refine_seconds``, the spec's ``improve_seconds``): the climb to its local optimum within that time and, with
+    some left, the search from the climbed plan (which may prove it optimal)."""
     assert dive.state is not None  # climbed only from a dive that found a plan
-    better, how = improve(dive.state, task.root(), task.goal, oracle, task.actions, task.info.identity, seconds)
+    better, how = improve(dive.state, task.root(), task.goal, oracle, task.actions, task.info.identity, seconds,
+                          rounds=None if asked else settings().climb_rounds)
     info["local"] = asdict(how)
     result = dive
     if better is not dive.state:
