@@ -15,8 +15,9 @@ tasks (tallest, shortest, most occluded; ``use_all: false``): Fast Downward's on
 ``Settings.refine_seconds`` (``proposal``), against no proposal and the dive's plan climbed for each of ``--rounds``
 rounds (``climb<R>``); each plan executed in PyBullet under the task's first verification draw, and per variant the
 tasks where it is better, worse or equal (within 2 mm or the same count) against the shipped
-``Settings.climb_rounds``; the oracle forgets what it cached before each variant. Predicted values, under the shipped model (``climb``
-also measures them). A benchmark: it reports, it does not judge (exit 0 unless interrupted or given bad options).
+``Settings.climb_rounds``; the oracle forgets what it cached before each variant. Predicted values, under the
+shipped model (``climb`` also measures them). A benchmark: it reports, it does not judge (exit 0 unless interrupted
+or given bad options).
 """
 
 from __future__ import annotations
