@@ -42,7 +42,8 @@ def plan_search(task: Task, oracle: Oracle, progress: Progress | None = None) ->
 @register_planner("bilevel")
 def plan_symbolic(task: Task, oracle: Oracle, progress: Progress | None = None) -> SearchResult:
     """Fast Downward's proposals over the learned symbols, checked by the oracle and refined by
-    the search (:mod:`mogan_sym.symbols.bilevel`)."""
+    the search; beyond ``Settings.small`` objects no proposal, the search's dive refined by the
+    hill climb (:mod:`mogan_sym.symbols.bilevel`)."""
     from mogan_sym.symbols.bilevel import plan_bilevel  # unified-planning loads only when asked
 
     return plan_bilevel(task, oracle)

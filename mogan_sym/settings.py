@@ -41,7 +41,8 @@ class Settings:
     proposals: tuple[int, int, int] = (4, 0, 0)
     # How long A* may take (up to ``small`` objects; larger: LAMA alone), at most half of what is left.
     optimal_seconds: tuple[float, float] = (15.0, 0.0)
-    # Refinement of a checked proposal or a dive's plan when the spec asks for none.
+    # Refinement of a checked proposal, or of a dive's plan up to ``small`` objects, when the spec
+    # asks for none (beyond ``small`` the dive's plan is refined by ``climb_rounds``).
     refine_seconds: float = 1.0
     # Rounds of the plan-space hill climb that refines the dive's plan beyond ``small`` objects, at
     # most (None: until its local optimum). A budget in rounds, not seconds: the same plan on every

@@ -185,8 +185,9 @@ def _solve_with(task: Task, oracle: Oracle, oracle_kind: str, verify: bool, rend
         from mogan_sym.symbols.bilevel import checked_domain
         from mogan_sym.symbols.domain import write_pddl
 
-        # a bilevel plan has already checked this task's proposals: its bans, not a second round of Fast Downward
-        banned = set(result.planner["banned"]) if result.planner is not None else None
+        # a bilevel plan that proposed has already checked this task's proposals: its bans, not a second round of
+        # Fast Downward; one that proposed nothing (beyond six objects) leaves the check to checked_domain
+        banned = set(result.planner["banned"]) if result.planner is not None and result.planner["proposals"] else None
         report_files = write_pddl(checked_domain(task, planning, banned=banned), pddl_dir)
     report = Report(task, oracle.name, result, files=report_files, execution=execution)
     if graph is not None:

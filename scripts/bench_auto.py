@@ -8,8 +8,9 @@
 
 ``sizes``: per object count and object set (drawn with each seed from the linear set), the search's
 ``stats.seconds``, status and predicted height with ``--seconds`` of budget, and the bilevel
-planner's: the threshold (``Settings.bilevel_above``) is the largest count at which the search
-still proves its plan optimal within seconds. ``fifteen``: the default planner's plan on all 15 objects (its value
+planner's: the threshold (``Settings.bilevel_above``) is where the search's proofs grow from a fraction of a second
+to many (7-10 objects in 0.2-13 s, 12 beyond 20 s), while the bilevel planner stays near a tenth of a second with a
+lower predicted value. ``fifteen``: the default planner's plan on all 15 objects (its value
 and seconds) beside the search's with ``--seconds`` of budget. ``climb``: how the default planner refines large
 tasks (tallest, shortest, most occluded; ``use_all: false``): Fast Downward's one proposal refined by the search for
 ``Settings.refine_seconds`` (``proposal``), against no proposal and the dive's plan climbed for each of ``--rounds``

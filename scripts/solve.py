@@ -49,7 +49,8 @@ def main() -> int:
                                                   "operators the full model refuted on this task's proposals")
     ap.add_argument("--planner", choices=sorted(PLANNERS), default="auto",
                     help="search: best-first branch-and-bound over the oracle; bilevel: Fast Downward proposes over "
-                         "the learned symbols, the model checks, the search refines (and is the fallback); auto "
+                         "the learned symbols, the model checks, the search refines (and is the fallback; beyond six "
+                         "objects the search dives and the hill climb refines); auto "
                          "(default): the search, or bilevel for tasks of more than Settings.bilevel_above objects")
     ap.add_argument("--closed-loop", action="store_true",
                     help="execute one placement at a time, look with the depth camera, re-plan the rest")

@@ -199,10 +199,10 @@ def test_beyond_six_objects_the_default_refinement_is_a_budget_in_rounds():
     task = task_from_dict({"task": "tallest15", "objects": objects, "objective": {"maximize": "height"},
                            "use_all": False}, "test")
     oracle = make_oracle(task)
-    first, again = plan(task, oracle, "auto"), plan(task, oracle, "auto")  # bilevel beyond six objects
+    first, again = plan(task, oracle, "auto"), plan(task, make_oracle(task), "auto")  # (again: nothing cached)
     assert first.planner is not None and first.planner["proposals"] == 0
     how = first.planner["local"]
-    assert how["rounds"] == settings().climb_rounds == 4 and not how["local_optimum"] and how["improved"] >= 1
+    assert how["rounds"] == settings().climb_rounds == 4 and not how["local_optimum"] and how["improved"] == 4
     assert (first.state.names, first.state.actions) == (again.state.names, again.state.actions)
     assert again.planner["local"]["predictions"] == how["predictions"]
     with overridden(climb_rounds=None):
