@@ -187,6 +187,31 @@ def test_beyond_six_objects_fast_downward_proposes_only_when_asked():
     assert once.planner["proposals"] == 1 and once.planner["level"] in ("symbolic", "refined")
 
 
+def test_beyond_six_objects_the_written_pddl_is_checked_on_the_tasks_own_proposals(tmp_path, monkeypatch):
+    """Eight objects, ``use_all: false``: the bilevel plan proposes nothing, so ``solve(pddl_dir=...)`` leaves the
+    model's check of the written domain to checked_domain, which proposes and checks itself (had it been handed
+    the plan's empty bans, the written file would hold operators nothing checked)."""
+    import mogan_sym.symbols.bilevel as bilevel
+    from mogan_sym.solve import solve
+
+    checks: list[int] = []
+    real = bilevel.checked_proposal
+
+    def counted(*args, **kwargs):
+        found = real(*args, **kwargs)
+        checks.append(found.info["proposals"])
+        return found
+
+    monkeypatch.setattr(bilevel, "checked_proposal", counted)
+    task = task_from_dict({"task": "tallest8", "objects": ["ball_1", "ball_4", "cube", "cup_10_5", "cup_6_5", "pole",
+                                                           "ring_12", "ring_9_7"],
+                           "objective": {"maximize": "height"}, "use_all": False}, "test")
+    report = solve(task, verify=False, planner="bilevel", pddl_dir=tmp_path / "pddl")
+    assert report.result.planner["proposals"] == 0 and report.result.state is not None
+    assert checks and checks[0] >= 1  # checked_domain's own proposals, the only call
+    assert sorted(p.name for p in (tmp_path / "pddl").iterdir()) == ["domain.pddl", "problem.pddl"]
+
+
 def test_beyond_six_objects_the_default_refinement_is_a_budget_in_rounds():
     """All 15 objects of the linear set, the tallest tower of any of them (its climb needs more than four rounds to
     its local optimum): by default the dive's plan is climbed for ``Settings.climb_rounds`` rounds, so two runs give

@@ -129,12 +129,17 @@ class Proposals:
     seconds: float  # spent in the symbolic planner
 
 
+def _no_proposal() -> dict[str, Any]:
+    """The planner info of no proposal yet (``SearchResult.planner``'s symbolic keys)."""
+    return {"engines": [], "proposals": 0, "operators": 0, "banned": []}
+
+
 def checked_proposal(task: Task, oracle: Oracle, ab: Abstraction, proposals: int, seconds: float) -> Proposals:
     """Steps 2-3 of the module docstring: propose, replay and check, ban the failing step's operator, propose
     again (at most ``proposals`` times, within ``seconds``)."""
     t0 = time.perf_counter()
     banned: set[str] = set()
-    info: dict[str, Any] = {"engines": [], "proposals": 0, "operators": 0, "banned": []}
+    info = _no_proposal()
     t_sym = 0.0
     for _ in range(proposals):
         left = seconds - (time.perf_counter() - t0)
@@ -189,7 +194,7 @@ def plan_bilevel(task: Task, oracle: Oracle, budget: Budget | None = None, propo
                                  settings().symbolic_share * budget.seconds - (time.perf_counter() - t0))
         categories: int | None = len(ab.members())
     else:  # no proposal asked for: the symbols are not discovered at all
-        found, categories = Proposals(None, set(), {"engines": [], "proposals": 0, "operators": 0, "banned": []}, 0.0), None
+        found, categories = Proposals(None, set(), _no_proposal(), 0.0), None
     info = {**found.info, "level": "search", "categories": categories, "symbolic_seconds": round(found.seconds, 4)}
     incumbent = found.states[-1] if found.states else None
     left = max(0.0, budget.seconds - (time.perf_counter() - t0))
