@@ -80,3 +80,27 @@ def test_an_objects_features_find_it_again_elsewhere_on_the_table(inventory):
     r = size_retrieval(ae, ref, _crops_of(inv, drawn, 2))
     assert r["kind_match"] == 1.0 and r["query_crops"] == 12
     assert r["all"]["size"]["median_mm"] < 1.0, r["all"]
+
+
+def test_a_share_candidate_reports_the_test_set_beside_validation_and_the_choice_reads_only_validation(small_test,
+                                                                                                      tmp_path):
+    from dataclasses import replace as with_
+
+    from mogan_sym.learning.share import candidate, choose
+    from mogan_sym.models.config import TrainConfig
+
+    fam = tmp_path / "fam"
+    collect(fam, 40, seed=79, workers=1, chunk_episodes=2, progress=False, draws=Draws(0.5))
+    cfg = with_(TrainConfig(), max_epochs=2, patience=2, max_seconds=60.0)
+    novel_val = small_test / "linear" / "novel"
+    alone = candidate("tests/fixtures/linear_shard", None, novel_val, cfg, 60)
+    row = candidate("tests/fixtures/linear_shard", fam, novel_val, cfg, 60, 30, test=small_test, e1="geo")
+    assert "test_novel" not in alone and alone["family_points"] is None and alone["inventory_share"] == 1.0
+    assert row["family_points"] == 30 and row["inventory_share"] == 0.5
+    assert sum(r["n"] for r in row["test_novel"].values()) == 20  # the whole novel part, by size
+    assert sum(r["n"] for r in row["test_inventory"].values()) == 20
+    assert sum(r["n"] for r in row["novel_val"].values()) == 20
+    # the choice is made on validation alone: a test table that flatters the other candidate changes nothing
+    pick = choose([alone, row])
+    flattered = {**(row if pick is alone else alone), "test_novel": {"1": {"e1_dm": 0.0}}}
+    assert choose([pick, flattered])["family"] == pick["family"]

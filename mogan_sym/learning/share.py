@@ -16,7 +16,9 @@ from pathlib import Path
 
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import dataset_inventory
+from mogan_sym.collection.testset import NOVEL_PART
 from mogan_sym.learning.fit import dataset_splits
+from mogan_sym.learning.novel import INVENTORY_PART, part_graphs
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.config import TrainConfig
 from mogan_sym.models.features import dataset_graphs, feature_dim
@@ -34,9 +36,11 @@ def _weighted(table: dict) -> float:
 
 def candidate(inventory: str | Path, family: str | Path | None, novel: str | Path, cfg: TrainConfig,
               points: int | None = None, family_points: int | None = None, edges: str = "chain:prev",
-              **options) -> dict:
+              test: str | Path | None = None, **options) -> dict:
     """One candidate: trained on the inventory folder (its first ``points``) and ``family`` (its first
-    ``family_points``; None: the inventory alone); E1 by size on each validation set."""
+    ``family_points``; None: the inventory alone); E1 by size on each validation set, and with ``test`` (the
+    fixed test sets' folder) on the test set's novel part of the folder's mode and the inventory's random part too -- reported beside the
+    choice, never read by :func:`choose`."""
     ae = load_autoencoder(AE_PATH)
     (tr_i, va_i, _), sets, actions = dataset_splits(inventory, ae, edges, cfg.split_seed, points)
     train, val = list(tr_i), list(va_i)
@@ -55,8 +59,11 @@ def candidate(inventory: str | Path, family: str | Path | None, novel: str | Pat
     tables = {"inventory_val": errors_by_size(net, va_i), "novel_val": errors_by_size(net, novel_graphs)}
     if va_f:
         tables["family_val"] = errors_by_size(net, va_f)
+    if test is not None:
+        for key, part in (("test_novel", NOVEL_PART), ("test_inventory", INVENTORY_PART)):
+            tables[key] = errors_by_size(net, part_graphs(test, sets[0].mode, part, ae, edges))
     return {"family": None if family is None else str(family), "inventory_share": share,
-            "train_points": len(train), "seconds": round(info["seconds"], 1),
+            "family_points": None if family is None else family_points, "train_points": len(train), "seconds": round(info["seconds"], 1),
             **{k: {str(s): r for s, r in t.items()} for k, t in tables.items()},
             **{f"{k}_e1": _weighted(t) for k, t in tables.items()}}
 
