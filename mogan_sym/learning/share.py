@@ -14,9 +14,9 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
+from mogan_sym.collection.testset import NOVEL_PART
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import dataset_inventory
-from mogan_sym.collection.testset import NOVEL_PART
 from mogan_sym.learning.fit import dataset_splits
 from mogan_sym.learning.novel import INVENTORY_PART, part_graphs
 from mogan_sym.models.checkpoint import load_autoencoder

@@ -89,7 +89,9 @@ SHIPPED: tuple[Shipped, ...] = (
 
 # Objects drawn from the inventory's families (docs/method.md, "Object families"), beside the inventory folders: what the models are
 # retrained on for objects they never saw (``scripts/ship_models.py --families``). Each folder keeps a share of
-# inventory objects per episode (FAMILY_SHARE, chosen on validation: scripts/choose_share.py).
+# inventory objects per episode (FAMILY_SHARE: on validation, scripts/choose_share.py prefers it to the inventory
+# alone at every family budget measured, docs/learning.md "Objects the models never saw"; no other share is
+# collected yet).
 FAMILY_SHARE = 0.5
 FAMILY_DATA = {"linear": "data/linear_families50k", "nonlinear": "data/bridge_families12k"}
 FAMILY_COLLECT = {
