@@ -39,8 +39,8 @@ def candidate(inventory: str | Path, family: str | Path | None, novel: str | Pat
               test: str | Path | None = None, **options) -> dict:
     """One candidate: trained on the inventory folder (its first ``points``) and ``family`` (its first
     ``family_points``; None: the inventory alone); E1 by size on each validation set, and with ``test`` (the
-    fixed test sets' folder) on the test set's novel part of the folder's mode and the inventory's random part too -- reported beside the
-    choice, never read by :func:`choose`."""
+    fixed test sets' folder) on the novel part of the folder's mode and the inventory's random part too --
+    reported beside the choice, never read by :func:`choose`."""
     ae = load_autoencoder(AE_PATH)
     (tr_i, va_i, _), sets, actions = dataset_splits(inventory, ae, edges, cfg.split_seed, points)
     train, val = list(tr_i), list(va_i)
@@ -63,7 +63,8 @@ def candidate(inventory: str | Path, family: str | Path | None, novel: str | Pat
         for key, part in (("test_novel", NOVEL_PART), ("test_inventory", INVENTORY_PART)):
             tables[key] = errors_by_size(net, part_graphs(test, sets[0].mode, part, ae, edges))
     return {"family": None if family is None else str(family), "inventory_share": share,
-            "family_points": None if family is None else family_points, "train_points": len(train), "seconds": round(info["seconds"], 1),
+            "family_points": None if family is None else family_points, "train_points": len(train),
+            "seconds": round(info["seconds"], 1),
             **{k: {str(s): r for s, r in t.items()} for k, t in tables.items()},
             **{f"{k}_e1": _weighted(t) for k, t in tables.items()}}
 
