@@ -66,12 +66,11 @@ def sizes(counts: list[int], seeds: list[int], seconds: float) -> list[dict]:
 
 def fifteen(seconds: float) -> dict:
     """The default planner on all 15 objects of the linear set beside a search of ``seconds``."""
-    from mogan_sym.inventory import load_inventory
+    from mogan_sym.evaluation.bench_bilevel import linear_objects
     from mogan_sym.planning.spec import task_from_dict
     from mogan_sym.solve import make_oracle
 
-    inv = load_inventory("domains/inventory.yaml")
-    objects = sorted(i.name for i in inv.instances() if i.spec.name in inv.data.sets["linear"])
+    objects = sorted(linear_objects())
     task = task_from_dict(_raw(objects, 60.0), "bench:tallest-15")
     oracle = make_oracle(task)
     default = _row(task, oracle, "auto")
@@ -92,6 +91,8 @@ def climb(counts: list[int], seeds: list[int], rounds: list[int | None]) -> dict
     from mogan_sym.solve import make_oracle, plan
     from mogan_sym.verify import execute
 
+    shipped_rounds = settings().climb_rounds
+    rounds = list(dict.fromkeys([*rounds, shipped_rounds]))  # the summary compares against the shipped default
     rows = []
     for seed in seeds:
         for size, _, objects in object_sets(counts, 1, seed):
@@ -110,7 +111,7 @@ def climb(counts: list[int], seeds: list[int], rounds: list[int | None]) -> dict
                                  "verified": bool(v is not None and v.success),
                                  "rounds": (r.planner or {}).get("local", {}).get("rounds")})
                     print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
-    shipped = f"climb{settings().climb_rounds if settings().climb_rounds is not None else 'none'}"
+    shipped = f"climb{shipped_rounds if shipped_rounds is not None else 'none'}"
     return {"rows": rows, "shipped": shipped, "summary": _against(rows, shipped)}
 
 
@@ -152,7 +153,7 @@ def main() -> int:
                     "climb: 8,10,12,15)")
     ap.add_argument("--seeds", default=None, help="which object sets, one per seed and count (default 101,102; "
                     "climb: 101,102,103)")
-    ap.add_argument("--rounds", default="3,4,5,6,none", help="climb: the rounds to compare (none: to the local optimum)")
+    ap.add_argument("--rounds", default="3,4,5,6,none", help="climb: the rounds to compare (none: to the local optimum); the shipped default is always added")
     ap.add_argument("--seconds", type=float, default=None,
                     help="the search's budget (default: 20 for sizes, 60 for fifteen)")
     ap.add_argument("--json", metavar="OUT", help="also write the rows to OUT (JSON)")

@@ -29,10 +29,9 @@ def _sizes(by_size: dict) -> str:
     return " ".join(f"{k}:{v['e1_dm']:.3f}" for k, v in by_size.items() if v["e1_dm"] is not None and int(k) <= 8)
 
 
-def _ratios(novel: dict, inventory: dict) -> str:
+def _ratios(compare: dict) -> str:
     """novel / inventory E1 per size up to 8, where both have one."""
-    return " ".join(f"{k}:{novel[k]['e1_dm'] / v['e1_dm']:.2f}" for k, v in inventory.items()
-                    if int(k) <= 8 and v["e1_dm"] and novel.get(k, {}).get("e1_dm") is not None)
+    return " ".join(f"{k}:{v['ratio']:.2f}" for k, v in compare.items() if int(k) <= 8 and v["ratio"] is not None)
 
 
 def main() -> int:
@@ -74,7 +73,7 @@ def main() -> int:
         print(f"  inventory val {_sizes(r['inventory_val'])}\n  novel val     {_sizes(r['novel_val'])}")
         if "test_novel" in r:
             print(f"  test novel    {_sizes(r['test_novel'])}\n  test inventory {_sizes(r['test_inventory'])}\n"
-                  f"  ratio         {_ratios(r['test_novel'], r['test_inventory'])}")
+                  f"  ratio         {_ratios(r['test_compare'])}")
     print(f"chosen: {pick['family'] or '(inventory only)'} (inventory share {pick['inventory_share']:g})")
     return 0
 

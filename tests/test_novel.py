@@ -100,6 +100,9 @@ def test_a_share_candidate_reports_the_test_set_beside_validation_and_the_choice
     assert sum(r["n"] for r in row["test_novel"].values()) == 20  # the whole novel part, by size
     assert sum(r["n"] for r in row["test_inventory"].values()) == 20
     assert sum(r["n"] for r in row["novel_val"].values()) == 20
+    for k, c in row["test_compare"].items():  # the ratio the script prints, from the two tables
+        assert c["ratio"] == pytest.approx(row["test_novel"][k]["e1_dm"] / row["test_inventory"][k]["e1_dm"])
+    assert row["test_compare"]
     # the choice is made on validation alone: a test table that flatters the other candidate changes nothing
     pick = choose([alone, row])
     flattered = {**(row if pick is alone else alone), "test_novel": {"1": {"e1_dm": 0.0}}}

@@ -216,11 +216,10 @@ def test_beyond_six_objects_the_default_refinement_is_a_budget_in_rounds():
     """All 15 objects of the linear set, the tallest tower of any of them (its climb needs more than four rounds to
     its local optimum): by default the dive's plan is climbed for ``Settings.climb_rounds`` rounds, so two runs give
     the same plan; unbounded, the climb goes on."""
-    from mogan_sym.inventory import load_inventory
+    from mogan_sym.evaluation.bench_bilevel import linear_objects
     from mogan_sym.settings import overridden, settings
 
-    inv = load_inventory("domains/inventory.yaml")
-    objects = sorted(i.name for i in inv.instances() if i.spec.name in inv.data.sets["linear"])
+    objects = sorted(linear_objects())
     task = task_from_dict({"task": "tallest15", "objects": objects, "objective": {"maximize": "height"},
                            "use_all": False}, "test")
     oracle = make_oracle(task)

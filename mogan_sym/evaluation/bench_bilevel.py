@@ -11,12 +11,16 @@ from dataclasses import replace
 TASKS = {"tallest": {"maximize": "height"}, "shortest": {"minimize": "height"}, "occluded": {"maximize": "occluded"}}
 
 
-def object_sets(sizes: list[int], sets: int, seed: int) -> Iterator[tuple[int, int, list[str]]]:
-    """(size, set index, object names) drawn from the linear set, the same for a seed."""
+def linear_objects() -> list[str]:
+    """The 15 object names of the inventory's linear set, in file order."""
     from mogan_sym.inventory import load_inventory
 
-    inv = load_inventory("domains/inventory.yaml")
-    pool = [i.name for i in inv.instances() if i.spec.name in inv.data.sets["linear"]]
+    return [i.name for i in load_inventory("domains/inventory.yaml").instances("linear")]
+
+
+def object_sets(sizes: list[int], sets: int, seed: int) -> Iterator[tuple[int, int, list[str]]]:
+    """(size, set index, object names) drawn from the linear set, the same for a seed."""
+    pool = linear_objects()
     rng = random.Random(seed)
     for size in sizes:
         for k in range(sets):

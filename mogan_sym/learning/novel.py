@@ -155,8 +155,15 @@ def compare_tables(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode
     ae = ae or load_autoencoder(AE_PATH)
     new = novel_score(model_path, test, mode, ae, ensemble)["table"]
     old = novel_score(model_path, test, mode, ae, ensemble, part=INVENTORY_PART)["table"]
+    return side_by_side(new, old)
+
+
+def side_by_side(new: dict, old: dict) -> dict:
+    """Two tables by size (``errors_by_size``'s rows: e1_dm, e3, n), the novel part's and the inventory part's,
+    joined on the sizes both have: {size: {e1_novel_dm, e1_inventory_dm, ratio, e3_novel, e3_inventory, n_novel,
+    n_inventory}}."""
     out = {}
-    for k in sorted(set(new) & set(old)):
+    for k in sorted(set(new) & set(old), key=int):
         a, b = new[k], old[k]
         ratio = a["e1_dm"] / b["e1_dm"] if a["e1_dm"] is not None and b["e1_dm"] else None
         out[k] = {"e1_novel_dm": a["e1_dm"], "e1_inventory_dm": b["e1_dm"], "ratio": ratio, "e3_novel": a["e3"],

@@ -12,13 +12,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
+from functools import lru_cache
 from pathlib import Path
 
 from mogan_sym.collection.testset import NOVEL_PART
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import dataset_inventory
 from mogan_sym.learning.fit import dataset_splits
-from mogan_sym.learning.novel import INVENTORY_PART, part_graphs
+from mogan_sym.learning.novel import INVENTORY_PART, part_graphs, side_by_side
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.config import TrainConfig
 from mogan_sym.models.features import dataset_graphs, feature_dim
@@ -32,6 +33,17 @@ SIZES = range(1, 9)
 
 def _weighted(table: dict) -> float:
     return overall({k: v for k, v in table.items() if k in SIZES})["e1_dm"]
+
+
+@lru_cache(maxsize=8)
+def _graphs(folder: str, mode: str | None, part: str | None, edges: str) -> list:
+    """The graphs of a whole folder (``mode`` None) or of one part of the fixed test sets' folder, built once for
+    every candidate scored on them (the models only read them)."""
+    ae = load_autoencoder(AE_PATH)
+    if mode is not None:
+        return part_graphs(folder, mode, part, ae, edges)
+    ds = load_dataset(folder)
+    return dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges)
 
 
 def candidate(inventory: str | Path, family: str | Path | None, novel: str | Path, cfg: TrainConfig,
@@ -54,19 +66,21 @@ def candidate(inventory: str | Path, family: str | Path | None, novel: str | Pat
     if options.get("e1") == "geo":
         options = {**options, "camera": float(dataset_inventory(sets[0]).camera.height)}
     net, info = train_model(train, val, feature_dim(actions), replace(cfg, edges=edges), progress=False, **options)
-    ds = load_dataset(novel)
-    novel_graphs = dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges)
-    tables = {"inventory_val": errors_by_size(net, va_i), "novel_val": errors_by_size(net, novel_graphs)}
+    tables = {"inventory_val": errors_by_size(net, va_i),
+              "novel_val": errors_by_size(net, _graphs(str(novel), None, None, edges))}
     if va_f:
         tables["family_val"] = errors_by_size(net, va_f)
     if test is not None:
         for key, part in (("test_novel", NOVEL_PART), ("test_inventory", INVENTORY_PART)):
-            tables[key] = errors_by_size(net, part_graphs(test, sets[0].mode, part, ae, edges))
-    return {"family": None if family is None else str(family), "inventory_share": share,
-            "family_points": None if family is None else family_points, "train_points": len(train),
-            "seconds": round(info["seconds"], 1),
-            **{k: {str(s): r for s, r in t.items()} for k, t in tables.items()},
-            **{f"{k}_e1": _weighted(t) for k, t in tables.items()}}
+            tables[key] = errors_by_size(net, _graphs(str(test), sets[0].mode, part, edges))
+    out = {"family": None if family is None else str(family), "inventory_share": share,
+           "family_points": None if family is None else family_points, "train_points": len(train),
+           "seconds": round(info["seconds"], 1),
+           **{k: {str(s): r for s, r in t.items()} for k, t in tables.items()},
+           **{f"{k}_e1": _weighted(t) for k, t in tables.items()}}
+    if test is not None:
+        out["test_compare"] = {str(k): r for k, r in side_by_side(tables["test_novel"], tables["test_inventory"]).items()}
+    return out
 
 
 def choose(rows: Sequence[dict], tolerance: float = TOLERANCE) -> dict:
