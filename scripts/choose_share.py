@@ -2,7 +2,8 @@
 """Choose the share of inventory objects family episodes keep, on validation data:
 
     python scripts/choose_share.py --inventory data/linear50k --families data/fam_s0 data/fam_s0.5 ...
-        --novel-val data/novel_val [--points N] [--family-points M [M ...]] [--epochs E] [--test data/test] [--json]
+        --novel-val data/novel_val [--points N] [--family-points M [M ...]] [--epochs E] [--test data/test]
+        [--autoencoder PATH] [--seed S] [--json]
 
 One geo MOGAN per family folder (each collected with its --inventory-share), trained on the inventory folder and
 that folder with the same budget, plus one on the inventory folder alone; each scored on the inventory folder's
@@ -12,7 +13,8 @@ mogan_sym/learning/share.py, the lowest novel-validation E1 among the candidates
 inventory-validation E1. Several --family-points make one candidate per folder and budget (how E1 on novel
 objects falls as family points are added). --test also scores every candidate on the fixed test set's novel part
 and the inventory's random part, with their ratio per size (the issue's target: novel <= 1.25 x inventory); the
-choice never reads them.
+choice never reads them. --autoencoder gives every object feature from another autoencoder (one that measures
+the crop's sizes: python scripts/train_autoencoder.py --from learned/autoencoder/model.pt --geometry --out ...).
 """
 
 from __future__ import annotations
@@ -45,19 +47,25 @@ def main() -> int:
     ap.add_argument("--epochs", type=int, default=60, help="epochs per candidate (cosine, batch 256, lr 8e-3)")
     ap.add_argument("--no-inventory-only", action="store_true", help="do not train the inventory-only reference")
     ap.add_argument("--threads", type=int, default=1, help="torch threads")
+    ap.add_argument("--seed", type=int, default=42, help="every candidate's initialisation seed")
     ap.add_argument("--test", default=None, help="also score on this fixed test set (reported, never chosen on)")
+    ap.add_argument("--autoencoder", default=None,
+                    help="the object features' autoencoder (default the shipped one; see train_autoencoder.py --geometry)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args()
     import torch
 
     from mogan_sym.learning.share import candidate, choose
     from mogan_sym.models.config import TrainConfig
+    from mogan_sym.models.paths import AE_PATH
 
     torch.set_num_threads(a.threads)
+    ae = a.autoencoder or AE_PATH
     cfg = replace(TrainConfig(), batch_size=256, lr=8e-3, schedule="cosine", max_epochs=a.epochs, patience=a.epochs,
-                  max_seconds=1e9)
-    rows = [] if a.no_inventory_only else [candidate(a.inventory, None, a.novel_val, cfg, a.points, test=a.test, e1="geo")]
-    rows += [candidate(a.inventory, f, a.novel_val, cfg, a.points, m, test=a.test, e1="geo")
+                  max_seconds=1e9, seed=a.seed)
+    rows = [] if a.no_inventory_only else [candidate(a.inventory, None, a.novel_val, cfg, a.points, test=a.test,
+                                                       autoencoder=ae, e1="geo")]
+    rows += [candidate(a.inventory, f, a.novel_val, cfg, a.points, m, test=a.test, autoencoder=ae, e1="geo")
              for f in a.families for m in a.family_points]
     pick = choose(rows)
     if a.json:
@@ -74,6 +82,9 @@ def main() -> int:
         if "test_novel" in r:
             print(f"  test novel    {_sizes(r['test_novel'])}\n  test inventory {_sizes(r['test_inventory'])}\n"
                   f"  ratio         {_ratios(r['test_compare'])}")
+            for how in ("sank", "stacked"):  # placements that came to rest inside or around the compound, or on it
+                print(f"  {how:7s} novel {_sizes(r['test_sank']['test_novel'][how])}\n"
+                      f"  {how:7s} inv.  {_sizes(r['test_sank']['test_inventory'][how])}")
     print(f"chosen: {pick['family'] or '(inventory only)'} (inventory share {pick['inventory_share']:g})")
     return 0
 

@@ -59,7 +59,7 @@ def main() -> int:
         v = VARIANTS[name]
         cfg = replace(TrainConfig(), model=v.model, regression=v.regression, schedule=a.schedule, lr=a.lr,
                       batch_size=a.batch_size, max_epochs=a.epochs, patience=a.epochs, max_seconds=1e9)
-        net, info = train_model(train, val, feature_dim(actions), cfg, progress=False, **v.options)
+        net, info = train_model(train, val, feature_dim(actions, ae.code_dim), cfg, progress=False, **v.options)
         regime = f"batch {a.batch_size}, lr {a.lr:g}, {a.epochs} epochs {a.schedule}"
         row = {"variant": name, "note": v.note, "regime": regime, "parameters": net.parameter_count(), "points": points,
                "epochs": info["epochs"], "seconds": round(info["seconds"], 1), "best_epoch": info["best_epoch"],

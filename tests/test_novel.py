@@ -103,7 +103,26 @@ def test_a_share_candidate_reports_the_test_set_beside_validation_and_the_choice
     for k, c in row["test_compare"].items():  # the ratio the script prints, from the two tables
         assert c["ratio"] == pytest.approx(row["test_novel"][k]["e1_dm"] / row["test_inventory"][k]["e1_dm"])
     assert row["test_compare"]
+    for part in ("test_novel", "test_inventory"):  # every placement either sank or stacked
+        split = row["test_sank"][part]
+        assert {k: split["sank"].get(k, {"n": 0})["n"] + split["stacked"].get(k, {"n": 0})["n"]
+                for k in row[part]} == {k: r["n"] for k, r in row[part].items()}
+        assert split["sank"] and split["stacked"]
     # the choice is made on validation alone: a test table that flatters the other candidate changes nothing
     pick = choose([alone, row])
     flattered = {**(row if pick is alone else alone), "test_novel": {"1": {"e1_dm": 0.0}}}
     assert choose([pick, flattered])["family"] == pick["family"]
+
+
+def test_a_placement_sinks_into_a_cup_or_over_a_pole_and_stacks_on_a_cube():
+    """``sank`` on recorded single placements: a ring over the pole and a ball or cup into a cup come to rest below
+    the compound's top; a ball or ring on the cube rests on it."""
+    from mogan_sym.data import load_dataset
+    from mogan_sym.learning.novel import sank
+
+    pts = [p for p in load_dataset("tests/fixtures/linear_shard") if p.k == 1 and not p.e3]
+    pair = {(p.names[0].split("_")[0], p.new.split("_")[0]): [] for p in pts}
+    for p, s in zip(pts, sank(pts)):
+        pair[(p.names[0].split("_")[0], p.new.split("_")[0])].append(bool(s))
+    assert pair[("pole", "ring")] == [True] and set(pair[("cup", "ball")] + pair[("cup", "cup")]) == {True}
+    assert set(pair[("cube", "ball")] + pair[("cube", "ring")]) == {False}

@@ -108,7 +108,7 @@ def train_and_save(data: Folders, model: str, out: str | Path, edges: str = "cha
     if model_config.get("e1") == "geo":  # the first object's height from depth_min needs the camera's height
         model_config = {**model_config, "camera": float(dataset_inventory(sets[0]).camera.height)}
     cfg = replace(cfg, model=model, edges=edges)
-    net, info = train_model(train, val, feature_dim(actions), cfg, progress=progress, **model_config)
+    net, info = train_model(train, val, feature_dim(actions, ae.code_dim), cfg, progress=progress, **model_config)
     table = errors_by_size(net, test)
     if measure_batch1:
         b1 = batch1_seconds_per_epoch(net, train)

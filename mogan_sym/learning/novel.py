@@ -9,6 +9,7 @@ whose every object is drawn from the inventory's families with none of the inven
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
@@ -17,12 +18,12 @@ from scipy.stats import rankdata, spearmanr
 from torch_geometric.loader import DataLoader
 
 from mogan_sym.collection.testset import DEFAULT_TEST, NOVEL_PART, load_part
-from mogan_sym.data.format import dataset_inventory
+from mogan_sym.data.format import DataPoint, dataset_inventory
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
 from mogan_sym.models.features import dataset_graphs
-from mogan_sym.models.metrics import node_errors, table_from
+from mogan_sym.models.metrics import NodeErrors, node_errors, of_graphs, table_from
 from mogan_sym.models.paths import AE_PATH, LEARNED
 
 # the shipped models scored, as evaluate.py prediction lays them out: panel -> (folder under learned/, models)
@@ -39,6 +40,20 @@ def has_part(test: str | Path, mode: str, part: str = NOVEL_PART) -> bool:
 def part_graphs(test: str | Path, mode: str, part: str, ae: AutoEncoder, edges: str) -> list:
     ds = load_part(test, mode, part)
     return dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges)
+
+
+SANK = 0.005  # m: a placement sank when the new object's bottom came to rest this far below the compound's top
+
+
+def sank(points: Iterable[DataPoint]) -> np.ndarray:
+    """Per placement, whether the new object came to rest inside or around the compound rather than on it: its
+    bottom more than :data:`SANK` below the compound's top (into a cup, over a pole or a cup, off to the table)."""
+    return np.array([p.new_aabb.reshape(-1)[2] < p.aabb.reshape(-1, 6)[:, 5].max() - SANK for p in points], dtype=bool)
+
+
+def sank_split(err: NodeErrors, sunk: np.ndarray) -> dict[str, dict]:
+    """:func:`table_from` of the placements that sank and of those that stacked on the compound's top."""
+    return {"sank": table_from(of_graphs(err, sunk)), "stacked": table_from(of_graphs(err, ~sunk))}
 
 
 def novel_score(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",

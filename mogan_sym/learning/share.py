@@ -15,15 +15,17 @@ from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
 
-from mogan_sym.collection.testset import NOVEL_PART
+import numpy as np
+
+from mogan_sym.collection.testset import NOVEL_PART, load_part
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import dataset_inventory
 from mogan_sym.learning.fit import dataset_splits
-from mogan_sym.learning.novel import INVENTORY_PART, part_graphs, side_by_side
+from mogan_sym.learning.novel import INVENTORY_PART, sank, sank_split, side_by_side
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.config import TrainConfig
 from mogan_sym.models.features import dataset_graphs, feature_dim
-from mogan_sym.models.metrics import errors_by_size, overall
+from mogan_sym.models.metrics import errors_by_size, node_errors, overall, table_from
 from mogan_sym.models.paths import AE_PATH
 from mogan_sym.models.train import train_model
 
@@ -36,24 +38,23 @@ def _weighted(table: dict) -> float:
 
 
 @lru_cache(maxsize=8)
-def _graphs(folder: str, mode: str | None, part: str | None, edges: str) -> list:
-    """The graphs of a whole folder (``mode`` None) or of one part of the fixed test sets' folder, built once for
-    every candidate scored on them (the models only read them)."""
-    ae = load_autoencoder(AE_PATH)
-    if mode is not None:
-        return part_graphs(folder, mode, part, ae, edges)
-    ds = load_dataset(folder)
-    return dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges)
+def _graphs(folder: str, mode: str | None, part: str | None, edges: str, ae_path: str) -> tuple[list, np.ndarray]:
+    """The graphs of a whole folder (``mode`` None) or of one part of the fixed test sets' folder, and which of
+    their placements sank (:func:`~mogan_sym.learning.novel.sank`), built once for every candidate scored on them
+    (the models only read them)."""
+    ds = load_dataset(folder) if mode is None else load_part(folder, mode, part)
+    graphs = dataset_graphs(ds, load_autoencoder(ae_path), dataset_inventory(ds).actions(ds.mode), edges)
+    return graphs, sank(ds)
 
 
 def candidate(inventory: str | Path, family: str | Path | None, novel: str | Path, cfg: TrainConfig,
               points: int | None = None, family_points: int | None = None, edges: str = "chain:prev",
-              test: str | Path | None = None, **options) -> dict:
+              test: str | Path | None = None, autoencoder: str | Path = AE_PATH, **options) -> dict:
     """One candidate: trained on the inventory folder (its first ``points``) and ``family`` (its first
     ``family_points``; None: the inventory alone); E1 by size on each validation set, and with ``test`` (the
     fixed test sets' folder) on the novel part of the folder's mode and the inventory's random part too --
-    reported beside the choice, never read by :func:`choose`."""
-    ae = load_autoencoder(AE_PATH)
+    reported beside the choice, never read by :func:`choose`. Every object feature is the ``autoencoder``'s."""
+    ae = load_autoencoder(autoencoder)
     (tr_i, va_i, _), sets, actions = dataset_splits(inventory, ae, edges, cfg.split_seed, points)
     train, val = list(tr_i), list(va_i)
     va_f: list = []
@@ -65,21 +66,27 @@ def candidate(inventory: str | Path, family: str | Path | None, novel: str | Pat
         share = float(fsets[0].manifest["families"]["inventory_share"])
     if options.get("e1") == "geo":
         options = {**options, "camera": float(dataset_inventory(sets[0]).camera.height)}
-    net, info = train_model(train, val, feature_dim(actions), replace(cfg, edges=edges), progress=False, **options)
+    net, info = train_model(train, val, feature_dim(actions, ae.code_dim), replace(cfg, edges=edges), progress=False, **options)
     tables = {"inventory_val": errors_by_size(net, va_i),
-              "novel_val": errors_by_size(net, _graphs(str(novel), None, None, edges))}
+              "novel_val": errors_by_size(net, _graphs(str(novel), None, None, edges, str(autoencoder))[0])}
     if va_f:
         tables["family_val"] = errors_by_size(net, va_f)
+    split = {}
     if test is not None:
         for key, part in (("test_novel", NOVEL_PART), ("test_inventory", INVENTORY_PART)):
-            tables[key] = errors_by_size(net, _graphs(str(test), sets[0].mode, part, edges))
+            graphs, sunk = _graphs(str(test), sets[0].mode, part, edges, str(autoencoder))
+            err = node_errors(net, graphs)
+            tables[key] = table_from(err)
+            split[key] = {how: {str(k): r for k, r in t.items()} for how, t in sank_split(err, sunk).items()}
     out = {"family": None if family is None else str(family), "inventory_share": share,
+           "autoencoder": str(autoencoder), "sizes_measured": ae.geometry_window is not None,
            "family_points": None if family is None else family_points, "train_points": len(train),
            "seconds": round(info["seconds"], 1),
            **{k: {str(s): r for s, r in t.items()} for k, t in tables.items()},
            **{f"{k}_e1": _weighted(t) for k, t in tables.items()}}
     if test is not None:
         out["test_compare"] = {str(k): r for k, r in side_by_side(tables["test_novel"], tables["test_inventory"]).items()}
+        out["test_sank"] = split
     return out
 
 

@@ -11,13 +11,23 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from mogan_sym.models.crop_geometry import NAMES as GEOMETRY
+
 
 class AutoEncoder(nn.Module):
-    """Linear encoder 1024-256-256-64-4 and its mirror, LeakyReLU between layers."""
+    """Linear encoder 1024-256-256-64-4 and its mirror, LeakyReLU between layers.
 
-    def __init__(self, size: int = 32, latent: int = 4) -> None:
+    With ``geometry_window`` (the crops' metric side) the objects' features carry the sizes measured from the
+    crop as well (``models/crop_geometry.py``): the window is kept as a buffer, so it is saved with the weights
+    and changes their hash -- a model trained on those features will not load beside the plain autoencoder.
+    """
+
+    def __init__(self, size: int = 32, latent: int = 4, geometry_window: float | None = None) -> None:
         super().__init__()
         self.size, self.latent = size, latent
+        self.geometry_window = geometry_window
+        if geometry_window is not None:
+            self.register_buffer("geometry", torch.tensor([float(geometry_window)]))
         d = size * size
         act = nn.LeakyReLU
         self.encoder = nn.Sequential(nn.Flatten(), nn.Linear(d, 256), act(), nn.Linear(256, 256), act(),
@@ -31,8 +41,14 @@ class AutoEncoder(nn.Module):
     def forward(self, crops: torch.Tensor) -> torch.Tensor:
         return self.decoder(self.encoder(crops)).view(-1, self.size, self.size)
 
+    @property
+    def code_dim(self) -> int:
+        """The width of an object's code before its depth range: the latent, and the crop's sizes if measured."""
+        return self.latent + (len(GEOMETRY) if self.geometry_window is not None else 0)
+
     def config(self) -> dict:
-        return {"size": self.size, "latent": self.latent}
+        return {"size": self.size, "latent": self.latent,
+                **({"geometry_window": self.geometry_window} if self.geometry_window is not None else {})}
 
 
 def state_sha256(model: nn.Module) -> str:
@@ -45,14 +61,14 @@ def state_sha256(model: nn.Module) -> str:
 
 
 def train_autoencoder(crops: np.ndarray, seed: int = 42, epochs: int = 150, batch: int = 128, lr: float = 2e-3,
-                      progress: bool = True) -> tuple[AutoEncoder, dict]:
+                      progress: bool = True, geometry_window: float | None = None) -> tuple[AutoEncoder, dict]:
     """An autoencoder fitted to ``crops`` (N, 32, 32) and its held-out reconstruction error."""
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     order = rng.permutation(len(crops))
     n_val = max(1, len(crops) // 10)
     val, train = torch.from_numpy(crops[order[:n_val]]), torch.from_numpy(crops[order[n_val:]])
-    model = AutoEncoder(crops.shape[1])
+    model = AutoEncoder(crops.shape[1], geometry_window=geometry_window)
     opt = torch.optim.Adam(model.parameters(), lr=lr)
     sched = torch.optim.lr_scheduler.StepLR(opt, step_size=5, gamma=0.95)
     gen = torch.Generator().manual_seed(seed)

@@ -1,7 +1,8 @@
 """Object features and compound samples: crops -> autoencoder latent + depth range -> node
 features -> one PyG ``Data`` per data point (the graph builder training and planning share).
 
-Node layout: ``[latent (4), depth_min, depth_max]`` (the paper's 6 features); in a mode with
+Node layout: ``[latent (4), depth_min, depth_max]`` (the paper's 6 features), then, with an autoencoder that
+measures them, the crop's sizes ``[outer, hole, opening]`` (``models/crop_geometry.py``); in a mode with
 several slots or orientations, ``+ [orientation (+1 up / -1 down), one-hot slot]``. The new
 object's vector has the same layout, with the slot and orientation of the action being
 evaluated -- that is how the x-slot conditions the decoder's latent input.
@@ -19,6 +20,7 @@ from torch_geometric.data import Data
 from mogan_sym.actions import Action
 from mogan_sym.data.format import DataPoint, Dataset
 from mogan_sym.models.autoencoder import AutoEncoder
+from mogan_sym.models.crop_geometry import crop_geometry
 from mogan_sym.models.graph import compound_edges
 
 DM = 10.0  # metres -> decimetres
@@ -31,16 +33,22 @@ def action_layout(actions: Sequence[Action]) -> tuple[tuple[str, ...], bool]:
     return slots, flips
 
 
-def feature_dim(actions: Sequence[Action], latent: int = 4) -> int:
+def feature_dim(actions: Sequence[Action], code: int = 4) -> int:
+    """The node width for a mode's actions and an object code of ``code`` (``AutoEncoder.code_dim``)."""
     slots, flips = action_layout(actions)
-    return latent + 2 + (1 + len(slots) if (len(slots) > 1 or flips) else 0)
+    return code + 2 + (1 + len(slots) if (len(slots) > 1 or flips) else 0)
 
 
 def encode_objects(ae: AutoEncoder, crops: np.ndarray, depth: np.ndarray) -> np.ndarray:
-    """(N, latent + 2) object features: the autoencoder latent and the depth range."""
+    """(N, code_dim + 2) object features: the autoencoder latent, the depth range, and the crop's sizes where the
+    autoencoder measures them."""
+    crops = np.asarray(crops, dtype=np.float32)
     with torch.no_grad():
-        z = ae.encode(torch.as_tensor(np.asarray(crops, dtype=np.float32))).numpy()
-    return np.concatenate([z, np.asarray(depth, dtype=np.float32).reshape(len(z), 2)], axis=1).astype(np.float32)
+        z = ae.encode(torch.as_tensor(crops)).numpy()
+    parts = [z, np.asarray(depth, dtype=np.float32).reshape(len(z), 2)]
+    if ae.geometry_window is not None:
+        parts.append(crop_geometry(crops, ae.geometry_window))
+    return np.concatenate(parts, axis=1).astype(np.float32)
 
 
 def with_actions(obj: np.ndarray, action_idx: Sequence[int] | np.ndarray, actions: Sequence[Action]) -> np.ndarray:

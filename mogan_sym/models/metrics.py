@@ -79,6 +79,15 @@ def table_from(err: NodeErrors) -> dict[int, dict[str, float | None]]:
     return out
 
 
+def of_graphs(err: NodeErrors, keep: np.ndarray) -> NodeErrors:
+    """The rows of the graphs where ``keep`` (one bool per graph, in order) holds."""
+    keep = np.asarray(keep, dtype=bool)
+    nodes = keep[err.graph]
+    ratio = None if err.e1_ratio is None else err.e1_ratio[nodes]
+    return NodeErrors(err.graph[nodes], err.size[nodes], err.depth[nodes], err.e1[nodes], err.e2[nodes],
+                      err.collapsed[nodes], err.p3[keep], err.e3[keep], err.graph_size[keep], ratio)
+
+
 def errors_by_size(model: nn.Module, graphs: list, batch_size: int = 256) -> dict[int, dict[str, float | None]]:
     """{tower size k: {e1_dm, e2_dm, e3, brier, n}} over ``graphs`` (see :func:`table_from`)."""
     return table_from(node_errors(model, graphs, batch_size))
