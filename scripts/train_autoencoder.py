@@ -44,7 +44,7 @@ def main() -> int:
         ae = AutoEncoder(base.size, base.latent, window)
         ae.load_state_dict(base.state_dict(), strict=False)  # the window is the one buffer the base lacks
         ae.eval()
-        card = {**json.loads(card_path(a.start).read_text()), "from": a.start,
+        card = {**json.loads(card_path(a.start).read_text()), "from": a.start, "geometry_window": window,
                 "command": "python " + " ".join(shlex.quote(x) for x in sys.argv)}
         card.pop("sha256", None)
         sha = save_autoencoder(a.out, ae, card)
@@ -61,7 +61,7 @@ def main() -> int:
     card = {"data": {"crops": a.crops, "n": int(len(crops)), "seed": seed, "scenes": scenes,
                      **({"inventory_share": share} if share < 1 else {}),
                      "made_by": f"python scripts/collect_crops.py --out {a.crops} --scenes {scenes} --seed {seed}{drawn}"},
-            "metrics": metrics, "seed": a.seed,
+            "metrics": metrics, "seed": a.seed, **({"geometry_window": window} if window else {}),
             "command": "python " + " ".join(shlex.quote(x) for x in sys.argv)}
     sha = save_autoencoder(a.out, ae, card)
     print(f"autoencoder val mse {metrics['val_mse']:.5f} sha256 {sha[:12]} -> {a.out}")

@@ -78,3 +78,57 @@ def test_the_sizes_are_features_only_of_an_autoencoder_that_measures_them(tmp_pa
     again = load_autoencoder(tmp_path / "ae.pt")
     assert again.geometry_window == inventory.camera.crop_window and state_sha256(again) == state_sha256(sized)
     assert np.array_equal(encode_objects(again, crops, depth), b)
+
+
+def test_train_autoencoder_from_the_shipped_one_adds_the_sizes_and_keeps_its_latent(tmp_path, inventory):
+    import json
+    import subprocess
+    import sys
+
+    from mogan_sym.models.paths import AE_PATH
+
+    out = tmp_path / "ae" / "model.pt"
+    subprocess.run([sys.executable, "scripts/train_autoencoder.py", "--from", str(AE_PATH), "--geometry", "--out",
+                    str(out)], check=True, capture_output=True)
+    shipped, sized = load_autoencoder(AE_PATH), load_autoencoder(out)
+    assert sized.geometry_window == inventory.camera.crop_window and shipped.geometry_window is None
+    crops = np.random.default_rng(0).random((3, 32, 32)).astype(np.float32)
+    depth = np.full((3, 2), 0.9, dtype=np.float32)
+    assert np.array_equal(encode_objects(sized, crops, depth)[:, :6], encode_objects(shipped, crops, depth))
+    card = json.loads((out.parent / "card.json").read_text())
+    assert card["from"] == str(AE_PATH) and card["sha256"] == state_sha256(sized) != state_sha256(shipped)
+
+
+def test_a_model_trained_on_the_sizes_plans_with_them_and_refuses_the_plain_autoencoder(tmp_path):
+    """Trained (one epoch, the fixture shard) on the features of an autoencoder that measures the sizes, a model's
+    oracle builds 9-wide object features from the camera and predicts; given the shipped autoencoder instead, it
+    refuses to load."""
+    from dataclasses import replace
+
+    from mogan_sym.learning.fit import train_and_save
+    from mogan_sym.models.checkpoint import ModelError
+    from mogan_sym.models.config import TrainConfig
+    from mogan_sym.models.paths import AE_PATH
+    from mogan_sym.oracles.learned import LearnedOracle
+    from mogan_sym.oracles.observe import photograph
+    from mogan_sym.planning.oracle import Query
+    from mogan_sym.planning.spec import task_from_dict
+
+    shipped = load_autoencoder(AE_PATH)
+    sized = AutoEncoder(shipped.size, shipped.latent, 0.18)
+    sized.load_state_dict(shipped.state_dict(), strict=False)
+    save_autoencoder(tmp_path / "ae" / "model.pt", sized.eval(), {})
+    cfg = replace(TrainConfig(), max_epochs=1, patience=1, max_seconds=60)
+    model = tmp_path / "m" / "model.pt"
+    train_and_save("tests/fixtures/linear_shard", "mogan", model, ae_path=tmp_path / "ae" / "model.pt", cfg=cfg,
+                   progress=False, e1="geo")
+    task = task_from_dict({"objects": ["ring_12", "cup_6_5"], "objective": {"maximize": "height"}}, "case.yaml")
+    frame = photograph(task.inventory, task.objects, seed=task.seed)
+    oracle = LearnedOracle(model, task.inventory, task.objects, task.actions, frame,
+                           ae_path=tmp_path / "ae" / "model.pt", ensemble=False)
+    assert oracle.table.shape[-1] == 9
+    s = task.root()
+    p = oracle.predict([Query(s, "cup_6_5", task.actions[0])])[0]
+    assert 0.0 <= p.p_collapse <= 1.0 and np.isfinite(p.box).all()
+    with pytest.raises(ModelError, match="another autoencoder"):
+        LearnedOracle(model, task.inventory, task.objects, task.actions, frame, ensemble=False)
