@@ -38,7 +38,7 @@ def _weighted(table: dict) -> float:
 
 
 @lru_cache(maxsize=8)
-def _graphs(folder: str, mode: str | None, part: str | None, edges: str, ae_path: str) -> tuple[list, np.ndarray]:
+def _graphs(folder: str, mode: str | None, part: str, edges: str, ae_path: str) -> tuple[list, np.ndarray]:
     """The graphs of a whole folder (``mode`` None) or of one part of the fixed test sets' folder, and which of
     their placements sank (:func:`~mogan_sym.learning.novel.sank`), built once for every candidate scored on them
     (the models only read them)."""
@@ -68,7 +68,7 @@ def candidate(inventory: str | Path, family: str | Path | None, novel: str | Pat
         options = {**options, "camera": float(dataset_inventory(sets[0]).camera.height)}
     net, info = train_model(train, val, feature_dim(actions, ae.code_dim), replace(cfg, edges=edges), progress=False, **options)
     tables = {"inventory_val": errors_by_size(net, va_i),
-              "novel_val": errors_by_size(net, _graphs(str(novel), None, None, edges, str(autoencoder))[0])}
+              "novel_val": errors_by_size(net, _graphs(str(novel), None, "", edges, str(autoencoder))[0])}
     if va_f:
         tables["family_val"] = errors_by_size(net, va_f)
     split = {}
