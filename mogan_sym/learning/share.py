@@ -66,7 +66,8 @@ def candidate(inventory: str | Path, family: str | Path | None, novel: str | Pat
         share = float(fsets[0].manifest["families"]["inventory_share"])
     if options.get("e1") == "geo":
         options = {**options, "camera": float(dataset_inventory(sets[0]).camera.height)}
-    net, info = train_model(train, val, feature_dim(actions, ae.code_dim), replace(cfg, edges=edges), progress=False, **options)
+    net, info = train_model(train, val, feature_dim(actions, ae.code_dim), replace(cfg, edges=edges), progress=False,
+                            **options)
     tables = {"inventory_val": errors_by_size(net, va_i),
               "novel_val": errors_by_size(net, _graphs(str(novel), None, "", edges, str(autoencoder))[0])}
     if va_f:
