@@ -6,11 +6,24 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from mogan_sym.cli import EXIT_CODES, run_main
 from mogan_sym.models.paths import AE_PATH
+
+
+def _save(out: str, ae, card: dict) -> str:
+    """Save the autoencoder; replacing the shipped one, first freeze a copy beside each steering model that reads it
+    (its features must not change under it: mogan_sym/collection/steering.py)."""
+    from mogan_sym.collection.steering import freeze_autoencoder
+    from mogan_sym.models.checkpoint import save_autoencoder
+
+    if Path(out).resolve() == AE_PATH.resolve():
+        for frozen in freeze_autoencoder(AE_PATH):
+            print(f"the steering model keeps the autoencoder it was trained with: {AE_PATH} copied to {frozen}")
+    return save_autoencoder(out, ae, card)
 
 
 def main() -> int:
@@ -27,7 +40,7 @@ def main() -> int:
     ap.add_argument("--inventory", default="domains/inventory.yaml", help="its camera's crop window (--geometry)")
     a = ap.parse_args()
     from mogan_sym.models.autoencoder import train_autoencoder
-    from mogan_sym.models.checkpoint import load_autoencoder, save_autoencoder
+    from mogan_sym.models.checkpoint import load_autoencoder
 
     window = None
     if a.geometry:
@@ -46,8 +59,7 @@ def main() -> int:
         ae.eval()
         card = {**json.loads(card_path(a.start).read_text()), "from": a.start, "geometry_window": window,
                 "command": "python " + " ".join(shlex.quote(x) for x in sys.argv)}
-        card.pop("sha256", None)
-        sha = save_autoencoder(a.out, ae, card)
+        sha = _save(a.out, ae, card)
         print(f"autoencoder of {a.start}{' with the crop sizes' if window else ''} sha256 {sha[:12]} -> {a.out}")
         return 0
 
@@ -63,7 +75,7 @@ def main() -> int:
                      "made_by": f"python scripts/collect_crops.py --out {a.crops} --scenes {scenes} --seed {seed}{drawn}"},
             "metrics": metrics, "seed": a.seed, **({"geometry_window": window} if window else {}),
             "command": "python " + " ".join(shlex.quote(x) for x in sys.argv)}
-    sha = save_autoencoder(a.out, ae, card)
+    sha = _save(a.out, ae, card)
     print(f"autoencoder val mse {metrics['val_mse']:.5f} sha256 {sha[:12]} -> {a.out}")
     return 0
 

@@ -132,3 +132,34 @@ def test_a_model_trained_on_the_sizes_plans_with_them_and_refuses_the_plain_auto
     assert 0.0 <= p.p_collapse <= 1.0 and np.isfinite(p.box).all()
     with pytest.raises(ModelError, match="another autoencoder"):
         LearnedOracle(model, task.inventory, task.objects, task.actions, frame, ensemble=False)
+
+
+def test_replacing_the_autoencoder_freezes_a_copy_for_the_steering_model_that_reads_it(tmp_path):
+    """Before the shipped autoencoder is replaced, a copy goes beside each steering checkpoint trained on its
+    features (once: a second replacement keeps the first copy), and the steering model then reads that copy;
+    a steering model trained on another autoencoder gets none."""
+    import shutil
+
+    from mogan_sym.collection.steering import freeze_autoencoder, steering_autoencoder
+    from mogan_sym.models.paths import AE_PATH, LEARNED
+
+    learned = tmp_path / "learned"
+    for mode in ("linear", "other"):
+        (learned / mode / "steer").mkdir(parents=True)
+        shutil.copyfile(LEARNED / "linear" / "steer" / "model.pt", learned / mode / "steer" / "model.pt")
+    ae = learned / "autoencoder" / "model.pt"
+    ae.parent.mkdir()
+    shutil.copyfile(AE_PATH, ae)
+    shutil.copyfile(AE_PATH.parent / "card.json", ae.parent / "card.json")
+    other = learned / "other" / "steer" / "autoencoder" / "model.pt"
+    other.parent.mkdir()
+    sized = AutoEncoder(geometry_window=0.18)
+    save_autoencoder(other, sized, {"marker": 1})  # already frozen: left as it is
+    frozen = learned / "linear" / "steer" / "autoencoder" / "model.pt"
+    assert freeze_autoencoder(ae, learned) == [frozen]
+    assert frozen.read_bytes() == AE_PATH.read_bytes() and (frozen.parent / "card.json").is_file()
+    assert steering_autoencoder(learned / "linear" / "steer" / "model.pt") == frozen
+    assert load_autoencoder(other).geometry_window == 0.18
+    save_autoencoder(ae, sized, {})  # the shipped one replaced: its hash no longer matches any steering model
+    frozen.unlink()
+    assert freeze_autoencoder(ae, learned) == []

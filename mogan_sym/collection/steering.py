@@ -19,6 +19,7 @@ the backend.
 from __future__ import annotations
 
 import hashlib
+import shutil
 from collections.abc import Generator, Sequence
 from pathlib import Path
 
@@ -28,9 +29,10 @@ import torch
 from mogan_sym.collection.retries import first_standing
 from mogan_sym.errors import DatasetError
 from mogan_sym.inventory import Inventory
-from mogan_sym.models.checkpoint import load_model
+from mogan_sym.models.autoencoder import state_sha256
+from mogan_sym.models.checkpoint import card_path, load_autoencoder, load_model
 from mogan_sym.models.ensemble import ENSEMBLE_DIR, member_paths
-from mogan_sym.models.paths import AE_PATH
+from mogan_sym.models.paths import AE_PATH, LEARNED
 from mogan_sym.oracles.learned import LearnedOracle
 from mogan_sym.perception.camera import DepthFrame
 from mogan_sym.planning.oracle import Query
@@ -46,6 +48,28 @@ def steering_autoencoder(model_path: str | Path) -> Path:
     (``<folder>/autoencoder/model.pt``) where the shipped one was retrained after it, else the shipped one."""
     frozen = Path(model_path).parent / "autoencoder" / "model.pt"
     return frozen if frozen.is_file() else AE_PATH
+
+
+def freeze_autoencoder(ae_path: str | Path = AE_PATH, learned: str | Path = LEARNED) -> list[Path]:
+    """Before the autoencoder at ``ae_path`` is replaced: copy it (and its card) to ``<folder>/autoencoder/``
+    beside every steering checkpoint under ``learned`` (``*/steer/model.pt``) that was trained on its features
+    and has no frozen copy yet, so that the frozen steering model keeps reading the features it was trained on
+    (:func:`steering_autoencoder`). Returns the copies made."""
+    ae_path = Path(ae_path)
+    if not ae_path.is_file():
+        return []
+    sha = state_sha256(load_autoencoder(ae_path))
+    made = []
+    for steer in sorted(Path(learned).glob("*/steer/model.pt")):
+        frozen = steer.parent / "autoencoder" / "model.pt"
+        if frozen.is_file() or load_model(steer)[1].get("ae_sha256") != sha:
+            continue
+        frozen.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(ae_path, frozen)
+        if card_path(ae_path).is_file():
+            shutil.copyfile(card_path(ae_path), card_path(frozen))
+        made.append(frozen)
+    return made
 
 
 def steering_sha256(model_path: str | Path, inventory: Inventory | None = None, mode: str | None = None) -> str:
