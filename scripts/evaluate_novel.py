@@ -5,7 +5,9 @@ Every shipped model on the fixed test set's novel part (objects drawn from the i
 the inventory's sizes) beside the inventory's random part, by size: E1 and the ratio against the target
 (novel E1 <= 1.25 x the inventory's at every size 1-8), E3; and, for each ensemble, how well its E1 spread
 separates novel from inventory predictions (AUROC per size and pooled over the sizes where the novel E1 is the
-larger; target >= 0.8). Collect the parts with python scripts/collect_testset.py --parts novel.
+larger; target >= 0.8); and E1 apart for the placements that sank into or around the compound and those that
+stacked on its top (mogan_sym/learning/novel.py, sank). Collect the parts with
+python scripts/collect_testset.py --parts novel.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ def main() -> int:
     ap.add_argument("--test", default="data/test", help="the fixed test sets (scripts/collect_testset.py)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args()
-    from mogan_sym.learning.novel import PANELS, TARGET_AUROC, TARGET_RATIO, compare_tables, has_part, spread_separation
+    from mogan_sym.learning.novel import PANELS, TARGET_AUROC, TARGET_RATIO, compare_split, has_part, spread_separation
     from mogan_sym.models.ensemble import ENSEMBLE_DIR
     from mogan_sym.models.paths import LEARNED
 
@@ -38,14 +40,20 @@ def main() -> int:
         for m in models:
             path = LEARNED / folder / m / "model.pt"
             ens = (path.parent / ENSEMBLE_DIR).is_dir()
-            rows = compare_tables(path, a.test, folder)
-            rec: dict = {"by_size": {str(k): v for k, v in rows.items()}}
+            split = compare_split(path, a.test, folder)
+            rows = split["all"]
+            rec: dict = {"by_size": {str(k): v for k, v in rows.items()},
+                         **{how: {str(k): v for k, v in split[how].items()} for how in ("sank", "stacked")}}
             lines.append(f"{panel} {m}{' (ensemble)' if ens else ''}: size, E1 novel / inventory (dm), ratio "
                          f"(target <= {TARGET_RATIO}), E3 novel / inventory, placements novel / inventory")
             for k, r in rows.items():
                 ok = "" if r["ratio"] is None or k > 8 else ("  ok" if r["ratio"] <= TARGET_RATIO else "  MISSED")
                 lines.append(f"  {k:>2}  {_f(r['e1_novel_dm'])} / {_f(r['e1_inventory_dm'])}  x{_f(r['ratio'], 2)}{ok}  "
                              f"{_f(r['e3_novel'])} / {_f(r['e3_inventory'])}  {r['n_novel']} / {r['n_inventory']}")
+            for how in ("sank", "stacked"):
+                lines.append(f"  E1 novel / inventory (dm) of the placements that {how}: " + "; ".join(
+                    f"{k}: {_f(r['e1_novel_dm'])} / {_f(r['e1_inventory_dm'])} ({r['n_novel']} / {r['n_inventory']})"
+                    for k, r in split[how].items() if k <= 8))
             if ens:
                 sep = spread_separation(path, a.test, folder)
                 rec["spread"] = {**sep, "by_size": {str(k): v for k, v in sep["by_size"].items()}}

@@ -11,7 +11,7 @@ from mogan_sym.collection.families import Draws, scene_objects
 from mogan_sym.collection.testset import NOVEL, PARTS
 from mogan_sym.data.format import spec_row
 from mogan_sym.learning.descriptors import size_retrieval
-from mogan_sym.learning.novel import auroc, compare_tables, novel_tables, spread_separation
+from mogan_sym.learning.novel import auroc, compare_split, novel_tables, spread_separation
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.paths import AE_PATH, LEARNED
 from mogan_sym.perception import crop_objects, segment_by_mask
@@ -48,9 +48,16 @@ def test_the_novel_part_is_scored_by_size_beside_the_inventorys(small_test, tmp_
     assert set(tables) == {"mogan", "mogan-single", "mds"}  # no nonlinear novel part: no bridge panel
     rows = tables["mogan"]
     assert sum(r["n"] for r in rows.values()) == 20 and all(r["e3"] >= 0 for r in rows.values())
-    cmp = compare_tables(LEARNED / "linear" / "mogan" / "model.pt", small_test, "linear")
+    split = compare_split(LEARNED / "linear" / "mogan" / "model.pt", small_test, "linear")
+    cmp = split["all"]
     assert cmp[1]["e1_novel_dm"] == pytest.approx(rows["1"]["e1_dm"])
     assert cmp[1]["ratio"] == pytest.approx(cmp[1]["e1_novel_dm"] / cmp[1]["e1_inventory_dm"])
+    # every placement either sank or stacked, and the size-1 error (a mean over nodes) lies between the two parts'
+    for side in ("novel", "inventory"):
+        parts = [split[how][1] for how in ("sank", "stacked") if 1 in split[how]]
+        assert sum(p[f"n_{side}"] for p in parts) == cmp[1][f"n_{side}"]
+        e1 = [p[f"e1_{side}_dm"] for p in parts]
+        assert min(e1) - 1e-9 <= cmp[1][f"e1_{side}_dm"] <= max(e1) + 1e-9
 
 
 def test_the_spread_separation_compares_novel_and_inventory_placements(small_test):

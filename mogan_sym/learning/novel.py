@@ -37,9 +37,6 @@ def has_part(test: str | Path, mode: str, part: str = NOVEL_PART) -> bool:
     return (Path(test) / mode / part / "manifest.json").exists()
 
 
-def part_graphs(test: str | Path, mode: str, part: str, ae: AutoEncoder, edges: str) -> list:
-    ds = load_part(test, mode, part)
-    return dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges)
 
 
 SANK = 0.005  # m: a placement sank when the new object's bottom came to rest this far below the compound's top
@@ -56,14 +53,27 @@ def sank_split(err: NodeErrors, sunk: np.ndarray) -> dict[str, dict]:
     return {"sank": table_from(of_graphs(err, sunk)), "stacked": table_from(of_graphs(err, ~sunk))}
 
 
+def part_graphs_sank(test: str | Path, mode: str, part: str, ae: AutoEncoder, edges: str) -> tuple[list, np.ndarray]:
+    """The graphs of one part of the fixed test sets and which of their placements sank (:func:`sank`)."""
+    ds = load_part(test, mode, part)
+    return dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges), sank(ds)
+
+
+def part_graphs(test: str | Path, mode: str, part: str, ae: AutoEncoder, edges: str) -> list:
+    return part_graphs_sank(test, mode, part, ae, edges)[0]
+
+
 def novel_score(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",
                 ae: AutoEncoder | None = None, ensemble: bool = True, part: str = NOVEL_PART) -> dict:
-    """{"name", "members", "table": {size: {e1_dm, e2_dm, e3, brier, n}}} of the checkpoint (with ``ensemble``, of
-    its ensemble) on the test set's novel part of ``mode`` (or another ``part``)."""
+    """{"name", "members", "table": {size: {e1_dm, e2_dm, e3, brier, n}}, "split": {"sank": table, "stacked":
+    table}} of the checkpoint (with ``ensemble``, of its ensemble) on the test set's novel part of ``mode`` (or
+    another ``part``); ``split`` divides the placements by :func:`sank`."""
     ae = ae or load_autoencoder(AE_PATH)
     net, meta = load_effect_model(model_path, state_sha256(ae), ensemble)
-    table = table_from(node_errors(net, part_graphs(test, mode, part, ae, meta["edges"])))
-    return {"name": net.name, "members": len(meta.get("members", [model_path])), "table": table}
+    graphs, sunk = part_graphs_sank(test, mode, part, ae, meta["edges"])
+    err = node_errors(net, graphs)
+    return {"name": net.name, "members": len(meta.get("members", [model_path])), "table": table_from(err),
+            "split": sank_split(err, sunk)}
 
 
 def novel_tables(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict | None:
@@ -167,10 +177,18 @@ def compare_tables(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode
                    ensemble: bool = True, ae: AutoEncoder | None = None) -> dict:
     """{size: {e1_novel_dm, e1_inventory_dm, ratio, e3_novel, e3_inventory, n_novel, n_inventory}}: the
     checkpoint on the novel part beside the inventory test set's random part."""
+    return compare_split(model_path, test, mode, ensemble, ae)["all"]
+
+
+def compare_split(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",
+                  ensemble: bool = True, ae: AutoEncoder | None = None) -> dict[str, dict]:
+    """{"all", "sank", "stacked"}: :func:`compare_tables` of all placements and of those that sank into or
+    around the compound and those that stacked on its top (:func:`sank`), each part divided alike."""
     ae = ae or load_autoencoder(AE_PATH)
-    new = novel_score(model_path, test, mode, ae, ensemble)["table"]
-    old = novel_score(model_path, test, mode, ae, ensemble, part=INVENTORY_PART)["table"]
-    return side_by_side(new, old)
+    new = novel_score(model_path, test, mode, ae, ensemble)
+    old = novel_score(model_path, test, mode, ae, ensemble, part=INVENTORY_PART)
+    return {"all": side_by_side(new["table"], old["table"]),
+            **{how: side_by_side(new["split"][how], old["split"][how]) for how in ("sank", "stacked")}}
 
 
 def side_by_side(new: dict, old: dict) -> dict:

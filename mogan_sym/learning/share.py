@@ -17,11 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mogan_sym.collection.testset import NOVEL_PART, load_part
+from mogan_sym.collection.testset import NOVEL_PART
 from mogan_sym.data import load_dataset
 from mogan_sym.data.format import dataset_inventory
 from mogan_sym.learning.fit import dataset_splits
-from mogan_sym.learning.novel import INVENTORY_PART, sank, sank_split, side_by_side
+from mogan_sym.learning.novel import INVENTORY_PART, part_graphs_sank, sank, sank_split, side_by_side
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.config import TrainConfig
 from mogan_sym.models.features import dataset_graphs, feature_dim
@@ -42,9 +42,11 @@ def _graphs(folder: str, mode: str | None, part: str, edges: str, ae_path: str) 
     """The graphs of a whole folder (``mode`` None) or of one part of the fixed test sets' folder, and which of
     their placements sank (:func:`~mogan_sym.learning.novel.sank`), built once for every candidate scored on them
     (the models only read them)."""
-    ds = load_dataset(folder) if mode is None else load_part(folder, mode, part)
-    graphs = dataset_graphs(ds, load_autoencoder(ae_path), dataset_inventory(ds).actions(ds.mode), edges)
-    return graphs, sank(ds)
+    ae = load_autoencoder(ae_path)
+    if mode is not None:
+        return part_graphs_sank(folder, mode, part, ae, edges)
+    ds = load_dataset(folder)
+    return dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges), sank(ds)
 
 
 def candidate(inventory: str | Path, family: str | Path | None, novel: str | Path, cfg: TrainConfig,
