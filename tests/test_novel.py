@@ -60,6 +60,22 @@ def test_the_novel_part_is_scored_by_size_beside_the_inventorys(small_test, tmp_
         assert min(e1) - 1e-9 <= cmp[1][f"e1_{side}_dm"] <= max(e1) + 1e-9
 
 
+def test_evaluate_novel_scores_a_checkpoint_of_ones_own(small_test, tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    model = LEARNED / "linear" / "mogan" / "model.pt"
+    run = subprocess.run([sys.executable, "scripts/evaluate_novel.py", "--model", str(model), "--test", str(small_test),
+                          "--json"], capture_output=True, text=True, check=True)
+    rec = json.loads(run.stdout)["linear"][str(model)]
+    assert set(rec) == {"by_size", "sank", "stacked", "spread"} and rec["spread"]["members"] == 5
+    assert rec["by_size"]["1"]["n_novel"] == sum(rec[h]["1"]["n_novel"] for h in ("sank", "stacked") if "1" in rec[h])
+    bad = subprocess.run([sys.executable, "scripts/evaluate_novel.py", "--model", str(model), "--test", str(tmp_path)],
+                         capture_output=True, text=True)
+    assert bad.returncode != 0 and "novel part" in bad.stderr and "Traceback" not in bad.stderr
+
+
 def test_the_spread_separation_compares_novel_and_inventory_placements(small_test):
     sep = spread_separation(LEARNED / "linear" / "mogan" / "model.pt", small_test, "linear")
     assert sep["members"] == 5 and 1 in sep["by_size"]

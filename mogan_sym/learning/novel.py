@@ -138,12 +138,12 @@ def _per_placement(d: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 
 def spread_separation(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",
-                      sizes: range = range(1, 9)) -> dict:
+                      sizes: range = range(1, 9), ae: AutoEncoder | None = None) -> dict:
     """How well the ensemble's E1 spread tells its predictions on the novel part from those on the inventory
     test set's random part: per size, E1 on both, their ratio, and the AUROC of the spread (novel = positive)
     over the placements that stood, per placement (mean over its nodes) and per node; ``where_worse`` pools the
     sizes where the novel E1 is the larger."""
-    ae = load_autoencoder(AE_PATH)
+    ae = ae or load_autoencoder(AE_PATH)
     net, meta = load_effect_model(model_path, state_sha256(ae), True)
     novel = node_spread(net, part_graphs(test, mode, NOVEL_PART, ae, meta["edges"]))
     inv = node_spread(net, part_graphs(test, mode, INVENTORY_PART, ae, meta["edges"]))
