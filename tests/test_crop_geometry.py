@@ -136,8 +136,8 @@ def test_a_model_trained_on_the_sizes_plans_with_them_and_refuses_the_plain_auto
 
 def test_replacing_the_autoencoder_freezes_a_copy_for_the_steering_model_that_reads_it(tmp_path):
     """Before the shipped autoencoder is replaced, a copy goes beside each steering checkpoint trained on its
-    features (once: a second replacement keeps the first copy), and the steering model then reads that copy;
-    a steering model trained on another autoencoder gets none."""
+    features, and the steering model then reads that copy; a folder already frozen is left as it is, and once the
+    autoencoder is replaced no steering model matches it."""
     import shutil
 
     from mogan_sym.collection.steering import freeze_autoencoder, steering_autoencoder

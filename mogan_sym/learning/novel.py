@@ -37,8 +37,6 @@ def has_part(test: str | Path, mode: str, part: str = NOVEL_PART) -> bool:
     return (Path(test) / mode / part / "manifest.json").exists()
 
 
-
-
 SANK = 0.005  # m: a placement sank when the new object's bottom came to rest this far below the compound's top
 
 
