@@ -60,3 +60,21 @@ def test_the_steering_checkpoint_is_frozen():
     card = json.loads(card_path(path).read_text())
     assert steering_sha256(path) == card["steer_sha256"]
     assert "frozen" in card["role"]
+
+
+def test_the_family_training_keeps_the_step_budget():
+    """--families trains on more points at (about) the same number of optimiser steps; every folder's size is
+    the one its collect command asks for."""
+    import re
+
+    from mogan_sym.learning.shipped import FOLDER_POINTS, SHIPPED as RECIPES, with_families
+
+    for s in RECIPES:
+        w = with_families(s)
+        asked = {f: int(n) for n, f in re.findall(r"--points (\d+) --seed \d+ --out (\S+)", w.collect)}
+        assert asked == {f: FOLDER_POINTS[f] for f in w.folders}
+        steps = s.config.max_epochs * sum(FOLDER_POINTS[f] for f in s.folders)
+        more = w.config.max_epochs * sum(FOLDER_POINTS[f] for f in w.folders)
+        assert abs(more - steps) <= sum(FOLDER_POINTS[f] for f in w.folders) / 2
+        assert w.config.patience == w.config.max_epochs < s.config.max_epochs
+        assert f"--max-epochs {w.config.max_epochs} " in w.command()

@@ -102,6 +102,17 @@ FAMILY_COLLECT = {
 }
 
 
+# the points of each folder above, for the step budget of a training on more folders
+FOLDER_POINTS = {"data/linear50k": 50000, "data/linear_steer20k": 20000, "data/bridge_legs": 12000,
+                 "data/linear_families50k": 50000, "data/bridge_families12k": 12000}
+
+
 def with_families(s: Shipped) -> Shipped:
-    """``s`` trained on its mode's family folder too (the same configuration and epochs)."""
-    return replace(s, data=f"{s.data} {FAMILY_DATA[s.mode]}", collect=f"{s.collect} && {FAMILY_COLLECT[s.mode]}")
+    """``s`` trained on its mode's family folder too: the same configuration at the same number of optimiser
+    steps (epochs scaled down by the folders' points, rounded), so that the cosine schedule runs out within the
+    time cap as it does on the inventory folders."""
+    data = f"{s.data} {FAMILY_DATA[s.mode]}"
+    scale = sum(FOLDER_POINTS[f] for f in s.folders) / sum(FOLDER_POINTS[f] for f in data.split())
+    c = s.config
+    config = replace(c, max_epochs=round(c.max_epochs * scale), patience=round(c.patience * scale))
+    return replace(s, data=data, collect=f"{s.collect} && {FAMILY_COLLECT[s.mode]}", config=config)
