@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Evaluate the shipped models, judged in simulation.
 
-    python scripts/evaluate.py prediction [--test data/test] [--json] [--plot results/prediction.png]
+    python scripts/evaluate.py prediction [--test data/test] [--json] [--plot results/prediction.png] [--against LEARNED]
     python scripts/evaluate.py plans [--protocol robust|one-draw] [--tier paper|large|novel] [--models mogan,mds]
         [--seed S[,S...]] [--draws 8] [--closed-loop] [--json]
     python scripts/evaluate.py bridge [--protocol robust|one-draw] [--sets N] [--bridge-models mogan,mogaan,moffan]
@@ -97,6 +97,10 @@ def main() -> int:
                     "search noise); a list 11,12 runs each and pools them (default 0; all: 11,12, the report seeds)")
     ap.add_argument("--no-random", action="store_true", help="leave out the random-plan row")
     ap.add_argument("--quick", action="store_true", help="CI's small run; exit 1 below its threshold or not ahead of random orders")
+    ap.add_argument("--against", default=None, metavar="LEARNED",
+                    help="prediction: score the models of another learned/ folder (e.g. an earlier version's) on the "
+                         "same test set, and set each size's E1 against theirs: its 95 %% interval and the paired "
+                         "difference")
     ap.add_argument("--out", default="results", help='folder for JSON, plots and plan_tasks.json (all: docs/)')
     ap.add_argument("--cache", default="data/cache/draws",
                     help="robust protocol: a folder keeping each set's executions under each draw (they do not "
@@ -149,14 +153,19 @@ def main() -> int:
     if a.what == "prediction":
         details = ev.prediction_details(test=a.test)
         result = ev.prediction(details=details)
+        was = None if a.against is None else ev.against(details, ev.prediction_details(Path(a.against), a.test))
         if a.json:
             from mogan_sym.learning.novel import novel_tables  # the test set's novel part; null where not collected
 
             tables = ev.keyed(result)
+            extra = {} if was is None else {"against": ev.keyed(was)}
             print(json.dumps({**tables["linear"], "bridge": tables["bridge"],
-                              "calibration": ev.calibration_json(details), "novel": novel_tables(test=a.test)}))
+                              "calibration": ev.calibration_json(details), "novel": novel_tables(test=a.test),
+                              **extra}))
         else:
             print(ev.prediction_text(details))
+            if was is not None:
+                print("\n" + ev.against_text(was, Path(a.against)))
         plot_tables(a.plot or out / "prediction.png", result)
         return 0
     if a.what == "plans":

@@ -109,3 +109,92 @@ def test_a_cards_test_set_record_is_the_checkpoint_alone(test_set, tmp_path):
     assert together["members"] > 1 and alone["table"] != together["table"]
     assert rec["by_size"] == {str(k): v for k, v in alone["table"].items()}
     assert json.loads((dst / "card.json").read_text())["metrics"]["testset"]["by_size"] == rec["by_size"]
+
+
+def _errors(e1, sizes, collapsed=None):
+    import numpy as np
+
+    from mogan_sym.models.metrics import NodeErrors
+
+    sizes = np.asarray(sizes)
+    graph = np.repeat(np.arange(len(sizes)), sizes)
+    col = np.zeros(len(sizes), bool) if collapsed is None else np.asarray(collapsed)
+    zeros = np.zeros(len(sizes))
+    return NodeErrors(graph, np.repeat(sizes, sizes), graph * 0, np.asarray(e1, float), np.asarray(e1, float),
+                      np.repeat(col, sizes), zeros, col.astype(float), sizes)
+
+
+def test_e1_intervals_resample_placements_and_the_paired_difference_sees_a_shift():
+    import numpy as np
+
+    from mogan_sym.evaluation.bootstrap import e1_difference, e1_intervals
+    from mogan_sym.models.metrics import table_from
+
+    rng = np.random.default_rng(3)
+    sizes = rng.integers(1, 4, 300)
+    e1 = np.repeat(rng.exponential(0.05, 300), sizes) * rng.uniform(0.9, 1.1, int(sizes.sum()))  # per placement
+    err = _errors(e1, sizes, rng.random(300) < 0.1)
+    table, ci = table_from(err), e1_intervals(err)
+    for k, (lo, hi) in ci.items():
+        assert lo < table[k]["e1_dm"] < hi and hi - lo < 0.05
+    # one placement's nodes move together: the interval is the placements', wider than if the nodes were draws
+    k3 = (err.size == 3) & ~err.collapsed
+    node_se = err.e1[k3].std() / np.sqrt(k3.sum())
+    assert ci[3][1] - ci[3][0] > 1.3 * 2 * 1.96 * node_se
+    worse = _errors(e1 + 0.01, sizes, err.collapsed[np.r_[0, np.cumsum(sizes)[:-1]]])
+    d = e1_difference(worse, err)
+    assert all(r["lo"] <= r["diff_dm"] <= r["hi"] and r["diff_dm"] == pytest.approx(0.01) for r in d.values())
+    noisy = _errors(e1 * rng.uniform(0.5, 1.5, len(e1)), sizes, err.collapsed[np.r_[0, np.cumsum(sizes)[:-1]]])
+    assert all(r["lo"] < 0 < r["hi"] or abs(r["diff_dm"]) < 0.01 for r in e1_difference(noisy, err).values())
+    with pytest.raises(ValueError, match="different test placements"):
+        e1_difference(_errors(e1[:-sizes[-1]], sizes[:-1]), err)
+
+
+def test_against_flags_a_model_worse_beyond_the_old_interval():
+    import numpy as np
+
+    from mogan_sym.evaluation import suite as ev
+    from mogan_sym.evaluation.bootstrap import e1_intervals
+    from mogan_sym.models.metrics import table_from
+
+    rng = np.random.default_rng(4)
+    sizes = np.repeat([1, 2], 200)
+    e1 = rng.exponential(0.02, int(sizes.sum()))
+    e1_worse = e1.copy()
+    e1_worse[sizes.sum() // 3:] *= 2  # size 2's nodes (and a few of size 1's) twice as far off
+
+    def details(e):
+        err = _errors(e, sizes)
+        table = table_from(err)
+        for k, iv in e1_intervals(err).items():
+            table[k]["e1_ci_dm"] = iv
+        return {"linear": {"mogan": {"table": table, "errors": err}}}
+
+    rows = ev.against(details(e1_worse), details(e1))
+    assert rows["linear"]["mogan"][2]["worse"] and rows["linear"]["mogan"][2]["lo"] > 0
+    assert not rows["linear"]["mogan"][1]["worse"]
+    text = ev.against_text(rows, Path("old/learned"))
+    assert text.splitlines()[-1].endswith("above the interval at size 2")
+    same = ev.against(details(e1), details(e1))["linear"]["mogan"]
+    assert all(r["diff_dm"] == 0 and not r["worse"] for r in same.values())
+
+
+def test_prediction_against_another_learned_folder(test_set, tmp_path):
+    import shutil
+
+    old = tmp_path / "learned"
+    shutil.copytree(ROOT / "learned", old)
+    out = subprocess.run([sys.executable, "scripts/evaluate.py", "prediction", "--json", "--test", str(test_set),
+                          "--plot", str(tmp_path / "p.png"), "--against", str(old)], cwd=ROOT, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout)["against"]
+    assert {"mogan", "mds"} <= set(got["linear"]) and {"mogan", "mogaan", "moffan"} <= set(got["bridge"])
+    row = got["linear"]["mogan"]["1"]
+    assert row["diff_dm"] == 0 and row["e1_dm"] == row["old_e1_dm"] and not row["worse"]
+    assert row["old_e1_ci_dm"][0] <= row["e1_dm"] <= row["old_e1_ci_dm"][1]
+    (old / "autoencoder" / "model.pt").unlink()
+    bad = subprocess.run([sys.executable, "scripts/evaluate.py", "prediction", "--test", str(test_set), "--plot",
+                          str(tmp_path / "p.png"), "--against", str(old)], cwd=ROOT, capture_output=True, text=True,
+                         timeout=600)
+    assert bad.returncode == 2 and str(old / "autoencoder" / "model.pt") in bad.stderr.strip().splitlines()[-1]

@@ -67,7 +67,8 @@ def test_the_family_training_keeps_the_step_budget():
     the one its collect command asks for."""
     import re
 
-    from mogan_sym.learning.shipped import FOLDER_POINTS, SHIPPED as RECIPES, with_families
+    from mogan_sym.learning.shipped import FOLDER_POINTS, with_families
+    from mogan_sym.learning.shipped import SHIPPED as RECIPES
 
     for s in RECIPES:
         w = with_families(s)

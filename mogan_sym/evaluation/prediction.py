@@ -9,6 +9,7 @@ import numpy as np
 
 from mogan_sym.collection.testset import DEFAULT_TEST, floor_keys, floors, placement_keys, scored_parts, size_rule
 from mogan_sym.data.format import Dataset, dataset_inventory
+from mogan_sym.evaluation.bootstrap import e1_intervals
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.calibration import coverage, reliability
 from mogan_sym.models.checkpoint import load_autoencoder
@@ -58,13 +59,16 @@ def pair_table(err: NodeErrors, pairs: list[str]) -> dict[str, dict[str, float]]
 
 
 def score(model_path: str | Path, tg: TestGraphs, ensemble: bool = True) -> dict:
-    """{"table": {size: {e1_dm, e2_dm, e3, brier, n, floor_dm, e1_floor_set_dm}}, "depth": ..., "pairs": ...,
-    "calibration": {"e3": reliability, "e1_coverage": ...}} of the checkpoint (with ``ensemble``,
-    of its ensemble, as the planner uses it)."""
+    """{"table": {size: {e1_dm, e1_ci_dm, e2_dm, e3, brier, n, floor_dm, e1_floor_set_dm}}, "depth": ...,
+    "pairs": ..., "calibration": {"e3": reliability, "e1_coverage": ...}, "errors": NodeErrors} of the
+    checkpoint (with ``ensemble``, of its ensemble, as the planner uses it); ``e1_ci_dm`` is E1's 95 % bootstrap
+    interval (:mod:`mogan_sym.evaluation.bootstrap`)."""
     net, meta = load_effect_model(model_path, state_sha256(tg.ae), ensemble)
     graphs, pairs = tg.graphs(meta["edges"])
     err = node_errors(net, graphs)
-    table = table_from(err)
+    table: dict[int, dict] = dict(table_from(err))
+    for k, iv in e1_intervals(err).items():
+        table[k]["e1_ci_dm"] = iv
     assert tg.on_floor is not None  # (graphs sets it)
     like = tg.on_floor[err.graph] & ~err.collapsed  # the nodes the floor is measured on
     for k, row in table.items():
@@ -72,7 +76,7 @@ def score(model_path: str | Path, tg: TestGraphs, ensemble: bool = True) -> dict
         m = like & (err.size == k)
         row["e1_floor_set_dm"] = float(err.e1[m].mean()) if row["floor_dm"] is not None and m.any() else None
     return {"name": net.name, "members": len(meta.get("members", [model_path])), "table": table,
-            "depth": by_depth(err), "pairs": pair_table(err, pairs), "calibration": calibration(err)}
+            "depth": by_depth(err), "pairs": pair_table(err, pairs), "calibration": calibration(err), "errors": err}
 
 
 def calibration(err: NodeErrors) -> dict:

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import TypedDict
 
 from mogan_sym.collection.testset import DEFAULT_TEST
+from mogan_sym.evaluation.bootstrap import e1_difference
 from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
 from mogan_sym.evaluation.cache import cached
 from mogan_sym.evaluation.draws import DRAWS, majority
@@ -28,6 +29,7 @@ from mogan_sym.evaluation.plan_runs import ONE_DRAW, OPTIMUM, ROBUST, PlanRun, p
 from mogan_sym.evaluation.prediction import KEY_PAIRS, TestGraphs, score, worst_pairs
 from mogan_sym.evaluation.prediction_report import plot_tables, table_text
 from mogan_sym.evaluation.tiers import BRIDGE_SETS, TIERS
+from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.metrics import overall
 from mogan_sym.models.paths import LEARNED
 
@@ -53,8 +55,9 @@ QUICK: Quick = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 1, "draw
 def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:
     """{panel: {model: score}} on the fixed test sets (:func:`mogan_sym.evaluation.prediction.score`)."""
     out: dict[str, dict[str, dict]] = {}
+    ae = load_autoencoder(learned / "autoencoder" / "model.pt")  # the features those models were trained on
     for panel, models in PANELS.items():
-        tg = TestGraphs(FOLDER[panel], test)  # the folder under learned/ is the mode
+        tg = TestGraphs(FOLDER[panel], test, ae)  # the folder under learned/ is the mode
         out[panel] = {}
         for m in models:
             path = learned / FOLDER[panel] / m / "model.pt"
@@ -85,14 +88,53 @@ def prediction_text(details: dict[str, dict[str, dict]]) -> str:
             key = ", ".join(f"{k} {s['pairs'][k]['e1_dm']:.3f}" for k in KEY_PAIRS if k in s["pairs"])
             depth = " ".join(f"{d}:{v['e1_dm']:.3f}" for d, v in s["depth"].items())
             brier = overall(s["table"])["brier"]
+            ci = " ".join(f"{k}:[{v['e1_ci_dm'][0]:.3f},{v['e1_ci_dm'][1]:.3f}]" for k, v in s["table"].items()
+                          if v.get("e1_ci_dm"))
             like = " ".join(f"{k}:{v['e1_floor_set_dm']:.3f}/{v['floor_dm']:.3f}" for k, v in s["table"].items()
                             if v.get("e1_floor_set_dm") is not None)
             out += [f"{panel} {name}: E1 on the floor's own placements (those that stood under every repeat's "
                     f"noise) / the floor, by size: {like or '-'}",
                     f"{panel} {name}: worst below|placed pairs (E1 dm vs the object placed on): {worst}",
                     f"{panel} {name}: plan-deciding pairs: {key or '-'}",
+                    f"{panel} {name}: E1 95 % interval by size (placements resampled): {ci}",
                     f"{panel} {name}: E1 by depth below the top: {depth}; E3 Brier {brier:.3f}",
                     f"{panel} {name}: {calibration_text(s['calibration'])}"]
+    return "\n".join(out)
+
+
+def against(details: dict[str, dict[str, dict]], old: dict[str, dict[str, dict]]) -> dict:
+    """{panel: {model: {size: {e1_dm, old_e1_dm, old_e1_ci_dm, diff_dm, lo, hi, worse}}}}: each model scored in
+    both ``details`` and ``old`` (another learned/ folder on the same test set), its E1 beside the old one's 95 %
+    interval and the paired difference with its interval; ``worse`` where the E1 lies above the old interval."""
+    out: dict[str, dict] = {}
+    for panel, models in details.items():
+        for name, s in models.items():
+            if name not in old.get(panel, {}):
+                continue
+            was = old[panel][name]
+            rows = {}
+            for k, d in e1_difference(s["errors"], was["errors"]).items():
+                ci = was["table"][k].get("e1_ci_dm")
+                e1 = s["table"][k]["e1_dm"]
+                rows[k] = {"e1_dm": e1, "old_e1_dm": was["table"][k]["e1_dm"], "old_e1_ci_dm": ci, **d,
+                           "worse": bool(ci is not None and e1 > ci[1])}
+            out.setdefault(panel, {})[name] = rows
+    return out
+
+
+def against_text(rows: dict, old: Path) -> str:
+    """:func:`against` as printed lines, one per model."""
+    out = [f"Against {old}: E1 now / before [before's 95 % interval], the paired difference [its 95 % interval]; "
+           "* where E1 lies above the interval"]
+    for panel, models in rows.items():
+        for name, t in models.items():
+            cells = [f"{k}: {r['e1_dm']:.3f} / {r['old_e1_dm']:.3f}"
+                     + (f" [{r['old_e1_ci_dm'][0]:.3f},{r['old_e1_ci_dm'][1]:.3f}]" if r["old_e1_ci_dm"] else "")
+                     + f" {r['diff_dm']:+.3f} [{r['lo']:+.3f},{r['hi']:+.3f}]" + ("*" if r["worse"] else "")
+                     for k, r in t.items()]
+            worse = [str(k) for k, r in t.items() if r["worse"]]
+            out.append(f"{panel} {name}: " + "; ".join(cells)
+                       + (f" -- above the interval at size {', '.join(worse)}" if worse else " -- within every interval"))
     return "\n".join(out)
 
 
