@@ -34,11 +34,17 @@ def _report(path: Path, label: str, test: str, folder: str, ae, lines: list[str]
     rows = split["all"]
     rec: dict = {"by_size": {str(k): v for k, v in rows.items()},
                  **{how: {str(k): v for k, v in split[how].items()} for how in ("sank", "stacked")}}
-    lines.append(f"{label}{' (ensemble)' if ens else ''}: size, E1 novel / inventory (dm), ratio "
-                 f"(target <= {TARGET_RATIO}), E3 novel / inventory, placements novel / inventory")
+    lines.append(f"{label}{' (ensemble)' if ens else ''}: size, E1 novel / inventory (dm), ratio [its 95 % "
+                 f"interval] (target <= {TARGET_RATIO}), E3 novel / inventory, placements novel / inventory")
     for k, r in rows.items():
         ok = "" if r["ratio"] is None or k > 8 else ("  ok" if r["ratio"] <= TARGET_RATIO else "  MISSED")
-        lines.append(f"  {k:>2}  {_f(r['e1_novel_dm'])} / {_f(r['e1_inventory_dm'])}  x{_f(r['ratio'], 2)}{ok}  "
+        ci = r.get("ratio_ci")
+        if ci and k <= 8 and ci[0] > TARGET_RATIO:
+            ok += ", the target below the interval"
+        elif ci and k <= 8 and ci[1] < TARGET_RATIO:
+            ok += ", the whole interval under the target"
+        ci_text = f" [{ci[0]:.2f}-{ci[1]:.2f}]" if ci else ""
+        lines.append(f"  {k:>2}  {_f(r['e1_novel_dm'])} / {_f(r['e1_inventory_dm'])}  x{_f(r['ratio'], 2)}{ci_text}{ok}  "
                      f"{_f(r['e3_novel'])} / {_f(r['e3_inventory'])}  {r['n_novel']} / {r['n_inventory']}")
     for how in ("sank", "stacked"):
         lines.append(f"  E1 novel / inventory (dm) of the placements that {how}: " + "; ".join(

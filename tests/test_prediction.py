@@ -198,3 +198,18 @@ def test_prediction_against_another_learned_folder(test_set, tmp_path):
                           str(tmp_path / "p.png"), "--against", str(old)], cwd=ROOT, capture_output=True, text=True,
                          timeout=600)
     assert bad.returncode == 2 and str(old / "autoencoder" / "model.pt") in bad.stderr.strip().splitlines()[-1]
+
+
+def test_the_ratio_of_two_parts_errors_has_an_interval_around_it():
+    import numpy as np
+
+    from mogan_sym.evaluation.bootstrap import ratio_intervals
+
+    rng = np.random.default_rng(5)
+    sizes_a, sizes_b = rng.integers(1, 3, 400), rng.integers(1, 3, 600)
+    a = _errors(rng.exponential(0.04, int(sizes_a.sum())), sizes_a)  # twice the error of b
+    b = _errors(rng.exponential(0.02, int(sizes_b.sum())), sizes_b)
+    ci = ratio_intervals(a, b)
+    assert set(ci) == {1, 2} and all(lo < 2 < hi and lo > 1.5 for lo, hi in ci.values())
+    few = _errors(np.array([0.1]), np.array([1]))
+    assert ratio_intervals(few, b) == {}  # one placement: no interval

@@ -70,3 +70,27 @@ def e1_difference(new: NodeErrors, old: NodeErrors, level: float = 0.95, seed: i
         iv = _interval((sums_new, sums_old, counts), level, seed) or [diff, diff]
         out[int(k)] = {"diff_dm": diff, "lo": iv[0], "hi": iv[1]}
     return out
+
+
+def _of_parts(*samples: np.ndarray, axis: int = -1) -> np.ndarray:
+    """E1 of the first part over E1 of the second, each part a (sums, counts) pair of rows."""
+    a, b = samples
+    return (a[0].sum(axis=axis) / a[1].sum(axis=axis)) / (b[0].sum(axis=axis) / b[1].sum(axis=axis))
+
+
+def ratio_intervals(errs: NodeErrors, over: NodeErrors, level: float = 0.95, seed: int = 0) -> dict[int, list[float]]:
+    """{size: [lo, hi]}: the ``level`` interval of E1 on ``errs`` over E1 on ``over`` (two independent test parts,
+    each resampling its own placements) at each size both have stable placements in."""
+    out = {}
+    for k in sorted(set(errs.graph_size.tolist()) & set(over.graph_size.tolist())):
+        a, b = (np.vstack(_placements(e, int(k))) for e in (errs, over))
+        if a.shape[1] < 2 or b.shape[1] < 2 or not b[0].sum():
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", (DegenerateDataWarning, RuntimeWarning))
+            res = bootstrap((a, b), _of_parts, axis=-1, vectorized=True, confidence_level=level,
+                            n_resamples=RESAMPLES, method="BCa", rng=np.random.default_rng(seed))
+        lo, hi = res.confidence_interval
+        if np.isfinite(lo) and np.isfinite(hi):
+            out[int(k)] = [float(lo), float(hi)]
+    return out

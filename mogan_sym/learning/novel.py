@@ -19,6 +19,7 @@ from torch_geometric.loader import DataLoader
 
 from mogan_sym.collection.testset import DEFAULT_TEST, NOVEL_PART, load_part
 from mogan_sym.data.format import DataPoint, dataset_inventory
+from mogan_sym.evaluation.bootstrap import ratio_intervals
 from mogan_sym.models.autoencoder import AutoEncoder, state_sha256
 from mogan_sym.models.checkpoint import load_autoencoder
 from mogan_sym.models.ensemble import load_effect_model
@@ -64,14 +65,14 @@ def part_graphs(test: str | Path, mode: str, part: str, ae: AutoEncoder, edges: 
 def novel_score(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",
                 ae: AutoEncoder | None = None, ensemble: bool = True, part: str = NOVEL_PART) -> dict:
     """{"name", "members", "table": {size: {e1_dm, e2_dm, e3, brier, n}}, "split": {"sank": table, "stacked":
-    table}} of the checkpoint (with ``ensemble``, of its ensemble) on the test set's novel part of ``mode`` (or
-    another ``part``); ``split`` divides the placements by :func:`sank`."""
+    table}, "errors": NodeErrors} of the checkpoint (with ``ensemble``, of its ensemble) on the test set's novel
+    part of ``mode`` (or another ``part``); ``split`` divides the placements by :func:`sank`."""
     ae = ae or load_autoencoder(AE_PATH)
     net, meta = load_effect_model(model_path, state_sha256(ae), ensemble)
     graphs, sunk = part_graphs_sank(test, mode, part, ae, meta["edges"])
     err = node_errors(net, graphs)
     return {"name": net.name, "members": len(meta.get("members", [model_path])), "table": table_from(err),
-            "split": sank_split(err, sunk)}
+            "split": sank_split(err, sunk), "errors": err}
 
 
 def novel_tables(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict | None:
@@ -173,7 +174,7 @@ def spread_separation(model_path: str | Path, test: str | Path = DEFAULT_TEST, m
 
 def compare_tables(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",
                    ensemble: bool = True, ae: AutoEncoder | None = None) -> dict:
-    """{size: {e1_novel_dm, e1_inventory_dm, ratio, e3_novel, e3_inventory, n_novel, n_inventory}}: the
+    """{size: {e1_novel_dm, e1_inventory_dm, ratio, ratio_ci, e3_novel, e3_inventory, n_novel, n_inventory}}: the
     checkpoint on the novel part beside the inventory test set's random part."""
     return compare_split(model_path, test, mode, ensemble, ae)["all"]
 
@@ -181,11 +182,16 @@ def compare_tables(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode
 def compare_split(model_path: str | Path, test: str | Path = DEFAULT_TEST, mode: str = "linear",
                   ensemble: bool = True, ae: AutoEncoder | None = None) -> dict[str, dict]:
     """{"all", "sank", "stacked"}: :func:`compare_tables` of all placements and of those that sank into or
-    around the compound and those that stacked on its top (:func:`sank`), each part divided alike."""
+    around the compound and those that stacked on its top (:func:`sank`), each part divided alike; each size of
+    ``all`` also holds ``ratio_ci``, the ratio's 95 % bootstrap interval (each part's placements resampled)."""
     ae = ae or load_autoencoder(AE_PATH)
     new = novel_score(model_path, test, mode, ae, ensemble)
     old = novel_score(model_path, test, mode, ae, ensemble, part=INVENTORY_PART)
-    return {"all": side_by_side(new["table"], old["table"]),
+    rows = side_by_side(new["table"], old["table"])
+    ci = ratio_intervals(new["errors"], old["errors"])
+    for k, r in rows.items():
+        r["ratio_ci"] = ci.get(k)
+    return {"all": rows,
             **{how: side_by_side(new["split"][how], old["split"][how]) for how in ("sank", "stacked")}}
 
 
