@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterable
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +54,17 @@ def sank_split(err: NodeErrors, sunk: np.ndarray) -> dict[str, dict]:
 
 
 def part_graphs_sank(test: str | Path, mode: str, part: str, ae: AutoEncoder, edges: str) -> tuple[list, np.ndarray]:
-    """The graphs of one part of the fixed test sets and which of their placements sank (:func:`sank`)."""
+    """The graphs of one part of the fixed test sets and which of their placements sank (:func:`sank`); built once
+    per process for each part (as its manifest stands), autoencoder and edge rule: an ensemble's scores and its
+    spread read the same graphs."""
+    manifest = Path(test) / mode / part / "manifest.json"
+    stamp = manifest.stat().st_mtime_ns if manifest.exists() else None
+    return _part_graphs_sank(str(Path(test).resolve()), mode, part, ae, edges, stamp)
+
+
+@lru_cache(maxsize=8)
+def _part_graphs_sank(test: str, mode: str, part: str, ae: AutoEncoder, edges: str,
+                      stamp: int | None) -> tuple[list, np.ndarray]:
     ds = load_part(test, mode, part)
     return dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges), sank(ds)
 
