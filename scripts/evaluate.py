@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Evaluate the shipped models, judged in simulation.
 
-    python scripts/evaluate.py prediction [--test data/test] [--json] [--plot results/prediction.png] [--against LEARNED]
+    python scripts/evaluate.py prediction [--test data/test] [--json] [--plot results/prediction.png]
+        [--against LEARNED]
     python scripts/evaluate.py plans [--protocol robust|one-draw] [--tier paper|large|novel] [--models mogan,mds]
         [--seed S[,S...]] [--draws 8] [--closed-loop] [--json]
     python scripts/evaluate.py bridge [--protocol robust|one-draw] [--sets N] [--bridge-models mogan,mogaan,moffan]
@@ -151,9 +152,14 @@ def main() -> int:
     out = Path(a.out)
     cache = None if a.cache == "none" else Path(a.cache)
     if a.what == "prediction":
+        if a.against is not None:  # before minutes of scoring: the folder must hold an autoencoder
+            from mogan_sym.models.checkpoint import load_autoencoder
+
+            load_autoencoder(Path(a.against) / "autoencoder" / "model.pt")
         details = ev.prediction_details(test=a.test)
         result = ev.prediction(details=details)
-        was = None if a.against is None else ev.against(details, ev.prediction_details(Path(a.against), a.test))
+        was = None if a.against is None else ev.against(details, ev.prediction_details(Path(a.against), a.test,
+                                                                                      missing_ok=True))
         if a.json:
             from mogan_sym.learning.novel import novel_tables  # the test set's novel part; null where not collected
 

@@ -44,7 +44,8 @@ def _report(path: Path, label: str, test: str, folder: str, ae, lines: list[str]
         elif ci and k <= 8 and ci[1] < TARGET_RATIO:
             ok += ", the whole interval under the target"
         ci_text = f" [{ci[0]:.2f}-{ci[1]:.2f}]" if ci else ""
-        lines.append(f"  {k:>2}  {_f(r['e1_novel_dm'])} / {_f(r['e1_inventory_dm'])}  x{_f(r['ratio'], 2)}{ci_text}{ok}  "
+        lines.append(f"  {k:>2}  {_f(r['e1_novel_dm'])} / {_f(r['e1_inventory_dm'])}  x{_f(r['ratio'], 2)}"
+                     f"{ci_text}{ok}  "
                      f"{_f(r['e3_novel'])} / {_f(r['e3_inventory'])}  {r['n_novel']} / {r['n_inventory']}")
     for how in ("sank", "stacked"):
         lines.append(f"  E1 novel / inventory (dm) of the placements that {how}: " + "; ".join(

@@ -52,7 +52,7 @@ def test_the_novel_part_is_scored_by_size_beside_the_inventorys(small_test, tmp_
     cmp = split["all"]
     assert cmp[1]["e1_novel_dm"] == pytest.approx(rows["1"]["e1_dm"])
     assert cmp[1]["ratio"] == pytest.approx(cmp[1]["e1_novel_dm"] / cmp[1]["e1_inventory_dm"])
-    assert cmp[1]["ratio_ci"][0] <= cmp[1]["ratio"] <= cmp[1]["ratio_ci"][1]
+    assert cmp[1]["n_novel"] <= 10 and cmp[1]["ratio_ci"] is None  # under 10 stood here: too few for an interval
     # every placement either sank or stacked, and the size-1 error (a mean over nodes) lies between the two parts'
     for side in ("novel", "inventory"):
         parts = [split[how][1] for how in ("sank", "stacked") if 1 in split[how]]

@@ -141,11 +141,15 @@ def test_e1_intervals_resample_placements_and_the_paired_difference_sees_a_shift
     k3 = (err.size == 3) & ~err.collapsed
     node_se = err.e1[k3].std() / np.sqrt(k3.sum())
     assert ci[3][1] - ci[3][0] > 1.3 * 2 * 1.96 * node_se
-    worse = _errors(e1 + 0.01, sizes, err.collapsed[np.r_[0, np.cumsum(sizes)[:-1]]])
+    first = err.collapsed[np.r_[0, np.cumsum(sizes)[:-1]]]  # each placement's collapse flag
+    worse = _errors(e1 + rng.uniform(0.0, 0.02, len(e1)), sizes, first)  # 0.01 dm worse on average, noisily
     d = e1_difference(worse, err)
-    assert all(r["lo"] <= r["diff_dm"] <= r["hi"] and r["diff_dm"] == pytest.approx(0.01) for r in d.values())
-    noisy = _errors(e1 * rng.uniform(0.5, 1.5, len(e1)), sizes, err.collapsed[np.r_[0, np.cumsum(sizes)[:-1]]])
-    assert all(r["lo"] < 0 < r["hi"] or abs(r["diff_dm"]) < 0.01 for r in e1_difference(noisy, err).values())
+    assert all(0 < r["lo"] < r["diff_dm"] < r["hi"] and abs(r["diff_dm"] - 0.01) < 0.002 for r in d.values())
+    noisy = _errors(e1 * rng.uniform(0.5, 1.5, len(e1)), sizes, first)  # no better, no worse
+    assert all(r["lo"] < 0 < r["hi"] for r in e1_difference(noisy, err).values())
+    assert e1_difference(err, err)[1] == {"diff_dm": 0.0, "lo": 0.0, "hi": 0.0}  # identical: a point
+    few = _errors(e1[:sizes[:5].sum()], sizes[:5], first[:5])
+    assert set(e1_intervals(few).values()) == {None}  # too few placements for an interval
     with pytest.raises(ValueError, match="different test placements"):
         e1_difference(_errors(e1[:-sizes[-1]], sizes[:-1]), err)
 
@@ -161,7 +165,8 @@ def test_against_flags_a_model_worse_beyond_the_old_interval():
     sizes = np.repeat([1, 2], 200)
     e1 = rng.exponential(0.02, int(sizes.sum()))
     e1_worse = e1.copy()
-    e1_worse[sizes.sum() // 3:] *= 2  # size 2's nodes (and a few of size 1's) twice as far off
+    e1_worse[:200] *= rng.uniform(1.05, 1.09, 200)  # size 1 (nodes 0-199): a little worse everywhere
+    e1_worse[200:] *= 2  # size 2: twice as far off
 
     def details(e):
         err = _errors(e, sizes)
@@ -170,13 +175,16 @@ def test_against_flags_a_model_worse_beyond_the_old_interval():
             table[k]["e1_ci_dm"] = iv
         return {"linear": {"mogan": {"table": table, "errors": err}}}
 
-    rows = ev.against(details(e1_worse), details(e1))
-    assert rows["linear"]["mogan"][2]["worse"] and rows["linear"]["mogan"][2]["lo"] > 0
-    assert not rows["linear"]["mogan"][1]["worse"]
-    text = ev.against_text(rows, Path("old/learned"))
-    assert text.splitlines()[-1].endswith("above the interval at size 2")
+    rows = ev.against(details(e1_worse), details(e1))["linear"]["mogan"]
+    assert rows[2]["worse"] and rows[2]["above"] and rows[2]["lo"] > 0
+    # the paired test sees the small change the old interval (the test set's own sampling) does not
+    assert rows[1]["worse"] and not rows[1]["above"] and not rows[1]["better"]
+    text = ev.against_text({"linear": {"mogan": rows}}, Path("old/learned"))
+    assert text.splitlines()[-1].endswith("worse at sizes 1, 2, better at none, above before's interval at size 2")
+    back = ev.against(details(e1), details(e1_worse))["linear"]["mogan"]
+    assert back[1]["better"] and back[2]["better"] and not back[1]["worse"]
     same = ev.against(details(e1), details(e1))["linear"]["mogan"]
-    assert all(r["diff_dm"] == 0 and not r["worse"] for r in same.values())
+    assert all(r["diff_dm"] == 0 and not (r["worse"] or r["better"] or r["above"]) for r in same.values())
 
 
 def test_prediction_against_another_learned_folder(test_set, tmp_path):
@@ -193,6 +201,13 @@ def test_prediction_against_another_learned_folder(test_set, tmp_path):
     row = got["linear"]["mogan"]["1"]
     assert row["diff_dm"] == 0 and row["e1_dm"] == row["old_e1_dm"] and not row["worse"]
     assert row["old_e1_ci_dm"][0] <= row["e1_dm"] <= row["old_e1_ci_dm"][1]
+    shutil.rmtree(old / "linear" / "mds")  # an earlier version without a model: the others are still compared
+    out = subprocess.run([sys.executable, "scripts/evaluate.py", "prediction", "--test", str(test_set),
+                          "--plot", str(tmp_path / "p.png"), "--against", str(old)], cwd=ROOT, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.split(f"Against {old}")[1].splitlines()
+    assert any(x.startswith("linear mogan: 1: ") for x in lines) and not any(x.startswith("linear mds") for x in lines)
     (old / "autoencoder" / "model.pt").unlink()
     bad = subprocess.run([sys.executable, "scripts/evaluate.py", "prediction", "--test", str(test_set), "--plot",
                           str(tmp_path / "p.png"), "--against", str(old)], cwd=ROOT, capture_output=True, text=True,

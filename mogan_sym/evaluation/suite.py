@@ -52,8 +52,10 @@ class Quick(TypedDict):
 QUICK: Quick = {"sizes": [2, 3, 4], "configs": 3, "seed": 7, "bridges": 1, "draws": 4, "threshold": 0.86}
 
 
-def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST) -> dict[str, dict[str, dict]]:
-    """{panel: {model: score}} on the fixed test sets (:func:`mogan_sym.evaluation.prediction.score`)."""
+def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST,
+                       missing_ok: bool = False) -> dict[str, dict[str, dict]]:
+    """{panel: {model: score}} on the fixed test sets (:func:`mogan_sym.evaluation.prediction.score`); with
+    ``missing_ok``, a model ``learned`` lacks is left out (an earlier version's folder)."""
     out: dict[str, dict[str, dict]] = {}
     ae = load_autoencoder(learned / "autoencoder" / "model.pt")  # the features those models were trained on
     for panel, models in PANELS.items():
@@ -61,6 +63,8 @@ def prediction_details(learned: Path = LEARNED, test: str | Path = DEFAULT_TEST)
         out[panel] = {}
         for m in models:
             path = learned / FOLDER[panel] / m / "model.pt"
+            if missing_ok and not path.exists():
+                continue
             s = score(path, tg)
             out[panel][s["name"]] = s
             if s["members"] > 1:  # what ships is the ensemble; its first member alone beside it
@@ -103,9 +107,12 @@ def prediction_text(details: dict[str, dict[str, dict]]) -> str:
 
 
 def against(details: dict[str, dict[str, dict]], old: dict[str, dict[str, dict]]) -> dict:
-    """{panel: {model: {size: {e1_dm, old_e1_dm, old_e1_ci_dm, diff_dm, lo, hi, worse}}}}: each model scored in
-    both ``details`` and ``old`` (another learned/ folder on the same test set), its E1 beside the old one's 95 %
-    interval and the paired difference with its interval; ``worse`` where the E1 lies above the old interval."""
+    """{panel: {model: {size: {e1_dm, old_e1_dm, old_e1_ci_dm, diff_dm, lo, hi, worse, better, above}}}}: each
+    model scored in both ``details`` and ``old`` (another learned/ folder on the same test set): its E1 beside the
+    old one's and its 95 % interval, and the paired difference (now - before) with its 95 % interval. ``worse``
+    / ``better``: that interval lies above / below 0 (the test that sees a change, both models scored on the same
+    placements); ``above``: the E1 lies above the old model's own interval (a coarser test, which needs a change
+    larger than the test set's sampling)."""
     out: dict[str, dict] = {}
     for panel, models in details.items():
         for name, s in models.items():
@@ -117,24 +124,33 @@ def against(details: dict[str, dict[str, dict]], old: dict[str, dict[str, dict]]
                 ci = was["table"][k].get("e1_ci_dm")
                 e1 = s["table"][k]["e1_dm"]
                 rows[k] = {"e1_dm": e1, "old_e1_dm": was["table"][k]["e1_dm"], "old_e1_ci_dm": ci, **d,
-                           "worse": bool(ci is not None and e1 > ci[1])}
+                           "worse": d["lo"] is not None and d["lo"] > 0,
+                           "better": d["hi"] is not None and d["hi"] < 0,
+                           "above": ci is not None and e1 > ci[1]}
             out.setdefault(panel, {})[name] = rows
     return out
 
 
+def _sizes(rows: dict, key: str) -> str:
+    ks = [str(k) for k, r in rows.items() if r[key]]
+    return f"size{'s' if len(ks) > 1 else ''} {', '.join(ks)}" if ks else "none"
+
+
 def against_text(rows: dict, old: Path) -> str:
     """:func:`against` as printed lines, one per model."""
-    out = [f"Against {old}: E1 now / before [before's 95 % interval], the paired difference [its 95 % interval]; "
-           "* where E1 lies above the interval"]
+    out = [f"Against {old}: E1 now / before [before's 95 % interval], the paired difference now - before [its 95 %",
+           "interval]; + worse, - better (the paired interval excludes 0), * now above before's interval"]
     for panel, models in rows.items():
         for name, t in models.items():
-            cells = [f"{k}: {r['e1_dm']:.3f} / {r['old_e1_dm']:.3f}"
-                     + (f" [{r['old_e1_ci_dm'][0]:.3f},{r['old_e1_ci_dm'][1]:.3f}]" if r["old_e1_ci_dm"] else "")
-                     + f" {r['diff_dm']:+.3f} [{r['lo']:+.3f},{r['hi']:+.3f}]" + ("*" if r["worse"] else "")
-                     for k, r in t.items()]
-            worse = [str(k) for k, r in t.items() if r["worse"]]
-            out.append(f"{panel} {name}: " + "; ".join(cells)
-                       + (f" -- above the interval at size {', '.join(worse)}" if worse else " -- within every interval"))
+            cells = []
+            for k, r in t.items():
+                ci, mark = r["old_e1_ci_dm"], ("+" if r["worse"] else "-" if r["better"] else "")
+                cells.append(f"{k}: {r['e1_dm']:.3f} / {r['old_e1_dm']:.3f}"
+                             + (f" [{ci[0]:.3f},{ci[1]:.3f}]" if ci else "") + f" {r['diff_dm']:+.3f}"
+                             + (f" [{r['lo']:+.3f},{r['hi']:+.3f}]" if r["lo"] is not None else "")
+                             + mark + ("*" if r["above"] else ""))
+            out.append(f"{panel} {name}: " + "; ".join(cells) + f" -- worse at {_sizes(t, 'worse')}, better at "
+                       f"{_sizes(t, 'better')}, above before's interval at {_sizes(t, 'above')}")
     return "\n".join(out)
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterable
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -55,18 +54,23 @@ def sank_split(err: NodeErrors, sunk: np.ndarray) -> dict[str, dict]:
 
 def part_graphs_sank(test: str | Path, mode: str, part: str, ae: AutoEncoder, edges: str) -> tuple[list, np.ndarray]:
     """The graphs of one part of the fixed test sets and which of their placements sank (:func:`sank`); built once
-    per process for each part (as its manifest stands), autoencoder and edge rule: an ensemble's scores and its
-    spread read the same graphs."""
+    per process for each part (as its manifest stands), autoencoder (by its weights' hash) and edge rule: an
+    ensemble's scores and its spread read the same graphs, which no caller changes (the flags are read-only)."""
     manifest = Path(test) / mode / part / "manifest.json"
-    stamp = manifest.stat().st_mtime_ns if manifest.exists() else None
-    return _part_graphs_sank(str(Path(test).resolve()), mode, part, ae, edges, stamp)
+    key = (str(Path(test).resolve()), mode, part, state_sha256(ae), edges,
+           manifest.stat().st_mtime_ns if manifest.exists() else None)
+    if key not in _PART_GRAPHS:
+        ds = load_part(test, mode, part)
+        sunk = sank(ds)
+        sunk.flags.writeable = False
+        while len(_PART_GRAPHS) >= 4:
+            _PART_GRAPHS.pop(next(iter(_PART_GRAPHS)))
+        _PART_GRAPHS[key] = (dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges), sunk)
+    graphs, sunk = _PART_GRAPHS[key]
+    return list(graphs), sunk
 
 
-@lru_cache(maxsize=8)
-def _part_graphs_sank(test: str, mode: str, part: str, ae: AutoEncoder, edges: str,
-                      stamp: int | None) -> tuple[list, np.ndarray]:
-    ds = load_part(test, mode, part)
-    return dataset_graphs(ds, ae, dataset_inventory(ds).actions(ds.mode), edges), sank(ds)
+_PART_GRAPHS: dict[tuple, tuple[list, np.ndarray]] = {}  # part_graphs_sank's, the oldest dropped past four
 
 
 def part_graphs(test: str | Path, mode: str, part: str, ae: AutoEncoder, edges: str) -> list:
