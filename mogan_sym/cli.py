@@ -59,13 +59,17 @@ def run_main(main: Callable[[], int], interrupted: str = "interrupted: nothing w
 def _leave_at_once(where: Callable[[], str], interrupted: str):
     """A SIGINT handler that prints the interrupt's one line and ends the process and its children
     at once; a raised KeyboardInterrupt would wait for torch's or PyBullet's current call, and
-    could be swallowed where it lands in a finaliser. Forked workers raise KeyboardInterrupt as usual."""
+    could be swallowed where it lands in a finaliser. Forked workers raise KeyboardInterrupt as usual.
+    The line goes to a copy of stderr taken now: the interrupt may land while a descriptor is muted
+    (:func:`mogan_sym.world.client.muted`, around PyBullet's import), and ``os._exit`` skips the unmuting."""
     owner = os.getpid()
+    stderr = os.dup(2)
 
     def handler(signum, frame) -> None:
         if os.getpid() != owner:
             raise KeyboardInterrupt
-        print(f"error: {where()}: interrupted ({interrupted})", file=sys.stderr, flush=True)
+        sys.stderr.flush()
+        os.write(stderr, f"error: {where()}: interrupted ({interrupted})\n".encode())
         sys.stdout.flush()
         multiprocessing = sys.modules.get("multiprocessing")
         for child in multiprocessing.active_children() if multiprocessing is not None else ():

@@ -119,6 +119,19 @@ SLOW = ("import time\nfrom pathlib import Path\nfrom mogan_sym.planning import Q
         "        return 0.0, 1.0\n")
 
 
+MUTED = ("import os, signal, time\nfrom mogan_sym.cli import run_main\nfrom mogan_sym.world.client import muted\n\n\n"
+         "def main():\n    with muted(2):  # as around PyBullet's import\n"
+         "        os.kill(os.getpid(), signal.SIGINT)\n        time.sleep(5)\n    return 0\n\n\n"
+         "run_main(main, 'nothing was finished', where=lambda: 'spec.yaml')\n")
+
+
+def test_ctrl_c_while_stderr_is_muted_still_prints_its_line(tmp_path):
+    (tmp_path / "muted.py").write_text(MUTED)
+    r = subprocess.run([sys.executable, "muted.py"], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 130, r.stderr
+    assert r.stderr.strip().splitlines()[-1] == "error: spec.yaml: interrupted (nothing was finished)", r.stderr
+
+
 @pytest.mark.parametrize("when", ["importing", "searching"])
 def test_ctrl_c_leaves_within_a_second_with_one_error_line(tmp_path, when):
     (tmp_path / "slow.py").write_text(SLOW)
