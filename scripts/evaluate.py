@@ -144,7 +144,15 @@ def main() -> int:
         a.seed = a.seed or [0]
     from mogan_sym.evaluation import suite as ev
     from mogan_sym.evaluation.bridge_runs import BridgeRun, run_bridges
-    from mogan_sym.evaluation.plan_report import bridge_text, paired_text, plan_text, plot_plans, robust_text
+    from mogan_sym.evaluation.plan_report import (
+        bridge_text,
+        by_drawn,
+        drawn_text,
+        paired_text,
+        plan_text,
+        plot_plans,
+        robust_text,
+    )
     from mogan_sym.evaluation.plan_runs import PlanRun, json_results, pooled, run_plans
     from mogan_sym.evaluation.prediction_report import plot_tables
     from mogan_sym.evaluation.tiers import BRIDGE_SETS, TIERS
@@ -200,6 +208,8 @@ def main() -> int:
             print(paired_text(r["stats"]))
             if a.protocol == "one-draw":
                 print(robust_text(r["results"]))
+            if drawn := by_drawn(r["plans"]):
+                print(drawn_text(drawn))
         return 0
     if a.what == "bridge":
         sets = a.sets or BRIDGE_SETS[a.protocol]

@@ -9,8 +9,8 @@ import pytest
 from mogan_sym.collection.families import draws_rng, novel_object_set, novel_set_rng, pick_instances
 from mogan_sym.evaluation import draws as dr
 from mogan_sym.evaluation.plan_protocol import ObjectSet, candidate_sets, sample_sets, task_specs
-from mogan_sym.evaluation.plan_report import beside_inventory
-from mogan_sym.evaluation.plan_runs import OPTIMUM, PlanRun, draw_tables, run_plans
+from mogan_sym.evaluation.plan_report import beside_inventory, by_drawn, drawn_text
+from mogan_sym.evaluation.plan_runs import OPTIMUM, PlanRun, draw_tables, json_results, run_plans
 from mogan_sym.evaluation.tiers import TIERS
 from mogan_sym.inventory import extend_inventory, is_inventory_size, load_inventory, outside_family
 from mogan_sym.planning.spec import task_from_dict
@@ -111,6 +111,23 @@ def test_the_novel_figures_stand_beside_the_inventorys_at_the_tiers_sizes():
     assert 0.0 < row["p_value"] < 0.05
 
 
+def test_success_is_broken_down_by_the_objects_a_set_drew():
+    def row(model, success, drawn):
+        return {"model": model, "success": success, "drawn": drawn}
+
+    plans = [row("mogan", True, {"ball_f0": "ball"}), row("mogan", False, {"ball_f0": "ball", "cup_f1": "cup"}),
+             row("mogan", True, {"ball_f0": "ball", "ball_f1": "ball"}), row("mogan", None, {"cup_f0": "cup"}),
+             row("mds", True, {}), row("mds", False, {"ring_f0": "ring"})]
+    b = by_drawn(plans)  # no reference (None) and inventory-only sets ({}) are left out
+    assert {k: (c["successes"], c["total"]) for k, c in b["mogan"]["count"].items()} == {"1": (1, 1), "2": (1, 2)}
+    assert {k: (c["successes"], c["total"]) for k, c in b["mogan"]["kind"].items()} == {"ball": (2, 3),
+                                                                                         "cup": (0, 1)}
+    assert {k: (c["successes"], c["total"]) for k, c in b["mds"]["count"].items()} == {"1": (0, 1)}
+    text = drawn_text(b)
+    assert "mogan by objects drawn outside the inventory in the set: 1: 1/1" in text and "ball: 2/3" in text
+    assert by_drawn([row("mogan", True, {})]) == {}
+
+
 @pytest.mark.slow
 def test_a_novel_tier_run_plans_judges_and_lists_its_definitions(tmp_path):
     """One 2-object novel set under both protocols: MOGAN plans it from the depth camera, the optimum order and
@@ -124,3 +141,7 @@ def test_a_novel_tier_run_plans_judges_and_lists_its_definitions(tmp_path):
             cells = [c["2"] for c in r["results"][m].values()]
             assert len(cells) == 6 and all(c["total"] + c.get("no_reference", 0) == 1 for c in cells)
         assert sum(c["2"]["success"] for c in r["results"][OPTIMUM].values()) >= 5
+        drawn = {d["name"]: d["kind"] for d in s["define"]}
+        assert all(p["drawn"] == drawn for p in r["plans"])
+        counted = sum(p["success"] is not None for p in r["plans"] if p["model"] == "mogan")
+        assert json_results(r)["mogan"]["by_drawn"]["count"][str(len(drawn))]["total"] == counted

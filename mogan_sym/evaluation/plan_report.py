@@ -96,6 +96,36 @@ def beside_inventory(novel: dict, inventory: dict, sizes: tuple[int, ...]) -> li
     return out
 
 
+def by_drawn(plans: list[dict]) -> dict[str, dict[str, dict[str, dict]]]:
+    """Per model, the success of the tasks that count (those with a reference) whose set drew objects outside
+    the inventory, by how many of its objects were drawn (``count``) and by each kind drawn (``kind``: a task
+    counts under every kind its set drew), each with its Wilson interval: {model: {group: {key: interval}}}."""
+    counts: dict[str, dict[str, dict[str, list[int]]]] = {}
+    for p in plans:
+        drawn = p.get("drawn") or {}
+        if p["success"] is None or not drawn:
+            continue
+        m = counts.setdefault(p["model"], {"count": {}, "kind": {}})
+        for group, key in [("count", str(len(drawn)))] + [("kind", k) for k in sorted(set(drawn.values()))]:
+            cell = m[group].setdefault(key, [0, 0])
+            cell[0] += bool(p["success"])
+            cell[1] += 1
+    return {m: {g: {k: wilson(*c).to_dict() for k, c in sorted(keys.items())} for g, keys in groups.items()}
+            for m, groups in counts.items()}
+
+
+def drawn_text(breakdown: dict) -> str:
+    """:func:`by_drawn` as lines, one per model and group."""
+    names = {"count": "by objects drawn outside the inventory in the set",
+             "kind": "by the kind drawn (a set counts under each)"}
+    lines = []
+    for m, groups in breakdown.items():
+        for g, keys in groups.items():
+            cells = "; ".join(f"{k}: {wilson(c['successes'], c['total']).text()}" for k, c in keys.items())
+            lines.append(f"{m} {names[g]}: {cells}")
+    return "\n".join(lines)
+
+
 def beside_markdown(rows: list[dict]) -> str:
     """The novel-object figures beside the inventory-only ones, one row per model."""
     out = ["| model | novel objects | inventory objects | difference (points) | p (Fisher, unpaired) |",

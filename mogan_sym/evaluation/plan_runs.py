@@ -41,6 +41,7 @@ from mogan_sym.evaluation.plan_protocol import (
     task_specs,
     tolerance,
 )
+from mogan_sym.evaluation.plan_report import by_drawn
 from mogan_sym.evaluation.stats import all_pairs, wilson
 from mogan_sym.executor import DROP, EXECUTIONS
 from mogan_sym.oracles.executable import executable_oracle
@@ -348,6 +349,14 @@ def _execute(planned: list[Planned], run: PlanRun, tables: dict
 
 # ---------------------------------------------------------------------------------------------- judging
 
+def _plan_row(item: Planned, run: PlanRun, arm: Runs | None) -> dict:
+    """What every protocol records of a planned task: who planned which task of which set, the plan, the
+    set's objects drawn outside the inventory (name -> kind) and, by arm, its steps' records."""
+    return {"model": item.model, "task": item.task_name, "size": item.obj_set.size, "set": item.obj_set.index,
+            "seed": run.seed, "plan": item.steps, "drawn": {d["name"]: d["kind"] for d in item.obj_set.define},
+            **_arm_row(arm)}
+
+
 def _arm_row(r: Runs | None) -> dict:
     """A plan row's arm outcomes: per seed, each executed step's (nothing when dropped)."""
     if r is None or not r.arm:
@@ -378,8 +387,7 @@ def count_one_draw(planned, runs, run: PlanRun, optima, arm_of: dict[int, Runs])
             cell[k] = cell.get(k, 0) + v
         if not proven:
             cell["unproven"] += 1
-        row = {"model": item.model, "task": item.task_name, "size": item.obj_set.size, "set": item.obj_set.index,
-               "seed": run.seed, "plan": item.steps, "optimum": opt, **_arm_row(arm_of.get(i))}
+        row = {**_plan_row(item, run, arm_of.get(i)), "optimum": opt}
         if item.steps is None:
             cell["no_plan"] += 1
             plans.append({**row, "success": False, "goal_met": None, "value": None})
@@ -430,8 +438,7 @@ def count_robust(planned, runs, run: PlanRun, tables, arm_of: dict[int, Runs]) -
         task = tasks[item.key]
         ref, has = refs[item.key]
         cell = results[item.model][item.task_name][item.obj_set.size]
-        row = {"model": item.model, "task": item.task_name, "size": item.obj_set.size, "set": item.obj_set.index,
-               "seed": run.seed, "plan": item.steps, "reference": ref, "has_reference": has, **_arm_row(arm_of.get(i))}
+        row = {**_plan_row(item, run, arm_of.get(i)), "reference": ref, "has_reference": has}
         cell["seconds"] += item.seconds
         for k, v in item.extra.items():
             cell[k] = cell.get(k, 0) + v
@@ -524,10 +531,14 @@ def pooled(runs: list[dict]) -> dict:
 
 def json_results(r: dict) -> dict:
     """The ``--json`` layout: {model: {task: {size: cell}}, plus per model ``wilson`` (its total's
-    interval) and ``mcnemar`` (its paired tests against every other model)."""
+    interval) and ``mcnemar`` (its paired tests against every other model); where the sets drew objects
+    outside the inventory (the novel tier), ``by_drawn``: :func:`~mogan_sym.evaluation.plan_report.by_drawn`."""
+    drawn = by_drawn(r["plans"])
     out = {}
     for m, per in r["results"].items():
         out[m] = dict(per)
         out[m]["wilson"] = r["stats"]["wilson"].get(m)
         out[m]["mcnemar"] = [p for p in r["stats"]["mcnemar"] if m in (p["a"], p["b"])]
+        if m in drawn:
+            out[m]["by_drawn"] = drawn[m]
     return out

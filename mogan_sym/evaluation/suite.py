@@ -20,6 +20,8 @@ from mogan_sym.evaluation.plan_report import (
     beside_inventory,
     beside_markdown,
     bridge_text,
+    by_drawn,
+    drawn_text,
     paired_text,
     plan_markdown,
     plot_plans,
@@ -279,7 +281,9 @@ def _novel_section(numbers: dict, paper_robust: dict, rows: tuple[str, ...], see
     title = f"Novel objects, sizes {sizes} (robust protocol, {draws} draws; seeds {', '.join(map(str, seeds))} pooled)"
     lines = _plan_section(title, r, novel.about[0].upper() + novel.about[1:] + ".", out_dir / "plans_novel.png",
                           paper=False)
-    return lines + [NOVEL_BESIDE, "", beside_markdown(beside), ""]
+    drawn = by_drawn(r["plans"])
+    numbers["novel_by_drawn"] = drawn
+    return lines + [NOVEL_BESIDE, "", beside_markdown(beside), "", "```", drawn_text(drawn), "```", ""]
 
 
 def report(out_dir: Path, quick: bool = False, seeds: tuple[int, ...] = (11, 12), cache: Path | None = None,
